@@ -1,0 +1,182 @@
+//! Run parameters: the paper's weights and waits, the readings of the paper that are parameters,
+//! and the step budget. Every parameter has a flat name, so `--param gt=22` can set it.
+
+use crate::error::{Error, Result};
+use crate::graph::Weights;
+use serde::{Deserialize, Serialize};
+
+/// What a robot does when the track it waited for is still occupied after the wait.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum AfterWait {
+    /// The text: "If the move is not possible after this time, the robot stops executing the
+    /// current plan and tries to find another path" (retry the move first).
+    Retry,
+    /// The pseudocode: "wait (random(1-5) cycles); Go to: 1" (always plan again after a wait).
+    Replan,
+}
+
+/// All parameters of a run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Params {
+    /// The edge weights (`gt`, `gs`, `gf`, `gp`, `gm`).
+    #[serde(flatten)]
+    pub weights: Weights,
+    /// Wait range (inclusive) of a robot without cargo that finds its next track occupied: 1-5.
+    pub wait_empty_min: u32,
+    pub wait_empty_max: u32,
+    /// Wait range of a robot with cargo: 5-10.
+    pub wait_loaded_min: u32,
+    pub wait_loaded_max: u32,
+    /// Number of cells (inclusive range) a `WITHDRAWAL_MOVE` drives away: not given by the paper.
+    pub withdraw_min: u32,
+    pub withdraw_max: u32,
+    /// Replans in one task after which a robot blocked again performs a `WITHDRAWAL_MOVE`
+    /// (default 1: the path chosen to resolve a conflict ran into another one).
+    pub withdraw_after: u32,
+    /// See [`AfterWait`].
+    pub after_wait: AfterWait,
+    /// Cooperative pick order: `false` takes the "first" cargo of the left table (top-most),
+    /// `true` the nearest one to the robot.
+    pub coop_pick_nearest: bool,
+    /// The step budget: a run that has not delivered every cargo and parked every robot by then
+    /// ends as "did not finish".
+    pub max_steps: u64,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Params {
+            weights: Weights::default(),
+            wait_empty_min: 1,
+            wait_empty_max: 5,
+            wait_loaded_min: 5,
+            wait_loaded_max: 10,
+            withdraw_min: 1,
+            withdraw_max: 5,
+            withdraw_after: 1,
+            after_wait: AfterWait::Retry,
+            coop_pick_nearest: false,
+            max_steps: 1_000_000,
+        }
+    }
+}
+
+/// The parameter names, with what each is for (for `--help` and error messages).
+pub const PARAMS: &[(&str, &str)] = &[
+    ("gt", "90-degree turn on a turntable, steps (paper: 22)"),
+    ("gs", "straight across a turntable, steps (paper: 1)"),
+    ("gf", "forward to the next track, steps (paper: 1)"),
+    ("gp", "positioning for a pick or drop, steps (paper: 5)"),
+    ("gm", "manipulator operation of a pick or drop, steps (paper: 4)"),
+    ("wait_empty_min", "shortest wait of a robot without cargo (paper: 1)"),
+    ("wait_empty_max", "longest wait of a robot without cargo (paper: 5)"),
+    ("wait_loaded_min", "shortest wait of a robot with cargo (paper: 5)"),
+    ("wait_loaded_max", "longest wait of a robot with cargo (paper: 10)"),
+    ("withdraw_min", "fewest cells a withdrawal maneuver drives away (default 1)"),
+    ("withdraw_max", "most cells a withdrawal maneuver drives away (default 5)"),
+    ("withdraw_after", "replans in one task before a robot blocked again withdraws (default 1)"),
+    ("after_wait", "retry | replan: after a wait, retry the move first (text) or always replan (pseudocode)"),
+    ("coop_pick", "first | nearest: which cargo of its left table a cooperative robot takes"),
+    ("max_steps", "step budget of a run (default 1000000)"),
+];
+
+/// The valid parameter names.
+pub fn param_names() -> Vec<String> {
+    PARAMS.iter().map(|(n, _)| n.to_string()).collect()
+}
+
+impl Params {
+    /// Sets one parameter from its text form (as given on a command line or in a sweep file).
+    ///
+    /// Errors: [`Error::UnknownName`] listing the names, [`Error::Parameter`] for a bad value.
+    pub fn set(&mut self, name: &str, value: &str) -> Result<()> {
+        let value = value.trim();
+        let int = |lo: u64, hi: u64| -> Result<u64> {
+            let v: i128 = value.parse().map_err(|_| {
+                Error::param(name, format!("{value:?} is not a whole number; allowed: {lo} to {hi}"))
+            })?;
+            if v < lo as i128 || v > hi as i128 {
+                return Err(Error::param(name, format!("{v} is out of range; allowed: {lo} to {hi}")));
+            }
+            Ok(v as u64)
+        };
+        const W: u64 = 1_000_000;
+        match name {
+            "gt" => self.weights.gt = int(1, W)? as u32,
+            "gs" => self.weights.gs = int(1, W)? as u32,
+            "gf" => self.weights.gf = int(1, W)? as u32,
+            "gp" => self.weights.gp = int(1, W)? as u32,
+            "gm" => self.weights.gm = int(1, W)? as u32,
+            "wait_empty_min" => self.wait_empty_min = int(1, W)? as u32,
+            "wait_empty_max" => self.wait_empty_max = int(1, W)? as u32,
+            "wait_loaded_min" => self.wait_loaded_min = int(1, W)? as u32,
+            "wait_loaded_max" => self.wait_loaded_max = int(1, W)? as u32,
+            "withdraw_min" => self.withdraw_min = int(1, 10_000)? as u32,
+            "withdraw_max" => self.withdraw_max = int(1, 10_000)? as u32,
+            "withdraw_after" => self.withdraw_after = int(0, 10_000)? as u32,
+            "max_steps" => self.max_steps = int(1, 1_000_000_000)?,
+            "after_wait" => {
+                self.after_wait = match value {
+                    "retry" => AfterWait::Retry,
+                    "replan" => AfterWait::Replan,
+                    _ => return Err(Error::param(name, format!("{value:?} is not allowed; allowed: retry, replan"))),
+                }
+            }
+            "coop_pick" => {
+                self.coop_pick_nearest = match value {
+                    "first" => false,
+                    "nearest" => true,
+                    _ => return Err(Error::param(name, format!("{value:?} is not allowed; allowed: first, nearest"))),
+                }
+            }
+            _ => {
+                return Err(Error::UnknownName { kind: "parameter", name: name.to_string(), valid: param_names() })
+            }
+        }
+        Ok(())
+    }
+
+    /// The text value of one parameter (the inverse of [`Params::set`]).
+    pub fn get(&self, name: &str) -> Option<String> {
+        Some(match name {
+            "gt" => self.weights.gt.to_string(),
+            "gs" => self.weights.gs.to_string(),
+            "gf" => self.weights.gf.to_string(),
+            "gp" => self.weights.gp.to_string(),
+            "gm" => self.weights.gm.to_string(),
+            "wait_empty_min" => self.wait_empty_min.to_string(),
+            "wait_empty_max" => self.wait_empty_max.to_string(),
+            "wait_loaded_min" => self.wait_loaded_min.to_string(),
+            "wait_loaded_max" => self.wait_loaded_max.to_string(),
+            "withdraw_min" => self.withdraw_min.to_string(),
+            "withdraw_max" => self.withdraw_max.to_string(),
+            "withdraw_after" => self.withdraw_after.to_string(),
+            "max_steps" => self.max_steps.to_string(),
+            "after_wait" => match self.after_wait {
+                AfterWait::Retry => "retry".into(),
+                AfterWait::Replan => "replan".into(),
+            },
+            "coop_pick" => if self.coop_pick_nearest { "nearest".into() } else { "first".into() },
+            _ => return None,
+        })
+    }
+
+    /// Checks the ranges that involve two parameters (a minimum above its maximum).
+    pub fn check(&self) -> Result<()> {
+        self.weights.check()?;
+        for (lo, hi, a, b) in [
+            (self.wait_empty_min, self.wait_empty_max, "wait_empty_min", "wait_empty_max"),
+            (self.wait_loaded_min, self.wait_loaded_max, "wait_loaded_min", "wait_loaded_max"),
+            (self.withdraw_min, self.withdraw_max, "withdraw_min", "withdraw_max"),
+        ] {
+            if lo > hi {
+                return Err(Error::param(a, format!("{lo} is above {b} = {hi}")));
+            }
+        }
+        if self.max_steps == 0 {
+            return Err(Error::param("max_steps", "0 is out of range; allowed: 1 to 1000000000"));
+        }
+        Ok(())
+    }
+}

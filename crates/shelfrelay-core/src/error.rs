@@ -1,0 +1,65 @@
+//! One error enum for the whole core: a variant per kind of failure.
+
+use thiserror::Error;
+
+/// Every failure the core reports. Messages say what was wrong, where, and what is allowed.
+#[derive(Debug, Error, Clone, PartialEq, Eq)]
+pub enum Error {
+    /// A layout file or text that cannot be parsed (`source` names the file or "<string>").
+    #[error("{file}:{line}:{column}: {message}")]
+    Parse {
+        file: String,
+        line: usize,
+        column: usize,
+        message: String,
+    },
+    /// A layout that parses but cannot work (a shelf no track reaches, no parking, ...).
+    #[error("invalid layout{}: {message}", cell.map(|(x, y)| format!(" at cell (x={x}, y={y})")).unwrap_or_default())]
+    Layout {
+        message: String,
+        cell: Option<(usize, usize)>,
+    },
+    /// A name that is not one of the known ones (layout, strategy, parameter).
+    #[error("unknown {kind} {name:?}; valid {kind}s are: {}", valid.join(", "))]
+    UnknownName {
+        kind: &'static str,
+        name: String,
+        valid: Vec<String>,
+    },
+    /// A parameter value out of its allowed range.
+    #[error("invalid parameter {name}: {message}")]
+    Parameter { name: String, message: String },
+    /// A file that cannot be read.
+    #[error("cannot read {path}: {message}")]
+    Io { path: String, message: String },
+}
+
+/// Result alias of the core.
+pub type Result<T> = std::result::Result<T, Error>;
+
+impl Error {
+    /// A short machine-readable tag of the variant, used by the Python binding to pick an exception.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Error::Parse { .. } => "parse",
+            Error::Layout { .. } => "layout",
+            Error::UnknownName { .. } => "unknown_name",
+            Error::Parameter { .. } => "parameter",
+            Error::Io { .. } => "io",
+        }
+    }
+
+    pub(crate) fn param(name: &str, message: impl Into<String>) -> Self {
+        Error::Parameter {
+            name: name.to_string(),
+            message: message.into(),
+        }
+    }
+
+    pub(crate) fn layout(message: impl Into<String>, cell: Option<(usize, usize)>) -> Self {
+        Error::Layout {
+            message: message.into(),
+            cell,
+        }
+    }
+}

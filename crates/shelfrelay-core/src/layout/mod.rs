@@ -1,0 +1,378 @@
+//! Warehouse layouts: the file forms (a text map, a TOML file for the parametric family) and the
+//! checked [`Layout`] they both become.
+//!
+//! The serde/text forms are not the validated form: [`map::parse_map`] and [`params::Params`]
+//! produce a `Layout` only through [`Layout::from_cells`], which checks that the layout can work.
+
+pub mod map;
+pub mod named;
+pub mod params;
+
+use crate::error::{Error, Result};
+use serde::Serialize;
+
+/// A cell position in the warehouse grid: `x` grows to the right, `y` grows downwards (row 0 is
+/// the top row of a map file).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
+pub struct Pos {
+    pub x: u32,
+    pub y: u32,
+}
+
+impl Pos {
+    /// A position from its coordinates.
+    pub const fn new(x: u32, y: u32) -> Self {
+        Pos { x, y }
+    }
+}
+
+impl std::fmt::Display for Pos {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "(x={}, y={})", self.x, self.y)
+    }
+}
+
+/// The axis a plain track runs along.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum Axis {
+    /// Along x (a corridor row).
+    Horizontal,
+    /// Along y (an alley column).
+    Vertical,
+}
+
+/// What one cell of the grid holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Cell {
+    /// Nothing: no robot can be there, no cargo either.
+    Wall,
+    /// A plain rail track `T`; a robot on it moves forward or backward along its axis only.
+    Track(Axis),
+    /// A turntable: a track cell where a robot can turn 90 degrees (cost `gt`).
+    Turntable,
+    /// A storage shelf `S`; `stocked` says whether it holds a cargo at the start.
+    Shelf { stocked: bool },
+    /// A drop-off destination `D` (its index in [`Layout::destinations`]).
+    Destination(u32),
+}
+
+impl Cell {
+    /// Whether robots can stand on this cell.
+    pub fn is_track(self) -> bool {
+        matches!(self, Cell::Track(_) | Cell::Turntable)
+    }
+
+    /// Whether a robot standing here can face along y, so that its side manipulator reaches the
+    /// cells at x-1 and x+1 (a vertical track, or a turntable turned vertically).
+    pub fn can_face_vertical(self) -> bool {
+        matches!(self, Cell::Track(Axis::Vertical) | Cell::Turntable)
+    }
+}
+
+/// A checked warehouse `W[XW, YW]`: every shelf and destination is reachable, the tracks form one
+/// network, and there is at least one parking place.
+#[derive(Debug, Clone)]
+pub struct Layout {
+    /// A short name (the preset's name or the file's stem).
+    pub name: String,
+    /// One line saying what the layout is.
+    pub description: String,
+    width: u32,
+    height: u32,
+    cells: Vec<Cell>,
+    /// The destinations `D`, numbered in reading order (top to bottom, then left to right).
+    destinations: Vec<Pos>,
+    /// Parking places, in the order robots use them: robot `i` starts on place `i`.
+    parking: Vec<Pos>,
+    /// Every shelf, in reading order.
+    shelves: Vec<Pos>,
+}
+
+impl Layout {
+    /// Builds and checks a layout from a grid of cells (row-major, `width * height` cells) and its
+    /// parking places.
+    ///
+    /// Errors: [`Error::Layout`] naming the cell when a shelf, destination or parking place cannot
+    /// be used, when a turntable has fewer than two tracks beside it, or when the tracks are not one
+    /// connected network.
+    pub fn from_cells(
+        name: &str,
+        description: &str,
+        width: u32,
+        height: u32,
+        cells: Vec<Cell>,
+        parking: Vec<Pos>,
+    ) -> Result<Layout> {
+        if width == 0 || height == 0 {
+            return Err(Error::layout("the map is empty", None));
+        }
+        if cells.len() != (width as usize) * (height as usize) {
+            return Err(Error::layout(
+                format!(
+                    "{} cells given for a {width} x {height} grid",
+                    cells.len()
+                ),
+                None,
+            ));
+        }
+        let mut layout = Layout {
+            name: name.to_string(),
+            description: description.to_string(),
+            width,
+            height,
+            cells,
+            destinations: Vec::new(),
+            parking,
+            shelves: Vec::new(),
+        };
+        // Number destinations and list shelves in reading order.
+        let mut next_dest = 0u32;
+        for y in 0..height {
+            for x in 0..width {
+                let p = Pos::new(x, y);
+                match layout.cell(p) {
+                    Cell::Destination(_) => {
+                        layout.set(p, Cell::Destination(next_dest));
+                        layout.destinations.push(p);
+                        next_dest += 1;
+                    }
+                    Cell::Shelf { .. } => layout.shelves.push(p),
+                    _ => {}
+                }
+            }
+        }
+        layout.check()?;
+        Ok(layout)
+    }
+
+    fn set(&mut self, p: Pos, c: Cell) {
+        let i = self.index(p);
+        self.cells[i] = c;
+    }
+
+    fn check(&self) -> Result<()> {
+        if self.destinations.is_empty() {
+            return Err(Error::layout(
+                "the layout has no destination (`D` in a map)",
+                None,
+            ));
+        }
+        if self.parking.is_empty() {
+            return Err(Error::layout(
+                "the layout has no parking place (`P` in a map)",
+                None,
+            ));
+        }
+        for (i, &p) in self.parking.iter().enumerate() {
+            if !self.cell(p).is_track() {
+                return Err(Error::layout(
+                    format!("parking place {} is not on a track", i + 1),
+                    Some((p.x as usize, p.y as usize)),
+                ));
+            }
+            if self.parking[..i].contains(&p) {
+                return Err(Error::layout(
+                    "two parking places on one cell",
+                    Some((p.x as usize, p.y as usize)),
+                ));
+            }
+        }
+        for y in 0..self.height {
+            for x in 0..self.width {
+                let p = Pos::new(x, y);
+                let at = Some((x as usize, y as usize));
+                match self.cell(p) {
+                    Cell::Turntable => {
+                        let n = [(0i64, -1i64), (1, 0), (0, 1), (-1, 0)]
+                            .iter()
+                            .filter(|(dx, dy)| {
+                                self.neighbour(p, *dx, *dy)
+                                    .map(|q| self.connects(p, q))
+                                    .unwrap_or(false)
+                            })
+                            .count();
+                        if n < 2 {
+                            return Err(Error::layout(
+                                format!("a turntable needs tracks on at least two sides, this one has {n}"),
+                                at,
+                            ));
+                        }
+                    }
+                    Cell::Track(axis) => {
+                        let (dx, dy) = match axis {
+                            Axis::Horizontal => (1, 0),
+                            Axis::Vertical => (0, 1),
+                        };
+                        let ends = [(dx, dy), (-dx, -dy)]
+                            .iter()
+                            .filter(|(dx, dy)| {
+                                self.neighbour(p, *dx, *dy)
+                                    .map(|q| self.connects(p, q))
+                                    .unwrap_or(false)
+                            })
+                            .count();
+                        if ends == 0 {
+                            return Err(Error::layout(
+                                "a track cell joins no other track along its direction",
+                                at,
+                            ));
+                        }
+                    }
+                    Cell::Shelf { stocked } => {
+                        let right = self.handling_cell(p, 1);
+                        let left = self.handling_cell(p, -1);
+                        if stocked && right.is_none() {
+                            return Err(Error::layout(
+                                "no track reaches this stocked shelf: cargo is picked from the alley on the shelf's right (x+1), which must be a vertical track or a turntable",
+                                at,
+                            ));
+                        }
+                        if right.is_none() && left.is_none() {
+                            return Err(Error::layout(
+                                "no track reaches this shelf from its left or right",
+                                at,
+                            ));
+                        }
+                    }
+                    Cell::Destination(_) => {
+                        if self.handling_cell(p, -1).is_none() {
+                            return Err(Error::layout(
+                                "no track reaches this destination: cargo is dropped from the alley on its left (x-1), which must be a vertical track or a turntable",
+                                at,
+                            ));
+                        }
+                    }
+                    Cell::Wall => {}
+                }
+            }
+        }
+        self.check_connected()
+    }
+
+    /// Every track cell must be reachable from the first parking place.
+    fn check_connected(&self) -> Result<()> {
+        let start = self.parking[0];
+        let mut seen = vec![false; self.cells.len()];
+        let mut stack = vec![start];
+        seen[self.index(start)] = true;
+        while let Some(p) = stack.pop() {
+            for (dx, dy) in [(0i64, -1i64), (1, 0), (0, 1), (-1, 0)] {
+                if let Some(q) = self.neighbour(p, dx, dy) {
+                    let qi = self.index(q);
+                    if !seen[qi] && self.connects(p, q) {
+                        seen[qi] = true;
+                        stack.push(q);
+                    }
+                }
+            }
+        }
+        for y in 0..self.height {
+            for x in 0..self.width {
+                let p = Pos::new(x, y);
+                if self.cell(p).is_track() && !seen[self.index(p)] {
+                    return Err(Error::layout(
+                        "this track is cut off from the parking places (a track island)",
+                        Some((x as usize, y as usize)),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Whether robots can drive directly between two neighbouring cells `p` and `q`.
+    pub fn connects(&self, p: Pos, q: Pos) -> bool {
+        let horizontal = p.y == q.y;
+        let fits = |c: Cell| match c {
+            Cell::Turntable => true,
+            Cell::Track(Axis::Horizontal) => horizontal,
+            Cell::Track(Axis::Vertical) => !horizontal,
+            _ => false,
+        };
+        fits(self.cell(p)) && fits(self.cell(q))
+    }
+
+    /// The track cell from which a robot handles the shelf or destination at `p` with its side
+    /// manipulator: `side = 1` is the cell on the right of `p` (x+1), `side = -1` the one on its
+    /// left. `None` when that cell cannot hold a robot facing along y.
+    pub fn handling_cell(&self, p: Pos, side: i64) -> Option<Pos> {
+        let q = self.neighbour(p, side, 0)?;
+        self.cell(q).can_face_vertical().then_some(q)
+    }
+
+    /// The neighbour of `p` by (dx, dy), if it is inside the grid.
+    pub fn neighbour(&self, p: Pos, dx: i64, dy: i64) -> Option<Pos> {
+        let x = p.x as i64 + dx;
+        let y = p.y as i64 + dy;
+        (x >= 0 && y >= 0 && x < self.width as i64 && y < self.height as i64)
+            .then(|| Pos::new(x as u32, y as u32))
+    }
+
+    /// Width `XW` of the grid in cells.
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+
+    /// Height `YW` of the grid in cells.
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+
+    /// The cell at `p` (which must be inside the grid).
+    pub fn cell(&self, p: Pos) -> Cell {
+        self.cells[self.index(p)]
+    }
+
+    /// Row-major index of `p`.
+    pub fn index(&self, p: Pos) -> usize {
+        p.y as usize * self.width as usize + p.x as usize
+    }
+
+    /// The position of row-major index `i`.
+    pub fn pos(&self, i: usize) -> Pos {
+        Pos::new((i % self.width as usize) as u32, (i / self.width as usize) as u32)
+    }
+
+    /// Number of cells.
+    pub fn len(&self) -> usize {
+        self.cells.len()
+    }
+
+    /// Whether the grid has no cells (never true for a checked layout).
+    pub fn is_empty(&self) -> bool {
+        self.cells.is_empty()
+    }
+
+    /// The destinations, by index.
+    pub fn destinations(&self) -> &[Pos] {
+        &self.destinations
+    }
+
+    /// The parking places, in the order robots use them.
+    pub fn parking(&self) -> &[Pos] {
+        &self.parking
+    }
+
+    /// Every shelf, in reading order.
+    pub fn shelves(&self) -> &[Pos] {
+        &self.shelves
+    }
+
+    /// The map text of this layout (the `map` file form), parking places drawn as `P`.
+    pub fn to_map(&self) -> String {
+        let mut out = String::new();
+        for y in 0..self.height {
+            for x in 0..self.width {
+                let p = Pos::new(x, y);
+                let ch = if self.parking.contains(&p) {
+                    'P'
+                } else {
+                    map::cell_char(self.cell(p))
+                };
+                out.push(ch);
+            }
+            out.push('\n');
+        }
+        out
+    }
+}

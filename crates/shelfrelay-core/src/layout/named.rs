@@ -1,0 +1,30 @@
+//! The layouts shipped with shelfrelay (the files in the repository's `layouts/` folder).
+
+use super::{params, Layout};
+use crate::error::{Error, Result};
+
+/// Name and TOML text of every shipped layout.
+pub const NAMED: &[(&str, &str)] = &[
+    ("paper-1", include_str!("../../../../layouts/paper-1.toml")),
+    ("paper-2", include_str!("../../../../layouts/paper-2.toml")),
+    ("figure-4", include_str!("../../../../layouts/figure-4.toml")),
+];
+
+/// The names of the shipped layouts.
+pub fn names() -> Vec<String> {
+    NAMED.iter().map(|(n, _)| n.to_string()).collect()
+}
+
+/// A shipped layout by name.
+///
+/// Errors: [`Error::UnknownName`] listing the valid names.
+pub fn get(name: &str) -> Result<Layout> {
+    match NAMED.iter().find(|(n, _)| *n == name) {
+        Some((n, text)) => params::parse_toml(n, &format!("layouts/{n}.toml"), text),
+        None => Err(Error::UnknownName {
+            kind: "layout",
+            name: name.to_string(),
+            valid: names(),
+        }),
+    }
+}

@@ -1,0 +1,232 @@
+//! The TOML file form: either the paper's parametric family (`tables`, `places`, ...) or a drawn
+//! `map`, with a name and a description.
+//!
+//! ```toml
+//! name = "paper-1"
+//! description = "Configuration 1 of the paper"
+//! tables = 5          # table columns of shelves; alleys = tables + 1
+//! places = 10         # shelves per table column
+//! destinations = 12   # drop-off destinations beside the right-most alley
+//! parking = 6         # optional: parking places along the bottom corridor from the left
+//!                     # (default: tables + 1, one per alley)
+//! corridor_every = 0  # optional: a cross-corridor after every k places (0: top and bottom only)
+//! ```
+
+use super::{map, Layout};
+use crate::error::{Error, Result};
+use serde::Deserialize;
+
+/// The TOML file as written (not yet checked).
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct LayoutFile {
+    pub name: Option<String>,
+    pub description: Option<String>,
+    pub tables: Option<i64>,
+    pub places: Option<i64>,
+    pub destinations: Option<i64>,
+    pub parking: Option<i64>,
+    pub corridor_every: Option<i64>,
+    pub map: Option<String>,
+}
+
+/// The parametric family of the paper: alley columns of track alternating with table columns of
+/// shelves, the first and last column an alley, a cross-corridor along the top and bottom row (and
+/// every `corridor_every` places), turntables where alleys meet corridors, destinations in a column
+/// beside the right-most alley, parking along the bottom corridor from the left.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Params {
+    pub tables: u32,
+    pub places: u32,
+    pub destinations: u32,
+    pub parking: u32,
+    pub corridor_every: u32,
+}
+
+impl Params {
+    /// Width `XW` of the warehouse proper: `tables` table columns and `tables + 1` alleys.
+    pub fn xw(&self) -> u32 {
+        2 * self.tables + 1
+    }
+
+    /// Height `YW`: the places, the top and bottom corridors and the extra cross-corridors.
+    pub fn yw(&self) -> u32 {
+        let extra = if self.corridor_every == 0 {
+            0
+        } else {
+            (self.places - 1) / self.corridor_every
+        };
+        self.places + 2 + extra
+    }
+
+    /// The map text of this family member (the destination column is one column right of `XW`).
+    pub fn to_map(&self) -> String {
+        let (xw, yw) = (self.xw(), self.yw());
+        let mut corridor = vec![false; yw as usize];
+        corridor[0] = true;
+        corridor[yw as usize - 1] = true;
+        if self.corridor_every > 0 {
+            let mut y = 1;
+            let mut in_block = 0;
+            while y < yw - 1 {
+                if in_block == self.corridor_every {
+                    corridor[y as usize] = true;
+                    in_block = 0;
+                } else {
+                    in_block += 1;
+                }
+                y += 1;
+            }
+        }
+        let first_dest = (yw - self.destinations) / 2;
+        let mut out = String::new();
+        for y in 0..yw {
+            for x in 0..xw {
+                let alley = x % 2 == 0;
+                let ch = if y == yw - 1 && x < self.parking {
+                    'P'
+                } else if corridor[y as usize] {
+                    if alley {
+                        '+'
+                    } else {
+                        '-'
+                    }
+                } else if alley {
+                    '|'
+                } else {
+                    'S'
+                };
+                out.push(ch);
+            }
+            let dest = y >= first_dest && y < first_dest + self.destinations;
+            out.push(if dest { 'D' } else { '.' });
+            out.push('\n');
+        }
+        out
+    }
+}
+
+fn count(name: &str, v: Option<i64>, default: Option<i64>, min: i64, max: i64) -> Result<u32> {
+    let v = match v.or(default) {
+        Some(v) => v,
+        None => return Err(Error::param(name, "is missing (a whole number is required)")),
+    };
+    if v < min || v > max {
+        return Err(Error::param(
+            name,
+            format!("{v} is out of range; allowed: {min} to {max}"),
+        ));
+    }
+    Ok(v as u32)
+}
+
+/// Parses a TOML layout file into a checked [`Layout`].
+///
+/// Arguments: `default_name` is used when the file has no `name`; `source` names the file in
+/// error messages. Errors: [`Error::Parse`] for TOML syntax or unknown keys, [`Error::Parameter`]
+/// for out-of-range numbers, and the errors of [`Layout::from_cells`].
+pub fn parse_toml(default_name: &str, source: &str, text: &str) -> Result<Layout> {
+    let file: LayoutFile = toml::from_str(text).map_err(|e| {
+        let (line, column) = e
+            .span()
+            .map(|s| line_col(text, s.start))
+            .unwrap_or((1, 1));
+        Error::Parse {
+            file: source.to_string(),
+            line,
+            column,
+            message: e.message().to_string()
+                + "; allowed keys: name, description, tables, places, destinations, parking, corridor_every, map",
+        }
+    })?;
+    let name = file.name.clone().unwrap_or_else(|| default_name.to_string());
+    let description = file.description.clone().unwrap_or_default();
+    let family_keys = file.tables.is_some() || file.places.is_some() || file.destinations.is_some();
+    let mut layout = match (&file.map, family_keys) {
+        (Some(_), true) => {
+            return Err(Error::Parse {
+                file: source.to_string(),
+                line: 1,
+                column: 1,
+                message: "give either `map` or the family keys (tables, places, destinations), not both".into(),
+            })
+        }
+        (Some(m), false) => map::parse_map(&name, source, m)?,
+        (None, _) => {
+            let params = family(&file)?;
+            map::parse_map(&name, source, &params.to_map())?
+        }
+    };
+    layout.name = name;
+    layout.description = description;
+    Ok(layout)
+}
+
+/// The parametric family values of a file, checked.
+pub fn family(file: &LayoutFile) -> Result<Params> {
+    const BIG: i64 = 2000;
+    let tables = count("tables", file.tables, None, 1, BIG)?;
+    let places = count("places", file.places, None, 1, BIG)?;
+    let corridor_every = count("corridor_every", file.corridor_every, Some(0), 0, BIG)?;
+    let mut p = Params {
+        tables,
+        places,
+        destinations: 1,
+        parking: 1,
+        corridor_every,
+    };
+    p.destinations = count("destinations", file.destinations, None, 1, p.yw() as i64)?;
+    // Default: one place per alley, from the bottom-left (the most robots the cooperative
+    // strategy can give an alley each, plus the one it sends back to parking).
+    p.parking = count("parking", file.parking, Some(tables as i64 + 1), 1, p.xw() as i64)?;
+    let cells = (p.xw() as usize + 1) * p.yw() as usize;
+    if cells > map::MAX_CELLS {
+        return Err(Error::param(
+            "tables",
+            format!("a {tables} x {places} warehouse has {cells} cells, more than the limit of {}", map::MAX_CELLS),
+        ));
+    }
+    Ok(p)
+}
+
+fn line_col(text: &str, offset: usize) -> (usize, usize) {
+    let before = &text[..offset.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let column = before.rsplit('\n').next().map(|s| s.chars().count()).unwrap_or(0) + 1;
+    (line, column)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paper_sizes() {
+        let l = parse_toml("x", "<s>", "tables = 5\nplaces = 10\ndestinations = 12\n").unwrap();
+        // W = (11, 12) plus the destination column.
+        assert_eq!((l.width(), l.height()), (12, 12));
+        assert_eq!(l.destinations().len(), 12);
+        assert_eq!(l.shelves().len(), 50);
+        let l = parse_toml("x", "<s>", "tables = 10\nplaces = 5\ndestinations = 6\n").unwrap();
+        assert_eq!((l.width(), l.height()), (22, 7));
+        assert_eq!(l.shelves().len(), 50);
+    }
+
+    #[test]
+    fn bad_keys_and_values() {
+        let e = parse_toml("x", "f.toml", "tables = 5\nplace = 10\n").unwrap_err().to_string();
+        assert!(e.starts_with("f.toml:2:1"), "{e}");
+        let e = parse_toml("x", "f.toml", "tables = 0\nplaces = 10\ndestinations = 1\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("tables: 0 is out of range"), "{e}");
+    }
+
+    #[test]
+    fn cross_corridors() {
+        let p = Params { tables: 2, places: 6, destinations: 2, parking: 2, corridor_every: 3 };
+        assert_eq!(p.yw(), 9);
+        let l = map::parse_map("c", "<s>", &p.to_map()).unwrap();
+        assert_eq!(l.shelves().len(), 12);
+    }
+}

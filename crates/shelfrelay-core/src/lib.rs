@@ -1,0 +1,152 @@
+//! shelfrelay-core: a simulator of non-communicating warehouse robots on rail tracks, after
+//! "Cooperative planning of non-communicating warehouse robots" (Advances in Science and
+//! Technology Research Journal, 2025). No Python here: the binding lives in `shelfrelay-py`.
+//!
+//! ```
+//! use shelfrelay_core::{layout::named, config::Params, world::RunConfig, simulate};
+//! let config = RunConfig {
+//!     layout: named::get("paper-1").unwrap(),
+//!     strategies: vec!["cooperative".into(); 4],
+//!     seed: 1,
+//!     params: Params::default(),
+//!     trace: false,
+//! };
+//! let result = simulate(&config).unwrap();
+//! assert!(result.finished);
+//! assert_eq!(result.delivered, 50);
+//! ```
+
+pub mod config;
+pub mod error;
+pub mod graph;
+pub mod layout;
+pub mod metrics;
+pub mod strategy;
+pub mod trace;
+pub mod world;
+
+use serde::Serialize;
+
+pub use error::{Error, Result};
+
+/// The result of one run: its inputs (layout, strategies, seed, parameters), its outcome, the
+/// paper's metrics and per-robot counters.
+#[derive(Debug, Clone, Serialize)]
+pub struct RunResult {
+    pub layout: String,
+    pub strategies: Vec<String>,
+    pub robots: usize,
+    pub seed: u64,
+    pub params: config::Params,
+    /// Every cargo delivered and every robot parked within the step budget.
+    pub finished: bool,
+    /// `finished` or `step_budget` (did not finish).
+    pub outcome: world::Outcome,
+    /// A sentence saying how the run ended.
+    pub reason: String,
+    /// Steps simulated.
+    pub steps: u64,
+    pub cargo: usize,
+    pub delivered: usize,
+    pub metrics: metrics::Metrics,
+    pub robot_stats: Vec<metrics::RobotStats>,
+    /// Path searches the planner made, and nodes it settled.
+    pub plans: u64,
+    pub plan_nodes: u64,
+}
+
+/// Runs one simulation to its end (done, or the step budget).
+///
+/// Errors: the set-up errors of [`world::World::new`].
+pub fn simulate(config: &world::RunConfig) -> Result<RunResult> {
+    let mut w = world::World::new(config)?;
+    w.run();
+    Ok(result_of(&w, config))
+}
+
+/// The result of a world as it stands.
+pub fn result_of(w: &world::World, config: &world::RunConfig) -> RunResult {
+    let outcome = w.outcome();
+    let m = w.metrics();
+    let delivered = w.state.delivered();
+    let cargo = w.state.cargo_list().len();
+    let reason = match outcome {
+        world::Outcome::Finished => format!("all {cargo} cargo delivered and every robot parked"),
+        world::Outcome::StepBudget => format!(
+            "did not finish: step budget of {} steps ran out with {delivered} of {cargo} cargo delivered",
+            config.params.max_steps
+        ),
+    };
+    let (plans, plan_nodes) = w.planner_work();
+    RunResult {
+        layout: config.layout.name.clone(),
+        strategies: config.strategies.clone(),
+        robots: config.strategies.len(),
+        seed: config.seed,
+        params: config.params,
+        finished: outcome == world::Outcome::Finished,
+        outcome,
+        reason,
+        steps: w.state.t,
+        cargo,
+        delivered,
+        metrics: m,
+        robot_stats: w.robots.iter().map(|r| r.stats.clone()).collect(),
+        plans,
+        plan_nodes,
+    }
+}
+
+/// Runs one simulation with its trace and returns the result and the trace as JSON text
+/// (format [`trace::FORMAT`], version [`trace::VERSION`]).
+pub fn simulate_traced(config: &world::RunConfig) -> Result<(RunResult, String)> {
+    let mut cfg = config.clone();
+    cfg.trace = true;
+    let mut w = world::World::new(&cfg)?;
+    let initial: Vec<serde_json::Value> = w
+        .state
+        .cargo_list()
+        .iter()
+        .map(|c| {
+            let p = match c.place {
+                world::Place::Shelf(p) => p,
+                _ => layout::Pos::new(0, 0),
+            };
+            serde_json::json!({"id": c.id.0, "x": p.x, "y": p.y, "to": c.to})
+        })
+        .collect();
+    let starts: Vec<serde_json::Value> = w
+        .robots
+        .iter()
+        .map(|r| {
+            let p = w.env.graph.cell_of(r.node);
+            serde_json::json!({
+                "id": r.id.0, "strategy": r.stats.strategy, "x": p.x, "y": p.y,
+                "port": r.port(&w.env).map(|p| format!("{p:?}")),
+            })
+        })
+        .collect();
+    w.run();
+    let result = result_of(&w, &cfg);
+    let l = &cfg.layout;
+    let map: Vec<String> = l.to_map().lines().map(str::to_string).collect();
+    let trace = serde_json::json!({
+        "format": trace::FORMAT,
+        "version": trace::VERSION,
+        "layout": {
+            "name": l.name,
+            "width": l.width(),
+            "height": l.height(),
+            "map": map,
+            "destinations": l.destinations().iter().map(|p| [p.x, p.y]).collect::<Vec<_>>(),
+            "parking": l.parking().iter().map(|p| [p.x, p.y]).collect::<Vec<_>>(),
+        },
+        "seed": cfg.seed,
+        "params": cfg.params,
+        "robots": starts,
+        "cargo": initial,
+        "events": w.events(),
+        "result": result,
+    });
+    Ok((result, trace.to_string()))
+}

@@ -1,0 +1,88 @@
+//! `cooperative` (Algorithm 2 of the paper), a bucket brigade: a robot holds one alley, shifts
+//! cargo from the shelves on its left to the nearest empty shelf on its right, where the robot of
+//! the next alley picks it up; the right-most alley delivers into the destinations.
+
+use super::{Ctx, DropTarget, PickChoice, Strategy};
+use crate::world::CargoId;
+
+/// Algorithm 2.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Cooperative;
+
+impl Cooperative {
+    /// "Find alley xa with max(Σ ON_SHELF(C*, S(xa-1, *)) - Σ ON_SHELF(C*, S(xa+1, *)))" among the
+    /// alleys no other robot holds and with a cargo left to pick; ties go to the left-most alley.
+    fn best_alley(ctx: &Ctx) -> Option<usize> {
+        let mut best: Option<(i64, usize)> = None;
+        for (i, alley) in ctx.env.alleys.iter().enumerate() {
+            if ctx.state.alley_holder(i).is_some_and(|r| r != ctx.robot) {
+                continue;
+            }
+            if !alley.left.iter().any(|&p| ctx.state.free_cargo_on(ctx.env, p).is_some()) {
+                continue;
+            }
+            let left = alley.left.iter().filter(|&&p| ctx.state.on_shelf(ctx.env, p).is_some()).count() as i64;
+            let right = alley.right.iter().filter(|&&p| ctx.state.on_shelf(ctx.env, p).is_some()).count() as i64;
+            let score = left - right;
+            if best.is_none_or(|(s, _)| score > s) {
+                best = Some((score, i));
+            }
+        }
+        best.map(|(_, i)| i)
+    }
+}
+
+impl Strategy for Cooperative {
+    fn name(&self) -> &'static str {
+        "cooperative"
+    }
+
+    fn has_work(&self, ctx: &Ctx) -> bool {
+        ctx.state.free_on_shelves() > 0 && Cooperative::best_alley(ctx).is_some()
+    }
+
+    fn choose_pick(&mut self, ctx: &mut Ctx) -> Option<PickChoice> {
+        if ctx.state.free_on_shelves() == 0 {
+            return None;
+        }
+        let a = Cooperative::best_alley(ctx)?;
+        let alley = &ctx.env.alleys[a];
+        // "Find m that indicates first Cm with xCm = xa - 1": shelves are listed top to bottom,
+        // or the nearest one to the robot when `coop_pick = "nearest"`.
+        let y = ctx.env.graph.cell_of(ctx.at).y as i64;
+        let free = alley.left.iter().filter_map(|&p| ctx.state.free_cargo_on(ctx.env, p).map(|c| (p, c)));
+        let cargo = if ctx.env.params.coop_pick_nearest {
+            free.min_by_key(|(p, _)| ((p.y as i64 - y).abs(), p.y)).map(|(_, c)| c)
+        } else {
+            free.map(|(_, c)| c).next()
+        }?;
+        Some(PickChoice { cargo, hold: Some(a) })
+    }
+
+    fn choose_drop(&mut self, ctx: &mut Ctx, cargo: CargoId, held: Option<usize>) -> DropTarget {
+        let to = ctx.state.cargo(cargo).to;
+        let dest = ctx.env.layout.destinations()[to as usize];
+        let y = ctx.env.graph.cell_of(ctx.at).y as i64;
+        let start = held.unwrap_or(0);
+        // TRY_DROP_RIGHT from the held alley; "if TRY_DROP_RIGHT failed then repeat with
+        // xa = xa + 2": the next alley to the right, until the alley beside the cargo's destination.
+        for alley in &ctx.env.alleys[start..] {
+            if alley.dests.contains(&to) {
+                return DropTarget::Destination(to);
+            }
+            if alley.x + 1 >= dest.x {
+                break;
+            }
+            let empty = alley
+                .right
+                .iter()
+                .filter(|&&p| ctx.state.on_shelf(ctx.env, p).is_none() && Some(p) != ctx.avoid)
+                .min_by_key(|p| ((p.y as i64 - y).abs(), p.y));
+            if let Some(&p) = empty {
+                return DropTarget::Shelf(p);
+            }
+        }
+        // "In case of every shelve occupied, it moves to the most right alley with a drop zone."
+        DropTarget::Destination(to)
+    }
+}

@@ -1,0 +1,76 @@
+//! Planning strategies: what a robot decides when it needs work. One trait, one file per strategy,
+//! picked by a string tag.
+
+pub mod cooperative;
+pub mod individual;
+
+use crate::error::{Error, Result};
+use crate::graph::planner::Planner;
+use crate::world::{CargoId, Env, RobotId, State};
+use crate::layout::Pos;
+
+/// Where a robot will drop the cargo it carries.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DropTarget {
+    /// `DROP_CARGO(R, D)`: deliver to destination `D` (its index).
+    Destination(u32),
+    /// `DROP_RIGHT`: hand the cargo over on the empty shelf at this cell.
+    Shelf(Pos),
+}
+
+/// The cargo a strategy chose to pick (`GOTO_PICK`), and the alley it holds for it, if any.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PickChoice {
+    pub cargo: CargoId,
+    /// Index into [`Env::alleys`] of the alley reserved in the global orders list.
+    pub hold: Option<usize>,
+}
+
+/// What a robot sees when it decides: the map, the global orders list (cargo, their places and
+/// destinations, which cargo and alleys other robots have taken), and the occupied tracks.
+pub struct Ctx<'a> {
+    pub env: &'a Env,
+    pub state: &'a State,
+    pub planner: &'a mut Planner,
+    /// The robot deciding.
+    pub robot: RobotId,
+    /// The robot's node in the graph.
+    pub at: crate::graph::Node,
+    /// A cell the robot just found blocked and avoids in this plan.
+    pub avoid: Option<Pos>,
+}
+
+/// A planning strategy (`ALGORITHM(R, B)`). A strategy holds no world state: it reads the global
+/// orders list through [`Ctx`] and says what to do; the world carries it out.
+pub trait Strategy: Send {
+    /// The tag this strategy is picked by.
+    fn name(&self) -> &'static str;
+
+    /// Whether there is work this robot could take now (a cheap check, no path search).
+    fn has_work(&self, ctx: &Ctx) -> bool;
+
+    /// Chooses the next cargo to pick, or `None` when there is no work for this robot (it then
+    /// returns to its parking place). The robot's previous reservations are already released.
+    fn choose_pick(&mut self, ctx: &mut Ctx) -> Option<PickChoice>;
+
+    /// Chooses where to drop the cargo the robot carries. `held` is the alley this robot holds.
+    fn choose_drop(&mut self, ctx: &mut Ctx, cargo: CargoId, held: Option<usize>) -> DropTarget;
+}
+
+/// The strategy tags shelfrelay knows.
+pub const NAMES: &[&str] = &["individual", "cooperative"];
+
+/// A strategy by its tag.
+///
+/// Errors: [`Error::UnknownName`] listing the valid tags.
+pub fn by_name(name: &str) -> Result<Box<dyn Strategy>> {
+    match name {
+        "individual" => Ok(Box::new(individual::Individual)),
+        "cooperative" => Ok(Box::new(cooperative::Cooperative)),
+        _ => Err(Error::UnknownName {
+            kind: "strategy",
+            name: name.to_string(),
+            valid: NAMES.iter().map(|s| s.to_string()).collect(),
+        }),
+    }
+}

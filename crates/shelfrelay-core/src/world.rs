@@ -1,0 +1,1019 @@
+//! The world `W = {R, T, S, C, D}` and its one `step()`: the only code that changes a simulation.
+
+use crate::config::{AfterWait, Params};
+use crate::error::{Error, Result};
+use crate::graph::planner::{Path, Planner};
+use crate::graph::{EdgeKind, Graph, Node, Port};
+use crate::layout::{Cell, Layout, Pos};
+use crate::metrics::{Metrics, RobotStats};
+use crate::strategy::{self, Ctx, DropTarget, Strategy};
+use crate::trace::Event;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+use std::collections::VecDeque;
+
+/// A robot `R`, by index (0-based).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
+pub struct RobotId(pub u32);
+
+/// A cargo `C`, by index (0-based, in the reading order of the shelves it starts on).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
+pub struct CargoId(pub u32);
+
+/// Where a cargo is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum Place {
+    /// `ON_SHELF(C, S)`.
+    Shelf(Pos),
+    /// `CARRYING(R, C)`.
+    Robot(RobotId),
+    /// Dropped into its destination.
+    Delivered,
+}
+
+/// One entry of the global orders list.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct Cargo {
+    pub id: CargoId,
+    /// `TO(C, D)`: the index of the destination it must reach.
+    pub to: u32,
+    pub place: Place,
+    /// The robot that has taken this order (reserved it), if any.
+    pub taken_by: Option<RobotId>,
+}
+
+/// An alley: a column of track from which robots handle the shelves beside it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Alley {
+    /// Its column `xa`.
+    pub x: u32,
+    /// Shelves at `xa - 1` a robot in this alley picks from, top to bottom.
+    pub left: Vec<Pos>,
+    /// Shelves at `xa + 1` a robot in this alley drops onto, top to bottom.
+    pub right: Vec<Pos>,
+    /// Destinations at `xa + 1` a robot in this alley drops into.
+    pub dests: Vec<u32>,
+}
+
+/// What does not change during a run: the layout, its graph, the parameters, the alleys.
+#[derive(Debug, Clone)]
+pub struct Env {
+    pub layout: Layout,
+    pub graph: Graph,
+    pub params: Params,
+    /// Alleys, left to right.
+    pub alleys: Vec<Alley>,
+    /// For each node slot: 1 + the cell index of the shelf a robot there picks from, or 0.
+    pick_from: Vec<u32>,
+    /// For each cell: whether it is a parking place.
+    is_parking: Vec<bool>,
+}
+
+impl Env {
+    /// Builds the graph and the alleys of a layout.
+    pub fn new(layout: Layout, params: Params) -> Env {
+        let graph = Graph::new(&layout, params.weights);
+        let mut pick_from = vec![0u32; graph.node_slots()];
+        for &s in layout.shelves() {
+            for n in graph.handling_nodes(&layout, s, 1) {
+                pick_from[n.0 as usize] = layout.index(s) as u32 + 1;
+            }
+        }
+        let mut alleys: Vec<Alley> = Vec::new();
+        for x in 0..layout.width() {
+            let mut a = Alley { x, left: vec![], right: vec![], dests: vec![] };
+            for y in 0..layout.height() {
+                let here = Pos::new(x, y);
+                if !layout.cell(here).can_face_vertical() {
+                    continue;
+                }
+                if x > 0 {
+                    let l = Pos::new(x - 1, y);
+                    if matches!(layout.cell(l), Cell::Shelf { .. }) {
+                        a.left.push(l);
+                    }
+                }
+                if x + 1 < layout.width() {
+                    let r = Pos::new(x + 1, y);
+                    match layout.cell(r) {
+                        Cell::Shelf { .. } => a.right.push(r),
+                        Cell::Destination(d) => a.dests.push(d),
+                        _ => {}
+                    }
+                }
+            }
+            if !(a.left.is_empty() && a.right.is_empty() && a.dests.is_empty()) {
+                alleys.push(a);
+            }
+        }
+        let mut is_parking = vec![false; layout.len()];
+        for &p in layout.parking() {
+            is_parking[layout.index(p)] = true;
+        }
+        Env { layout, graph, params, alleys, pick_from, is_parking }
+    }
+
+    /// The shelf a robot on node `n` picks from (the shelf on its left, facing along y).
+    pub fn pick_shelf(&self, n: Node) -> Option<Pos> {
+        match self.pick_from[n.0 as usize] {
+            0 => None,
+            i => Some(self.layout.pos(i as usize - 1)),
+        }
+    }
+
+    /// Whether cell `p` is a parking place.
+    pub fn is_parking(&self, p: Pos) -> bool {
+        self.is_parking[self.layout.index(p)]
+    }
+}
+
+/// What changes during a run and every robot can see: the global orders list and the occupancy of
+/// the tracks (`EMPTY(T)`).
+#[derive(Debug, Clone)]
+pub struct State {
+    /// The current step (0 before the first `step()`).
+    pub t: u64,
+    cargo: Vec<Cargo>,
+    shelf: Vec<Option<CargoId>>,
+    occupant: Vec<Option<RobotId>>,
+    holders: Vec<Option<RobotId>>,
+    free_on_shelves: usize,
+    delivered: usize,
+}
+
+impl State {
+    /// The global orders list.
+    pub fn cargo_list(&self) -> &[Cargo] {
+        &self.cargo
+    }
+
+    /// One order.
+    pub fn cargo(&self, c: CargoId) -> &Cargo {
+        &self.cargo[c.0 as usize]
+    }
+
+    /// `ON_SHELF(C, S)`: the cargo on the shelf at `p`, if any.
+    pub fn on_shelf(&self, env: &Env, p: Pos) -> Option<CargoId> {
+        self.shelf[env.layout.index(p)]
+    }
+
+    /// The cargo on the shelf at `p` if no robot has taken it.
+    pub fn free_cargo_on(&self, env: &Env, p: Pos) -> Option<CargoId> {
+        self.on_shelf(env, p).filter(|c| self.cargo(*c).taken_by.is_none())
+    }
+
+    /// `EMPTY(T)` negated: the robot on cell `p`, if any.
+    pub fn occupant(&self, env: &Env, p: Pos) -> Option<RobotId> {
+        self.occupant[env.layout.index(p)]
+    }
+
+    /// The robot holding alley `a` in the global orders list.
+    pub fn alley_holder(&self, a: usize) -> Option<RobotId> {
+        self.holders[a]
+    }
+
+    /// How many cargo lie on shelves, not taken by any robot.
+    pub fn free_on_shelves(&self) -> usize {
+        self.free_on_shelves
+    }
+
+    /// How many cargo have reached their destination.
+    pub fn delivered(&self) -> usize {
+        self.delivered
+    }
+}
+
+/// A primary operation `O` in a robot's moves queue.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Op {
+    /// `MOVE(R, T, T')` to the node of the next track cell.
+    Forward(Node),
+    /// Straight across a turntable.
+    Straight(Node),
+    /// A 90-degree turn on a turntable.
+    Turn(Node),
+    /// `PICK_CARGO(R, C)`.
+    Pick(CargoId),
+    /// `DROP_CARGO(R, D)` or the drop of `DROP_RIGHT`.
+    Drop(CargoId),
+}
+
+/// The task a robot is executing.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum Task {
+    /// Nothing to do (parked, or waiting for work).
+    Idle,
+    /// `GOTO_PICK(R, C)`.
+    GotoPick(CargoId),
+    /// `GOTO_DROP(R, D)` or `DROP_RIGHT(R, C)`.
+    GotoDrop(CargoId),
+    /// `RETURN_TO_ORIGIN(R)`.
+    ReturnToOrigin,
+    /// `WITHDRAWAL_MOVE(R)`.
+    Withdraw,
+}
+
+/// A robot: its place on the graph, its load, its task and moves queues, and its counters.
+#[derive(Debug, Clone)]
+pub struct Robot {
+    pub id: RobotId,
+    /// The node it stands on.
+    pub node: Node,
+    /// `CARRYING(R, C)`.
+    pub carrying: Option<CargoId>,
+    pub task: Task,
+    /// Where it will drop the cargo it carries, once chosen.
+    pub drop_target: Option<DropTarget>,
+    /// The alley it holds in the global orders list.
+    pub hold: Option<usize>,
+    /// The counters of this robot.
+    pub stats: RobotStats,
+    moves: VecDeque<Op>,
+    /// Steps left of the operation in progress.
+    busy: u32,
+    current: Option<Op>,
+    /// Steps left of a random wait.
+    wait: u32,
+    /// The robot has just waited for the cell at the front of its plan.
+    waited: bool,
+    /// The cell it last waited for.
+    blocked: Option<Pos>,
+    /// Replans since the robot last finished a pick or a drop.
+    conflicts: u32,
+}
+
+impl Robot {
+    /// Whether the robot rests on a parking place with nothing to do.
+    pub fn is_parked(&self, env: &Env) -> bool {
+        self.task == Task::Idle
+            && self.moves.is_empty()
+            && self.busy == 0
+            && self.carrying.is_none()
+            && env.is_parking(env.graph.cell_of(self.node))
+    }
+
+    /// The turntable side it is on (`None` on a plain track).
+    pub fn port(&self, env: &Env) -> Option<Port> {
+        matches!(env.layout.cell(env.graph.cell_of(self.node)), Cell::Turntable)
+            .then(|| env.graph.port_of(self.node))
+    }
+
+    /// Whether it is in a random wait.
+    pub fn is_waiting(&self) -> bool {
+        self.wait > 0
+    }
+}
+
+/// Why a run ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    /// Every cargo delivered and every robot parked.
+    Finished,
+    /// The step budget ran out first ("did not finish").
+    StepBudget,
+}
+
+/// The full description of a run: a run is a pure function of this.
+#[derive(Debug, Clone)]
+pub struct RunConfig {
+    pub layout: Layout,
+    /// The strategy tag of each robot (its length is the number of robots).
+    pub strategies: Vec<String>,
+    pub seed: u64,
+    pub params: Params,
+    /// Whether to record the event trace.
+    pub trace: bool,
+}
+
+/// The world: the environment, the state, the robots and their strategies, one seeded RNG.
+pub struct World {
+    pub env: Env,
+    pub state: State,
+    pub robots: Vec<Robot>,
+    strategies: Vec<Box<dyn Strategy>>,
+    planner: Planner,
+    rng: ChaCha8Rng,
+    seed: u64,
+    trace: Option<Vec<Event>>,
+    t_total: Option<u64>,
+    t_parked: Option<u64>,
+}
+
+/// Largest fleet a run accepts.
+pub const MAX_ROBOTS: usize = 100_000;
+
+impl World {
+    /// Sets up a run: cargo on every stocked shelf with a destination drawn from the seed, robots
+    /// on the first parking places.
+    ///
+    /// Errors: [`Error::Parameter`] for no robots, more robots than parking places, or a bad
+    /// parameter; [`Error::UnknownName`] for an unknown strategy.
+    pub fn new(config: &RunConfig) -> Result<World> {
+        config.params.check()?;
+        let n = config.strategies.len();
+        if n == 0 {
+            return Err(Error::param("robots", "0 robots; a run needs at least 1"));
+        }
+        if n > MAX_ROBOTS {
+            return Err(Error::param("robots", format!("{n} robots; at most {MAX_ROBOTS}")));
+        }
+        let places = config.layout.parking().len();
+        if n > places {
+            return Err(Error::param(
+                "robots",
+                format!("{n} robots but layout {:?} has only {places} parking places", config.layout.name),
+            ));
+        }
+        let strategies = config
+            .strategies
+            .iter()
+            .map(|s| strategy::by_name(s))
+            .collect::<Result<Vec<_>>>()?;
+        let env = Env::new(config.layout.clone(), config.params);
+        let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
+        let layout = &env.layout;
+        let n_dest = layout.destinations().len() as u32;
+        let mut cargo = Vec::new();
+        let mut shelf = vec![None; layout.len()];
+        for &p in layout.shelves() {
+            if layout.cell(p) == (Cell::Shelf { stocked: true }) {
+                let id = CargoId(cargo.len() as u32);
+                cargo.push(Cargo { id, to: rng.random_range(0..n_dest), place: Place::Shelf(p), taken_by: None });
+                shelf[layout.index(p)] = Some(id);
+            }
+        }
+        let mut occupant = vec![None; layout.len()];
+        let mut robots = Vec::new();
+        for (i, s) in strategies.iter().enumerate() {
+            let p = layout.parking()[i];
+            occupant[layout.index(p)] = Some(RobotId(i as u32));
+            // Robots start facing along x (the bottom corridor they park on).
+            let node = env.graph.node(layout, p, Port::E);
+            robots.push(Robot {
+                id: RobotId(i as u32),
+                node,
+                carrying: None,
+                task: Task::Idle,
+                drop_target: None,
+                hold: None,
+                stats: RobotStats { id: i as u32, strategy: s.name().to_string(), ..Default::default() },
+                moves: VecDeque::new(),
+                busy: 0,
+                current: None,
+                wait: 0,
+                waited: false,
+                blocked: None,
+                conflicts: 0,
+            });
+        }
+        let free = cargo.len();
+        let state = State {
+            t: 0,
+            cargo,
+            shelf,
+            occupant,
+            holders: vec![None; env.alleys.len()],
+            free_on_shelves: free,
+            delivered: 0,
+        };
+        let planner = Planner::new(env.graph.node_slots());
+        Ok(World {
+            env,
+            state,
+            robots,
+            strategies,
+            planner,
+            rng,
+            seed: config.seed,
+            trace: config.trace.then(Vec::new),
+            t_total: None,
+            t_parked: None,
+        })
+    }
+
+    /// Whether every cargo is delivered and every robot parked.
+    pub fn is_done(&self) -> bool {
+        self.t_parked.is_some()
+    }
+
+    /// Advances the simulation by one step: each robot, in id order, runs once (the paper's
+    /// `run()` of every cell): it continues its operation, waits, or starts its next operation.
+    pub fn step(&mut self) {
+        self.state.t += 1;
+        for i in 0..self.robots.len() {
+            self.tick(i);
+        }
+        if self.t_total.is_none() && self.state.delivered == self.state.cargo.len() {
+            self.t_total = Some(self.state.t);
+        }
+        if self.t_total.is_some()
+            && self.t_parked.is_none()
+            && self.robots.iter().all(|r| r.is_parked(&self.env))
+        {
+            self.t_parked = Some(self.state.t);
+        }
+    }
+
+    /// Steps until done or until the step budget runs out.
+    pub fn run(&mut self) -> Outcome {
+        // A run with nothing to move and every robot parked is done before it starts.
+        if self.state.cargo.is_empty() && self.robots.iter().all(|r| r.is_parked(&self.env)) {
+            self.t_total = Some(0);
+            self.t_parked = Some(0);
+        }
+        while !self.is_done() && self.state.t < self.env.params.max_steps {
+            self.step();
+        }
+        self.outcome()
+    }
+
+    /// The outcome so far.
+    pub fn outcome(&self) -> Outcome {
+        if self.is_done() {
+            Outcome::Finished
+        } else {
+            Outcome::StepBudget
+        }
+    }
+
+    fn tick(&mut self, i: usize) {
+        if self.robots[i].busy == 0 && self.robots[i].wait == 0 {
+            self.decide(i);
+        }
+        let r = &mut self.robots[i];
+        if r.busy > 0 {
+            r.stats.busy_steps += 1;
+            let loaded = match r.current {
+                Some(Op::Pick(_)) => false,
+                Some(Op::Drop(_)) => true,
+                _ => r.carrying.is_some(),
+            };
+            if loaded {
+                r.stats.busy_loaded += 1;
+            } else {
+                r.stats.busy_empty += 1;
+            }
+            r.busy -= 1;
+            if r.busy == 0 {
+                if let Some(op) = r.current.take() {
+                    self.finish(i, op);
+                }
+            }
+        } else if r.wait > 0 {
+            r.stats.wait_steps += 1;
+            r.wait -= 1;
+            if r.wait == 0 {
+                r.waited = true;
+            }
+        } else {
+            r.stats.idle_steps += 1;
+        }
+    }
+
+    /// Starts the robot's next operation, or a wait; plans when its moves queue is empty.
+    fn decide(&mut self, i: usize) {
+        // The pseudocode's reading: after every wait, plan again ("wait; Go to: 1").
+        if self.robots[i].waited && self.env.params.after_wait == AfterWait::Replan {
+            self.robots[i].waited = false;
+            self.robots[i].stats.replans += 1;
+            let blocked = self.robots[i].blocked;
+            if self.robots[i].task == Task::Withdraw {
+                self.robots[i].task = Task::Idle;
+                self.plan(i, None);
+            } else {
+                self.plan(i, blocked);
+            }
+        }
+        // Bounded: each pass either starts something or plans once more.
+        for _ in 0..4 {
+            let r = &self.robots[i];
+            let idle_like = matches!(r.task, Task::Idle | Task::ReturnToOrigin);
+            if idle_like && r.carrying.is_none() && self.has_work(i) {
+                self.robots[i].moves.clear();
+                self.robots[i].task = Task::Idle;
+            }
+            if self.robots[i].moves.is_empty() {
+                if self.robots[i].task == Task::Idle && self.robots[i].is_parked(&self.env) && !self.has_work(i) {
+                    return;
+                }
+                self.plan(i, None);
+                if self.robots[i].moves.is_empty() {
+                    return;
+                }
+            }
+            let op = *self.robots[i].moves.front().expect("planned moves");
+            match op {
+                Op::Forward(to) => {
+                    let cell = self.env.graph.cell_of(to);
+                    let other = self.state.occupant(&self.env, cell);
+                    if other.is_some_and(|o| o != RobotId(i as u32)) {
+                        let r = &mut self.robots[i];
+                        if r.waited {
+                            r.waited = false;
+                            // "Withdrawal maneuvers are incorporated, for cases when robots are
+                            // unable to resolve a conflict of movement": the new path chosen to
+                            // resolve a conflict ran into one again.
+                            if r.conflicts >= self.env.params.withdraw_after && r.task != Task::Withdraw {
+                                r.conflicts = 0;
+                                self.withdraw(i, Some(cell));
+                                if self.robots[i].moves.is_empty() {
+                                    return;
+                                }
+                                continue;
+                            }
+                            r.conflicts += 1;
+                            r.stats.replans += 1;
+                            if self.robots[i].task == Task::Withdraw {
+                                // A withdrawal blocked in turn: plan the task at hand again.
+                                self.robots[i].moves.clear();
+                                self.robots[i].task = Task::Idle;
+                                self.plan(i, None);
+                            } else {
+                                self.plan(i, Some(cell));
+                            }
+                            // The new plan may start with a free move; if not, wait again.
+                            if let Some(Op::Forward(n)) = self.robots[i].moves.front() {
+                                let c = self.env.graph.cell_of(*n);
+                                if self.state.occupant(&self.env, c).is_some_and(|o| o != RobotId(i as u32)) {
+                                    self.start_wait(i, c);
+                                    return;
+                                }
+                            }
+                            continue;
+                        }
+                        self.start_wait(i, cell);
+                        return;
+                    }
+                    self.robots[i].waited = false;
+                    self.start(i, op);
+                    return;
+                }
+                Op::Drop(c) => {
+                    // TRY_DROP_RIGHT checks the shelf once more: another robot may have filled it.
+                    if let Some(DropTarget::Shelf(p)) = self.robots[i].drop_target {
+                        if self.state.on_shelf(&self.env, p).is_some() {
+                            let _ = c;
+                            self.robots[i].drop_target = None;
+                            self.robots[i].moves.clear();
+                            self.plan(i, None);
+                            continue;
+                        }
+                    }
+                    self.robots[i].waited = false;
+                    self.start(i, op);
+                    return;
+                }
+                _ => {
+                    self.robots[i].waited = false;
+                    self.start(i, op);
+                    return;
+                }
+            }
+        }
+    }
+
+    fn has_work(&mut self, i: usize) -> bool {
+        let ctx = Ctx {
+            env: &self.env,
+            state: &self.state,
+            planner: &mut self.planner,
+            robot: RobotId(i as u32),
+            at: self.robots[i].node,
+            avoid: None,
+        };
+        self.strategies[i].has_work(&ctx)
+    }
+
+    fn start_wait(&mut self, i: usize, cell: Pos) {
+        let r = &mut self.robots[i];
+        let (lo, hi) = if r.carrying.is_some() {
+            (self.env.params.wait_loaded_min, self.env.params.wait_loaded_max)
+        } else {
+            (self.env.params.wait_empty_min, self.env.params.wait_empty_max)
+        };
+        let w = self.rng.random_range(lo..=hi);
+        r.wait = w;
+        r.waited = false;
+        r.blocked = Some(cell);
+        r.stats.waits += 1;
+        let t = self.state.t;
+        if let Some(tr) = &mut self.trace {
+            tr.push(Event::Wait { t, r: i as u32, d: w, x: cell.x, y: cell.y });
+        }
+    }
+
+    /// Plans the robot's next task into its moves queue. `avoid` is the cell it found blocked
+    /// after a wait: the plan goes around it, and when no plan can, the robot withdraws.
+    fn plan(&mut self, i: usize, avoid: Option<Pos>) {
+        let rid = RobotId(i as u32);
+        let at = self.robots[i].node;
+        self.robots[i].moves.clear();
+        if let Some(c) = self.robots[i].carrying {
+            let target = match self.robots[i].drop_target {
+                Some(t) => t,
+                None => {
+                    let held = self.robots[i].hold;
+                    let mut ctx = Ctx { env: &self.env, state: &self.state, planner: &mut self.planner, robot: rid, at, avoid };
+                    let t = self.strategies[i].choose_drop(&mut ctx, c, held);
+                    self.robots[i].drop_target = Some(t);
+                    t
+                }
+            };
+            let (cell, name) = match target {
+                DropTarget::Destination(d) => (self.env.layout.destinations()[d as usize], "GOTO_DROP"),
+                DropTarget::Shelf(p) => (p, "DROP_RIGHT"),
+            };
+            let goals = self.env.graph.handling_nodes(&self.env.layout, cell, -1);
+            match self.path(at, &goals, avoid) {
+                Some(path) => {
+                    self.queue_path(i, &path);
+                    self.robots[i].moves.push_back(Op::Drop(c));
+                    self.robots[i].task = Task::GotoDrop(c);
+                    self.note_task(i, name, Some(cell), avoid.is_some());
+                }
+                None => self.withdraw(i, avoid),
+            }
+            return;
+        }
+        // Not carrying: back to line 1 of the algorithm. Release what this robot had taken.
+        self.release(i);
+        let choice = if self.strategies[i].has_work(&Ctx {
+            env: &self.env,
+            state: &self.state,
+            planner: &mut self.planner,
+            robot: rid,
+            at,
+            avoid,
+        }) {
+            let mut ctx = Ctx { env: &self.env, state: &self.state, planner: &mut self.planner, robot: rid, at, avoid };
+            self.strategies[i].choose_pick(&mut ctx)
+        } else {
+            None
+        };
+        if let Some(choice) = choice {
+            let shelf = match self.state.cargo(choice.cargo).place {
+                Place::Shelf(p) => p,
+                _ => unreachable!("strategies choose cargo on shelves"),
+            };
+            let goals = self.env.graph.handling_nodes(&self.env.layout, shelf, 1);
+            if let Some(path) = self.path(at, &goals, avoid) {
+                self.state.cargo[choice.cargo.0 as usize].taken_by = Some(rid);
+                self.state.free_on_shelves -= 1;
+                if let Some(a) = choice.hold {
+                    self.state.holders[a] = Some(rid);
+                    self.robots[i].hold = Some(a);
+                }
+                self.queue_path(i, &path);
+                self.robots[i].moves.push_back(Op::Pick(choice.cargo));
+                self.robots[i].task = Task::GotoPick(choice.cargo);
+                self.note_task(i, "GOTO_PICK", Some(shelf), avoid.is_some());
+            } else {
+                self.withdraw(i, avoid);
+            }
+            return;
+        }
+        // No work for this robot: RETURN_TO_ORIGIN, to the first parking place (in the layout's
+        // order, from the bottom-left) that no other robot is on. Filling places in order keeps
+        // every free place reachable: a robot never parks between two parked robots' homes.
+        let here = self.env.graph.cell_of(at);
+        let parking = self.env.layout.parking();
+        let mine = parking.iter().position(|&p| p == here);
+        let first_free = parking
+            .iter()
+            .position(|&p| self.state.occupant(&self.env, p).is_none_or(|o| o == rid) && Some(p) != avoid);
+        let target = match (mine, first_free) {
+            (Some(m), Some(f)) if f >= m => None,
+            (Some(_), None) => None,
+            (_, Some(f)) => Some(parking[f]),
+            (None, None) => {
+                self.robots[i].task = Task::Idle;
+                return;
+            }
+        };
+        let Some(target) = target else {
+            if self.robots[i].task != Task::Idle {
+                self.robots[i].task = Task::Idle;
+                self.note_task(i, "PARKED", Some(here), false);
+            }
+            return;
+        };
+        let goals: Vec<Node> = Port::ALL.iter().map(|&s| self.env.graph.node(&self.env.layout, target, s)).collect();
+        match self.path(at, &goals, avoid) {
+            Some(path) => {
+                self.queue_path(i, &path);
+                self.robots[i].task = Task::ReturnToOrigin;
+                self.note_task(i, "RETURN_TO_ORIGIN", Some(target), avoid.is_some());
+            }
+            None => self.withdraw(i, avoid),
+        }
+    }
+
+    fn path(&mut self, from: Node, goals: &[Node], avoid: Option<Pos>) -> Option<Path> {
+        self.planner.shortest_path(&self.env.graph, from, |n| goals.contains(&n), |c| Some(c) == avoid)
+    }
+
+    fn release(&mut self, i: usize) {
+        let rid = RobotId(i as u32);
+        if let Some(a) = self.robots[i].hold.take() {
+            if self.state.holders[a] == Some(rid) {
+                self.state.holders[a] = None;
+            }
+        }
+        if let Task::GotoPick(c) = self.robots[i].task {
+            let cargo = &mut self.state.cargo[c.0 as usize];
+            if cargo.taken_by == Some(rid) && matches!(cargo.place, Place::Shelf(_)) {
+                cargo.taken_by = None;
+                self.state.free_on_shelves += 1;
+            }
+        }
+    }
+
+    /// `WITHDRAWAL_MOVE`: drive away from the blocked cell by a random number of cells, straight
+    /// along the track (no turns), then plan the task at hand again. Without a blocked cell (a
+    /// target no path reaches) the robot just waits and tries again.
+    fn withdraw(&mut self, i: usize, blocked: Option<Pos>) {
+        let here = self.env.graph.cell_of(self.robots[i].node);
+        let Some(blocked) = blocked else {
+            self.robots[i].task = Task::Idle;
+            self.start_wait(i, here);
+            return;
+        };
+        // Keep the reservations of a robot that carries cargo; a robot going to pick plans again
+        // from line 1 after the maneuver anyway.
+        if self.robots[i].carrying.is_none() {
+            self.release(i);
+        }
+        let (lo, hi) = (self.env.params.withdraw_min, self.env.params.withdraw_max);
+        let k = self.rng.random_range(lo..=hi);
+        let g = &self.env.graph;
+        let mut prev = blocked;
+        let mut cur = self.robots[i].node;
+        let mut ops = Vec::new();
+        for _ in 0..k {
+            let cur_cell = g.cell_of(cur);
+            let free = |n: Node| {
+                let c = g.cell_of(n);
+                c != prev && c != cur_cell && self.state.occupant(&self.env, c).is_none()
+            };
+            let fwd = g.edges(cur).iter().find(|e| e.kind == EdgeKind::Forward && free(e.to)).map(|e| e.to);
+            if let Some(n) = fwd {
+                ops.push(Op::Forward(n));
+                prev = cur_cell;
+                cur = n;
+                continue;
+            }
+            let across = g.edges(cur).iter().find(|e| e.kind == EdgeKind::Straight).map(|e| e.to);
+            let then = across.and_then(|o| {
+                g.edges(o).iter().find(|e| e.kind == EdgeKind::Forward && free(e.to)).map(|e| (o, e.to))
+            });
+            match then {
+                Some((o, n)) => {
+                    ops.push(Op::Straight(o));
+                    ops.push(Op::Forward(n));
+                    prev = cur_cell;
+                    cur = n;
+                }
+                None => break,
+            }
+        }
+        self.robots[i].stats.withdrawals += 1;
+        if ops.is_empty() {
+            // Boxed in: nothing to drive away on. Wait, then plan again.
+            self.robots[i].moves.clear();
+            self.robots[i].task = Task::Withdraw;
+            self.start_wait(i, blocked);
+            return;
+        }
+        self.robots[i].moves = ops.into();
+        self.robots[i].task = Task::Withdraw;
+        self.note_task(i, "WITHDRAWAL_MOVE", Some(blocked), true);
+    }
+
+    fn queue_path(&mut self, i: usize, path: &Path) {
+        let g = &self.env.graph;
+        let r = &mut self.robots[i];
+        for w in path.nodes.windows(2) {
+            let (a, b) = (w[0], w[1]);
+            let op = if g.cell_of(a) != g.cell_of(b) {
+                Op::Forward(b)
+            } else if g.port_of(b) == g.port_of(a).opposite() {
+                Op::Straight(b)
+            } else {
+                Op::Turn(b)
+            };
+            r.moves.push_back(op);
+        }
+    }
+
+    fn note_task(&mut self, i: usize, task: &'static str, cell: Option<Pos>, replan: bool) {
+        let t = self.state.t;
+        if let Some(tr) = &mut self.trace {
+            tr.push(Event::Task { t, r: i as u32, task, x: cell.map(|c| c.x), y: cell.map(|c| c.y), replan });
+        }
+    }
+
+    /// Starts an operation: a move takes the next cell at once; a pick or drop takes effect when
+    /// it ends.
+    fn start(&mut self, i: usize, op: Op) {
+        self.robots[i].moves.pop_front();
+        let w = self.env.params.weights;
+        let t = self.state.t;
+        let g = &self.env.graph;
+        let port_name = |n: Node| -> &'static str {
+            match g.port_of(n) {
+                Port::N => "N",
+                Port::E => "E",
+                Port::S => "S",
+                Port::W => "W",
+            }
+        };
+        let d = match op {
+            Op::Forward(to) => {
+                let from = g.cell_of(self.robots[i].node);
+                let cell = g.cell_of(to);
+                let fi = self.env.layout.index(from);
+                let ti = self.env.layout.index(cell);
+                self.state.occupant[fi] = None;
+                self.state.occupant[ti] = Some(RobotId(i as u32));
+                self.robots[i].node = to;
+                let port = matches!(self.env.layout.cell(cell), Cell::Turntable).then(|| port_name(to));
+                if let Some(tr) = &mut self.trace {
+                    tr.push(Event::Move { t, r: i as u32, x: cell.x, y: cell.y, port, d: w.gf });
+                }
+                w.gf
+            }
+            Op::Straight(to) | Op::Turn(to) => {
+                self.robots[i].node = to;
+                let turn = matches!(op, Op::Turn(_));
+                let d = if turn { w.gt } else { w.gs };
+                if let Some(tr) = &mut self.trace {
+                    let port = port_name(to);
+                    tr.push(if turn {
+                        Event::Turn { t, r: i as u32, port, d }
+                    } else {
+                        Event::Straight { t, r: i as u32, port, d }
+                    });
+                }
+                d
+            }
+            Op::Pick(c) => {
+                let d = w.handling();
+                if let (Some(tr), Place::Shelf(p)) = (&mut self.trace, self.state.cargo(c).place) {
+                    tr.push(Event::Pick { t, r: i as u32, c: c.0, x: p.x, y: p.y, d });
+                }
+                d
+            }
+            Op::Drop(c) => {
+                let d = w.handling();
+                let (cell, into) = match self.robots[i].drop_target {
+                    Some(DropTarget::Shelf(p)) => (p, "shelf"),
+                    Some(DropTarget::Destination(k)) => (self.env.layout.destinations()[k as usize], "destination"),
+                    None => unreachable!("a drop is planned with its target"),
+                };
+                if let Some(tr) = &mut self.trace {
+                    tr.push(Event::Drop { t, r: i as u32, c: c.0, x: cell.x, y: cell.y, d, into });
+                }
+                d
+            }
+        };
+        let r = &mut self.robots[i];
+        r.stats.moves += 1;
+        let loaded = match op {
+            Op::Pick(_) => false,
+            Op::Drop(_) => true,
+            _ => r.carrying.is_some(),
+        };
+        if loaded {
+            r.stats.moves_loaded += 1;
+        } else {
+            r.stats.moves_empty += 1;
+        }
+        r.busy = d;
+        r.current = Some(op);
+    }
+
+    /// The end of an operation: a pick or a drop takes effect.
+    fn finish(&mut self, i: usize, op: Op) {
+        let rid = RobotId(i as u32);
+        match op {
+            Op::Pick(c) => {
+                if let Place::Shelf(p) = self.state.cargo(c).place {
+                    let pi = self.env.layout.index(p);
+                    self.state.shelf[pi] = None;
+                }
+                let cargo = &mut self.state.cargo[c.0 as usize];
+                cargo.place = Place::Robot(rid);
+                let r = &mut self.robots[i];
+                r.carrying = Some(c);
+                r.conflicts = 0;
+                r.drop_target = None;
+                r.stats.picks += 1;
+            }
+            Op::Drop(c) => {
+                let target = self.robots[i].drop_target.take();
+                let cargo = &mut self.state.cargo[c.0 as usize];
+                cargo.taken_by = None;
+                match target {
+                    Some(DropTarget::Shelf(p)) => {
+                        cargo.place = Place::Shelf(p);
+                        let pi = self.env.layout.index(p);
+                        self.state.shelf[pi] = Some(c);
+                        self.state.free_on_shelves += 1;
+                        self.robots[i].stats.handovers += 1;
+                    }
+                    _ => {
+                        cargo.place = Place::Delivered;
+                        self.state.delivered += 1;
+                        self.robots[i].stats.deliveries += 1;
+                    }
+                }
+                let r = &mut self.robots[i];
+                r.carrying = None;
+                r.conflicts = 0;
+                r.task = Task::Idle;
+            }
+            _ => {}
+        }
+    }
+
+    /// The run's seed.
+    pub fn seed(&self) -> u64 {
+        self.seed
+    }
+
+    /// The metrics so far.
+    pub fn metrics(&self) -> Metrics {
+        let stats: Vec<RobotStats> = self.robots.iter().map(|r| r.stats.clone()).collect();
+        Metrics::new(&stats, self.t_total, self.t_parked)
+    }
+
+    /// The recorded events (empty when the trace was not asked for).
+    pub fn events(&self) -> &[Event] {
+        self.trace.as_deref().unwrap_or(&[])
+    }
+
+    /// The planner's counters: searches made and nodes settled.
+    pub fn planner_work(&self) -> (u64, u64) {
+        (self.planner.searches, self.planner.settled)
+    }
+
+    /// Checks the invariants of the world, for tests: one robot per track cell, every cargo in
+    /// exactly one place, cargo conserved, occupancy matching robot positions.
+    pub fn check_invariants(&self) -> std::result::Result<(), String> {
+        let layout = &self.env.layout;
+        let mut seen = vec![false; layout.len()];
+        for r in &self.robots {
+            let c = self.env.graph.cell_of(r.node);
+            let ci = layout.index(c);
+            if !layout.cell(c).is_track() {
+                return Err(format!("robot {} is off the track at {c}", r.id.0));
+            }
+            if seen[ci] {
+                return Err(format!("two robots on {c}"));
+            }
+            seen[ci] = true;
+            if self.state.occupant[ci] != Some(r.id) {
+                return Err(format!("occupancy of {c} does not name robot {}", r.id.0));
+            }
+        }
+        if self.state.occupant.iter().filter(|o| o.is_some()).count() != self.robots.len() {
+            return Err("occupancy counts a robot that is not there".into());
+        }
+        let mut delivered = 0;
+        for c in &self.state.cargo {
+            match c.place {
+                Place::Shelf(p) => {
+                    if self.state.shelf[layout.index(p)] != Some(c.id) {
+                        return Err(format!("cargo {} should be on shelf {p}", c.id.0));
+                    }
+                }
+                Place::Robot(r) => {
+                    if self.robots[r.0 as usize].carrying != Some(c.id) {
+                        return Err(format!("cargo {} should be on robot {}", c.id.0, r.0));
+                    }
+                }
+                Place::Delivered => delivered += 1,
+            }
+        }
+        let on_shelves = self.state.shelf.iter().filter(|s| s.is_some()).count();
+        let carried = self.robots.iter().filter(|r| r.carrying.is_some()).count();
+        if on_shelves + carried + delivered != self.state.cargo.len() || delivered != self.state.delivered {
+            return Err(format!(
+                "cargo not conserved: {on_shelves} on shelves + {carried} carried + {delivered} delivered != {}",
+                self.state.cargo.len()
+            ));
+        }
+        let free = self
+            .state
+            .cargo
+            .iter()
+            .filter(|c| matches!(c.place, Place::Shelf(_)) && c.taken_by.is_none())
+            .count();
+        if free != self.state.free_on_shelves {
+            return Err(format!("free cargo count {} != {free}", self.state.free_on_shelves));
+        }
+        Ok(())
+    }
+}
