@@ -162,6 +162,18 @@ impl Params {
         })
     }
 
+    /// Every parameter by its flat name (numbers as JSON numbers, words as strings).
+    pub fn to_map(&self) -> serde_json::Map<String, serde_json::Value> {
+        PARAMS
+            .iter()
+            .map(|(n, _)| {
+                let v = self.get(n).unwrap_or_default();
+                let json = v.parse::<u64>().map(serde_json::Value::from).unwrap_or(serde_json::Value::String(v));
+                (n.to_string(), json)
+            })
+            .collect()
+    }
+
     /// Checks the ranges that involve two parameters (a minimum above its maximum).
     pub fn check(&self) -> Result<()> {
         self.weights.check()?;

@@ -37,7 +37,8 @@ pub struct RunResult {
     pub strategies: Vec<String>,
     pub robots: usize,
     pub seed: u64,
-    pub params: config::Params,
+    /// Every parameter by its flat name (as `--param` takes them).
+    pub params: serde_json::Map<String, serde_json::Value>,
     /// Every cargo delivered and every robot parked within the step budget.
     pub finished: bool,
     /// `finished` or `step_budget` (did not finish).
@@ -83,7 +84,7 @@ pub fn result_of(w: &world::World, config: &world::RunConfig) -> RunResult {
         strategies: config.strategies.clone(),
         robots: config.strategies.len(),
         seed: config.seed,
-        params: config.params,
+        params: config.params.to_map(),
         finished: outcome == world::Outcome::Finished,
         outcome,
         reason,
@@ -142,7 +143,7 @@ pub fn simulate_traced(config: &world::RunConfig) -> Result<(RunResult, String)>
             "parking": l.parking().iter().map(|p| [p.x, p.y]).collect::<Vec<_>>(),
         },
         "seed": cfg.seed,
-        "params": cfg.params,
+        "params": cfg.params.to_map(),
         "robots": starts,
         "cargo": initial,
         "events": w.events(),

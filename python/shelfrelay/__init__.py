@@ -1,0 +1,55 @@
+"""shelfrelay: a simulator of non-communicating warehouse robots on rail tracks.
+
+Robots change direction only on turntables and move cargo from shelves to drop-off destinations
+with no communication and no central planner, using the *individual* strategy (each robot delivers
+the nearest cargo itself) or the *cooperative* bucket brigade (a robot keeps to one alley and
+shifts cargo from the shelf on its left to the shelf on its right). See ``docs/model.md``.
+
+>>> import shelfrelay
+>>> r = shelfrelay.simulate(layout="paper-1", strategy="cooperative", robots=4, seed=1)
+>>> r.finished
+True
+"""
+
+from shelfrelay import _core
+from shelfrelay._core import Layout
+from shelfrelay.exceptions import (
+    InternalError,
+    LayoutError,
+    ParameterError,
+    ShelfrelayError,
+    UnknownNameError,
+)
+from shelfrelay.simulation import RunResult, simulate
+
+__version__: str = _core.__version__
+
+__all__ = [
+    "InternalError",
+    "Layout",
+    "LayoutError",
+    "ParameterError",
+    "RunResult",
+    "ShelfrelayError",
+    "UnknownNameError",
+    "__version__",
+    "layouts",
+    "params",
+    "simulate",
+    "strategies",
+]
+
+
+def layouts() -> list[str]:
+    """The names of the layouts shipped with shelfrelay."""
+    return _core.layout_names()
+
+
+def strategies() -> list[str]:
+    """The strategy tags: ``individual`` and ``cooperative``."""
+    return _core.strategy_names()
+
+
+def params() -> list[tuple[str, str, str]]:
+    """Every model parameter as ``(name, default, what it is for)``."""
+    return _core.param_info()

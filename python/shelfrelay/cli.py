@@ -1,0 +1,175 @@
+"""The ``shelfrelay`` command line: turns arguments into config objects and calls the package.
+
+Subcommands: ``run`` (one simulation), ``layouts`` (the shipped layouts), and the subcommands the
+experiments, viewer and benchmark modules register (``reproduce``, ``sweep``, ``view``,
+``export-html``, ``bench``). No simulation logic lives here.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from shelfrelay import _core
+from shelfrelay.exceptions import ParameterError, ShelfrelayError
+from shelfrelay.simulation import RunResult, resolve_layout, simulate
+
+# Modules that add their own subcommands with a `register(subparsers)` function.
+PLUGINS = ["shelfrelay.experiments.cli", "shelfrelay.viewer.cli", "shelfrelay.bench"]
+
+
+def parse_params(items: Sequence[str] | None) -> dict[str, str]:
+    """``["gt=22", "max_steps=1000"]`` -> ``{"gt": "22", ...}``; names and values are checked by
+    the core (an unknown name lists the valid ones)."""
+    out: dict[str, str] = {}
+    for item in items or []:
+        name, sep, value = item.partition("=")
+        if not sep or not name.strip():
+            raise ParameterError(f"invalid --param {item!r}; write NAME=VALUE, for example gt=22")
+        out[name.strip()] = value.strip()
+    _core.check_params(list(out.items()))
+    return out
+
+
+def params_help() -> str:
+    """The parameter list for ``--help``."""
+    lines = [f"  {n} (default {d}): {h}" for n, d, h in _core.param_info()]
+    return "model parameters (--param NAME=VALUE):\n" + "\n".join(lines)
+
+
+def summary(r: RunResult) -> str:
+    """A readable summary of one run."""
+    m = r.metrics
+    fleet = ", ".join(sorted(set(r.strategies)))
+    lines = [
+        f"layout {r.layout}, {r.robots} robot(s) ({fleet}), seed {r.seed}",
+        f"outcome: {r.reason}",
+        f"T_total   {m['t_total'] if m['t_total'] is not None else '-':>8}  steps until the last cargo was delivered",
+        f"T_parked  {m['t_parked'] if m['t_parked'] is not None else '-':>8}  steps until every robot was parked too",
+        f"TR        {m['tr']:>8.1f}  mean busy steps per robot",
+        f"TRtotal   {m['tr_total']:>8}  busy steps of all robots",
+        f"%EU       {m['eu']:>8.1f}  % of busy steps without cargo",
+        f"waits {m['waits']}, replans {m['replans']}, withdrawals {m['withdrawals']}, "
+        f"hand-overs {m['handovers']}, delivered {r.delivered}/{r.cargo}",
+        "",
+        f"{'robot':<6}{'strategy':<13}{'moves':>7}{'busy':>7}{'empty%':>8}{'waits':>7}"
+        f"{'picks':>7}{'handover':>9}{'deliver':>8}",
+    ]
+    for s in r.robot_stats:
+        empty = 100.0 * s["busy_empty"] / s["busy_steps"] if s["busy_steps"] else 0.0
+        lines.append(
+            f"R{s['id'] + 1:<5}{s['strategy']:<13}{s['moves']:>7}{s['busy_steps']:>7}{empty:>8.1f}"
+            f"{s['waits']:>7}{s['picks']:>7}{s['handovers']:>9}{s['deliveries']:>8}"
+        )
+    return "\n".join(lines)
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    """``shelfrelay run``."""
+    params = parse_params(args.param)
+    if args.max_steps is not None:
+        params["max_steps"] = str(args.max_steps)
+    r = simulate(
+        layout=args.layout,
+        strategy=args.strategy,
+        robots=args.robots,
+        seed=args.seed,
+        trace=args.trace is not None,
+        **params,
+    )
+    if args.trace is not None:
+        try:
+            Path(args.trace).write_text(r.trace_json or "", encoding="utf-8")
+        except OSError as e:
+            raise ShelfrelayError(f"cannot write the trace to {args.trace}: {e.strerror}") from None
+    if args.json:
+        print(json.dumps(r.to_dict(), indent=2))
+    else:
+        print(summary(r))
+        if args.trace is not None:
+            print(f"\ntrace written to {args.trace} (view it with: shelfrelay view {args.trace})")
+    return 0 if r.finished else 3
+
+
+def cmd_layouts(args: argparse.Namespace) -> int:
+    """``shelfrelay layouts``."""
+    if args.show:
+        lay = resolve_layout(args.show)
+        print(f"# {lay.name}: {lay.description}".rstrip(": "))
+        print(lay.to_map(), end="")
+        return 0
+    for name in _core.layout_names():
+        lay = _core.Layout.named(name)
+        print(
+            f"{name:<12} {lay.width:>4} x {lay.height:<4} {lay.cargo:>5} cargo "
+            f"{len(lay.destinations):>3} destinations {len(lay.parking):>3} parking  {lay.description}"
+        )
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of every subcommand."""
+    p = argparse.ArgumentParser(
+        prog="shelfrelay",
+        description="Simulate non-communicating warehouse robots (individual and cooperative strategies).",
+    )
+    p.add_argument("--version", action="version", version=f"shelfrelay {_core.__version__}")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+
+    run = sub.add_parser(
+        "run",
+        help="run one simulation and print its metrics",
+        description="Run one simulation and print its metrics. Exit status 3 if it did not finish.",
+        epilog=params_help(),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    run.add_argument("--layout", default="paper-1", help="shipped layout name or map/TOML file (default paper-1)")
+    run.add_argument(
+        "--strategy",
+        default="cooperative",
+        help="individual | cooperative, or one per robot separated by commas (default cooperative)",
+    )
+    run.add_argument("--robots", type=int, default=4, help="number of robots (default 4)")
+    run.add_argument("--seed", type=int, default=1, help="seed of the run (default 1)")
+    run.add_argument("--max-steps", type=int, default=None, help="step budget (default 1000000)")
+    run.add_argument("--param", action="append", metavar="NAME=VALUE", help="set a model parameter (repeatable)")
+    run.add_argument("--json", action="store_true", help="print the full result as JSON")
+    run.add_argument("--trace", metavar="FILE", help="write the event trace (JSON) for the viewer")
+    run.set_defaults(func=cmd_run)
+
+    lay = sub.add_parser("layouts", help="list the shipped layouts, or draw one", description="List the shipped layouts; --show NAME|FILE prints a layout's map.")
+    lay.add_argument("--show", metavar="LAYOUT", help="print this layout as a text map")
+    lay.set_defaults(func=cmd_layouts)
+
+    for mod in PLUGINS:
+        try:
+            m = importlib.import_module(mod)
+        except ModuleNotFoundError as e:
+            if e.name and (mod == e.name or mod.startswith(e.name + ".")):
+                continue
+            raise
+        m.register(sub)
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``shelfrelay`` command."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except ShelfrelayError as e:
+        print(f"shelfrelay: error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("shelfrelay: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
