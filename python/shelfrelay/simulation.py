@@ -110,6 +110,7 @@ class RunResult:
     cargo: int
     delivered: int
     metrics: dict[str, Any]
+    stranded: int
     robot_stats: list[dict[str, Any]]
     plans: int
     plan_nodes: int

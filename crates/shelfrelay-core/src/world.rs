@@ -28,8 +28,8 @@ pub enum Place {
     Shelf(Pos),
     /// `CARRYING(R, C)`.
     Robot(RobotId),
-    /// Dropped into its destination.
-    Delivered,
+    /// Dropped into the destination of this index.
+    Delivered(u32),
 }
 
 /// One entry of the global orders list.
@@ -212,6 +212,9 @@ pub enum Task {
     ReturnToOrigin,
     /// `WITHDRAWAL_MOVE(R)`.
     Withdraw,
+    /// No work, and every free parking place is cut off by parked robots: it stops where it is
+    /// and tries again each step.
+    Stranded,
 }
 
 /// A robot: its place on the graph, its load, its task and moves queues, and its counters.
@@ -251,6 +254,13 @@ impl Robot {
             && self.busy == 0
             && self.carrying.is_none()
             && env.is_parking(env.graph.cell_of(self.node))
+    }
+
+    /// Whether it has nothing to do but cannot reach a free parking place (parked robots cut
+    /// every free place off).
+    pub fn is_stranded(&self, env: &Env) -> bool {
+        let _ = env;
+        self.task == Task::Stranded && self.moves.is_empty() && self.busy == 0 && self.wait == 0
     }
 
     /// The turntable side it is on (`None` on a plain track).
@@ -410,7 +420,7 @@ impl World {
         }
         if self.t_total.is_some()
             && self.t_parked.is_none()
-            && self.robots.iter().all(|r| r.is_parked(&self.env))
+            && self.robots.iter().all(|r| r.is_parked(&self.env) || r.is_stranded(&self.env))
         {
             self.t_parked = Some(self.state.t);
         }
@@ -460,6 +470,12 @@ impl World {
                 if let Some(op) = r.current.take() {
                     self.finish(i, op);
                 }
+                let r = &mut self.robots[i];
+                if r.task == Task::ReturnToOrigin && r.moves.is_empty() {
+                    r.task = Task::Idle;
+                    let here = self.env.graph.cell_of(r.node);
+                    self.note_task(i, "PARKED", Some(here), false);
+                }
             }
         } else if r.wait > 0 {
             r.stats.wait_steps += 1;
@@ -489,7 +505,7 @@ impl World {
         // Bounded: each pass either starts something or plans once more.
         for _ in 0..4 {
             let r = &self.robots[i];
-            let idle_like = matches!(r.task, Task::Idle | Task::ReturnToOrigin);
+            let idle_like = matches!(r.task, Task::Idle | Task::ReturnToOrigin | Task::Stranded);
             if idle_like && r.carrying.is_none() && self.has_work(i) {
                 self.robots[i].moves.clear();
                 self.robots[i].task = Task::Idle;
@@ -675,20 +691,30 @@ impl World {
             return;
         }
         // No work for this robot: RETURN_TO_ORIGIN, to the first parking place (in the layout's
-        // order, from the bottom-left) that no other robot is on. Filling places in order keeps
-        // every free place reachable: a robot never parks between two parked robots' homes.
+        // order, from the bottom-left) that no other robot is on and that it can reach without
+        // driving through a parked robot. Filling places in order keeps free places reachable.
         let here = self.env.graph.cell_of(at);
         let parking = self.env.layout.parking();
         let mine = parking.iter().position(|&p| p == here);
-        let first_free = parking
-            .iter()
-            .position(|&p| self.state.occupant(&self.env, p).is_none_or(|o| o == rid) && Some(p) != avoid);
+        let (env, state) = (&self.env, &self.state);
+        let parked_cell = |c: Pos| {
+            Some(c) == avoid || (env.is_parking(c) && state.occupant(env, c).is_some_and(|o| o != rid))
+        };
+        let reach = self.planner.reachable(&env.graph, at, parked_cell);
+        let first_free = parking.iter().position(|&p| {
+            !parked_cell(p) && Port::ALL.iter().any(|&s| reach(env.graph.node(&env.layout, p, s)))
+        });
+        drop(reach);
         let target = match (mine, first_free) {
             (Some(m), Some(f)) if f >= m => None,
             (Some(_), None) => None,
             (_, Some(f)) => Some(parking[f]),
             (None, None) => {
-                self.robots[i].task = Task::Idle;
+                // Stranded: every free parking place is cut off by parked robots.
+                if self.robots[i].task != Task::Stranded {
+                    self.robots[i].task = Task::Stranded;
+                    self.note_task(i, "STRANDED", Some(here), false);
+                }
                 return;
             }
         };
@@ -700,7 +726,11 @@ impl World {
             return;
         };
         let goals: Vec<Node> = Port::ALL.iter().map(|&s| self.env.graph.node(&self.env.layout, target, s)).collect();
-        match self.path(at, &goals, avoid) {
+        let (env, state) = (&self.env, &self.state);
+        let path = self.planner.shortest_path(&env.graph, at, |n| goals.contains(&n), |c| {
+            Some(c) == avoid || (env.is_parking(c) && state.occupant(env, c).is_some_and(|o| o != rid))
+        });
+        match path {
             Some(path) => {
                 self.queue_path(i, &path);
                 self.robots[i].task = Task::ReturnToOrigin;
@@ -923,11 +953,12 @@ impl World {
                         self.state.free_on_shelves += 1;
                         self.robots[i].stats.handovers += 1;
                     }
-                    _ => {
-                        cargo.place = Place::Delivered;
+                    Some(DropTarget::Destination(k)) => {
+                        cargo.place = Place::Delivered(k);
                         self.state.delivered += 1;
                         self.robots[i].stats.deliveries += 1;
                     }
+                    None => unreachable!("a drop is planned with its target"),
                 }
                 let r = &mut self.robots[i];
                 r.carrying = None;
@@ -994,7 +1025,7 @@ impl World {
                         return Err(format!("cargo {} should be on robot {}", c.id.0, r.0));
                     }
                 }
-                Place::Delivered => delivered += 1,
+                Place::Delivered(_) => delivered += 1,
             }
         }
         let on_shelves = self.state.shelf.iter().filter(|s| s.is_some()).count();

@@ -119,6 +119,16 @@ impl Planner {
         Path { cost, nodes }
     }
 
+    /// Searches the whole graph from `start` (not entering `blocked` cells) and returns a test of
+    /// which nodes it reached. The test borrows the planner's buffers until dropped.
+    ///
+    /// Complexity: O((V + E) log V).
+    pub fn reachable(&mut self, graph: &Graph, start: Node, blocked: impl Fn(Pos) -> bool) -> impl Fn(Node) -> bool + '_ {
+        let _ = self.shortest_path(graph, start, |_| false, blocked);
+        let generation = self.generation;
+        move |n: Node| self.stamp[n.0 as usize] == generation
+    }
+
     /// The cost from `start` to every node (`u32::MAX` where unreachable), ignoring obstacles:
     /// a distance table, used to compare planners and to find the nearest of many targets.
     ///

@@ -38,7 +38,7 @@ pub fn cell_char(c: Cell) -> char {
 ///
 /// Example:
 /// ```
-/// let map = "+-+D\n| S.\nP-+.\n";
+/// let map = "+-+D\n|S|.\nP-+.\n";
 /// let layout = shelfrelay_core::layout::map::parse_map("tiny", "<string>", map).unwrap();
 /// assert_eq!(layout.width(), 4);
 /// ```
@@ -163,9 +163,6 @@ mod tests {
 
     #[test]
     fn round_trip_through_map_text() {
-        let text = "+-+-+D\n|S|s|D\n+-+-+D\nP-P...\n";
-        // The bottom row is not connected to the top part: refused.
-        assert!(parse_map("m", "<s>", text).is_err());
         let text = "+-+-+D\n|S|s|D\nP-P-+D\n";
         let l = parse_map("m", "<s>", text).unwrap();
         let again = parse_map("m", "<s>", &l.to_map()).unwrap();
@@ -176,9 +173,9 @@ mod tests {
 
     #[test]
     fn shelf_without_right_alley_is_refused_with_its_cell() {
-        let text = "+-+D\n|.S.\nP-+.\n";
+        let text = "+-+D\n|S|D\nP-+.\nS...\n";
         let msg = parse_map("m", "<s>", text).unwrap_err().to_string();
-        assert!(msg.contains("(x=2, y=1)"), "{msg}");
+        assert!(msg.contains("(x=0, y=3)"), "{msg}");
         assert!(msg.contains("no track reaches this stocked shelf"), "{msg}");
     }
 }

@@ -1,0 +1,253 @@
+//! Integration tests of the core, as one binary: scenarios worked out by hand, invariants over
+//! many random runs, determinism, planner properties, bad input.
+
+use shelfrelay_core::config::Params;
+use shelfrelay_core::graph::planner::Planner;
+use shelfrelay_core::graph::{Graph, Port, Weights};
+use shelfrelay_core::layout::{map, named, params, Pos};
+use shelfrelay_core::world::{Place, RunConfig, World};
+use shelfrelay_core::{simulate, Error};
+
+fn config(layout: &str, strategy: &str, robots: usize, seed: u64) -> RunConfig {
+    RunConfig {
+        layout: named::get(layout).unwrap(),
+        strategies: vec![strategy.to_string(); robots],
+        seed,
+        params: Params::default(),
+        trace: false,
+    }
+}
+
+/// The tiny layout of the hand-worked scenarios:
+/// ```text
+/// y0  + - + D
+/// y1  | S | .
+/// y2  P - + .
+/// ```
+const TINY: &str = "+-+D\n|S|.\nP-+.\n";
+
+#[test]
+fn one_robot_one_cargo_exact_steps() {
+    let layout = map::parse_map("tiny", "<test>", TINY).unwrap();
+    let cfg = RunConfig { layout, strategies: vec!["individual".into()], seed: 7, params: Params::default(), trace: false };
+    let r = simulate(&cfg).unwrap();
+    // The robot starts on the parking turntable (0,2) facing east. To the pick position (2,1):
+    // forward to (1,2) = 1, forward onto turntable (2,2) = 1, turn west->north gt = 22, forward
+    // to (2,1) = 1; pick = gp + gm = 9 (25 + 9 = 34). To the destination (3,0), dropped from the
+    // turntable (2,0) facing along y: forward = 1, drop = 9 (34 + 10 = 44).
+    assert_eq!(r.metrics.t_total, Some(44));
+    // Back to parking: forward (2,1) = 1, forward (2,2) = 1, turn north->west = 22, forward
+    // (1,2) = 1, forward (0,2) = 1: 26 more steps (the way over the top turns twice: 48).
+    assert_eq!(r.metrics.t_parked, Some(70));
+    assert_eq!(r.metrics.tr_total, 70);
+    // Loaded: the forward move to (2,0) and the drop, 10 steps of 70.
+    assert!((r.metrics.eu - 100.0 * 60.0 / 70.0).abs() < 1e-9);
+    assert_eq!(r.robot_stats[0].moves, 12);
+    assert!(r.finished);
+}
+
+#[test]
+fn cooperative_one_robot_on_tiny_delivers_too() {
+    let layout = map::parse_map("tiny", "<test>", TINY).unwrap();
+    let cfg = RunConfig { layout, strategies: vec!["cooperative".into()], seed: 7, params: Params::default(), trace: false };
+    let r = simulate(&cfg).unwrap();
+    // One alley right of the shelf, beside the destination: the same plan as individual.
+    assert_eq!(r.metrics.t_total, Some(44));
+}
+
+#[test]
+fn turntable_weights_in_the_graph() {
+    let l = named::get("paper-1").unwrap();
+    let g = Graph::new(&l, Weights::default());
+    let mut p = Planner::new(g.node_slots());
+    let tt = Pos::new(4, 0);
+    let cost = |p: &mut Planner, a: Port, b: Port| {
+        let (s, t) = (g.node(&l, tt, a), g.node(&l, tt, b));
+        p.shortest_path(&g, s, |n| n == t, |_| false).unwrap().cost
+    };
+    assert_eq!(cost(&mut p, Port::W, Port::E), 1, "straight through: gs");
+    assert_eq!(cost(&mut p, Port::S, Port::N), 1, "straight through: gs");
+    assert_eq!(cost(&mut p, Port::W, Port::S), 22, "a 90-degree turn: gt");
+    assert_eq!(cost(&mut p, Port::E, Port::S), 22, "a 90-degree turn: gt");
+}
+
+#[test]
+fn paper_1_shortest_path_worked_by_hand() {
+    let l = named::get("paper-1").unwrap();
+    let g = Graph::new(&l, Weights::default());
+    let mut p = Planner::new(g.node_slots());
+    // From parking place 1, the turntable (0,11) facing east, to the pick position of the shelf
+    // (5,5): the alley cell (6,5). Along the bottom corridor: forward (1,11), (2,11), across the
+    // turntable (gs), (3,11), (4,11), across (gs), (5,11), (6,11): 6 forwards + 2 straights = 8;
+    // turn to north on (6,11): 22; up the alley from y=11 to y=5: 6. Total 8 + 22 + 6 = 36.
+    let start = g.node(&l, Pos::new(0, 11), Port::E);
+    let goal = g.node(&l, Pos::new(6, 5), Port::N);
+    let path = p.shortest_path(&g, start, |n| n == goal, |_| false).unwrap();
+    assert_eq!(path.cost, 36);
+    // Blocking (3,11) forces the top corridor: forward to (1,11) and onto (2,11) = 2, turn = 22,
+    // up alley 2 to y=0 = 11, turn = 22, east to (6,0): (3,0), (4,0), across, (5,0), (6,0) = 5,
+    // turn = 22, down to y=5 = 5. Total 2 + 22 + 11 + 22 + 5 + 22 + 5 = 89.
+    let around = p.shortest_path(&g, start, |n| n == goal, |c| c == Pos::new(3, 11)).unwrap();
+    assert_eq!(around.cost, 89);
+}
+
+#[test]
+fn dijkstra_distances_agree_with_paths_everywhere() {
+    // Property: the cost of every shortest path equals the distance table's entry, on both
+    // paper layouts, from several starts (the path search and the full table are two planners).
+    for name in ["paper-1", "paper-2"] {
+        let l = named::get(name).unwrap();
+        let g = Graph::new(&l, Weights { gt: 7, gs: 2, gf: 1, gp: 5, gm: 4 });
+        let mut p = Planner::new(g.node_slots());
+        for start_cell in [Pos::new(0, 0), Pos::new(2, 3), Pos::new(l.width() - 2, l.height() - 1)] {
+            let start = g.node(&l, start_cell, Port::N);
+            let table = p.distances(&g, start);
+            for slot in (0..g.node_slots()).step_by(3) {
+                let n = shelfrelay_core::graph::Node(slot as u32);
+                if !g.is_node(n) {
+                    continue;
+                }
+                let path = p.shortest_path(&g, start, |m| m == n, |_| false);
+                assert_eq!(path.map(|p| p.cost).unwrap_or(u32::MAX), table[slot], "{name} {start_cell:?} -> {slot}");
+            }
+        }
+    }
+}
+
+#[test]
+fn invariants_hold_at_every_step_of_many_runs() {
+    let mut runs = 0;
+    for layout in ["paper-1", "paper-2", "figure-4"] {
+        for strategy in ["individual", "cooperative", "mixed"] {
+            for robots in 1..=5 {
+                for seed in 0..6u64 {
+                    let mut cfg = config(layout, "individual", robots, seed * 7919 + robots as u64);
+                    cfg.strategies = (0..robots)
+                        .map(|i| match strategy {
+                            "mixed" => if i % 2 == 0 { "cooperative" } else { "individual" }.to_string(),
+                            s => s.to_string(),
+                        })
+                        .collect();
+                    let mut w = World::new(&cfg).unwrap();
+                    while !w.is_done() && w.state.t < 200_000 {
+                        w.step();
+                        if let Err(e) = w.check_invariants() {
+                            panic!("{layout} {strategy} {robots} seed {seed} step {}: {e}", w.state.t);
+                        }
+                    }
+                    assert!(w.is_done(), "{layout} {strategy} {robots} seed {seed} did not finish");
+                    for c in w.state.cargo_list() {
+                        assert_eq!(c.place, Place::Delivered(c.to), "cargo {} at its own destination", c.id.0);
+                    }
+                    for r in &w.robots {
+                        assert!(r.is_parked(&w.env), "robot {} parked", r.id.0);
+                    }
+                    runs += 1;
+                }
+            }
+        }
+    }
+    assert_eq!(runs, 3 * 3 * 5 * 6);
+}
+
+#[test]
+fn same_seed_same_result_and_different_seeds_different_cargo() {
+    let a = simulate(&config("paper-1", "cooperative", 4, 11)).unwrap();
+    let b = simulate(&config("paper-1", "cooperative", 4, 11)).unwrap();
+    assert_eq!(serde_json::to_string(&a).unwrap(), serde_json::to_string(&b).unwrap());
+    let dests = |seed| {
+        let w = World::new(&config("paper-1", "individual", 1, seed)).unwrap();
+        w.state.cargo_list().iter().map(|c| c.to).collect::<Vec<_>>()
+    };
+    assert_eq!(dests(11), dests(11));
+    assert_ne!(dests(11), dests(12));
+    let c = simulate(&config("paper-1", "cooperative", 4, 12)).unwrap();
+    assert_ne!(a.metrics, c.metrics);
+}
+
+#[test]
+fn trace_is_deterministic_and_versioned() {
+    let cfg = config("figure-4", "cooperative", 2, 3);
+    let (r1, t1) = shelfrelay_core::simulate_traced(&cfg).unwrap();
+    let (_, t2) = shelfrelay_core::simulate_traced(&cfg).unwrap();
+    assert_eq!(t1, t2);
+    let v: serde_json::Value = serde_json::from_str(&t1).unwrap();
+    assert_eq!(v["format"], "shelfrelay-trace");
+    assert_eq!(v["version"], 1);
+    let drops = v["events"].as_array().unwrap().iter().filter(|e| e["e"] == "drop" && e["into"] == "destination").count();
+    assert_eq!(drops, r1.delivered);
+}
+
+#[test]
+fn step_budget_ends_a_run_honestly() {
+    let mut cfg = config("paper-1", "individual", 3, 1);
+    cfg.params.max_steps = 100;
+    let r = simulate(&cfg).unwrap();
+    assert!(!r.finished);
+    assert_eq!(r.steps, 100);
+    assert_eq!(r.metrics.t_total, None);
+    assert!(r.reason.contains("did not finish"), "{}", r.reason);
+}
+
+#[test]
+fn unknown_names_list_the_valid_ones() {
+    let e = named::get("paper-3").unwrap_err().to_string();
+    assert_eq!(e, "unknown layout \"paper-3\"; valid layouts are: paper-1, paper-2, figure-4");
+    let mut cfg = config("paper-1", "individual", 1, 1);
+    cfg.strategies = vec!["greedy".into()];
+    let e = World::new(&cfg).err().unwrap().to_string();
+    assert!(e.contains("valid strategys are: individual, cooperative") || e.contains("individual, cooperative"), "{e}");
+    let e = Params::default().set("gz", "1").unwrap_err();
+    assert!(matches!(e, Error::UnknownName { .. }));
+}
+
+#[test]
+fn bad_robot_counts_and_weights() {
+    let mut cfg = config("paper-1", "individual", 1, 1);
+    cfg.strategies.clear();
+    assert!(World::new(&cfg).err().unwrap().to_string().contains("at least 1"));
+    let cfg = config("paper-1", "individual", 7, 1);
+    let e = World::new(&cfg).err().unwrap().to_string();
+    assert!(e.contains("7 robots but layout \"paper-1\" has only 6 parking places"), "{e}");
+    let mut p = Params::default();
+    assert!(p.set("gt", "0").unwrap_err().to_string().contains("gt: 0 is out of range"));
+    assert!(p.set("gt", "-3").unwrap_err().to_string().contains("out of range"));
+    assert!(p.set("gs", "fast").unwrap_err().to_string().contains("not a whole number"));
+    p.wait_empty_min = 9;
+    assert!(p.check().unwrap_err().to_string().contains("wait_empty_min"));
+}
+
+#[test]
+fn malformed_and_unworkable_maps() {
+    let e = map::parse_map("m", "m.txt", "+-+D\n|S|.\nP-+?\n").unwrap_err().to_string();
+    assert!(e.starts_with("m.txt:3:4: unknown map character '?'"), "{e}");
+    // A destination with no track on its left.
+    let e = map::parse_map("m", "m.txt", "+-+.D\n|S|..\nP-+..\n").unwrap_err().to_string();
+    assert!(e.contains("(x=4, y=0)") && e.contains("destination"), "{e}");
+    // A track island: the right part is not joined to the parking places.
+    let e = map::parse_map("m", "m.txt", "+-+.+-+D\n|S|.|S|.\nP-+.+-+.\n").unwrap_err().to_string();
+    assert!(e.contains("track island"), "{e}");
+    // No parking place.
+    let e = map::parse_map("m", "m.txt", "+-+D\n|S|.\n+-+.\n").unwrap_err().to_string();
+    assert!(e.contains("no parking place"), "{e}");
+    // A turntable with a single track beside it.
+    let e = map::parse_map("m", "m.txt", "+-+D\n|S|.\nP-+.\n.+..\n").unwrap_err().to_string();
+    assert!(e.contains("turntable needs tracks on at least two sides"), "{e}");
+    let e = params::parse_toml("x", "x.toml", "tables = 5\nplaces = 10\ndestinations = 99\n").unwrap_err().to_string();
+    assert!(e.contains("destinations: 99 is out of range"), "{e}");
+}
+
+#[test]
+fn shipped_layouts_match_the_paper() {
+    let l = named::get("paper-1").unwrap();
+    assert_eq!((l.width() - 1, l.height()), (11, 12), "W = (11, 12)");
+    assert_eq!(l.destinations().len(), 12);
+    assert_eq!(l.shelves().len(), 5 * 10);
+    let l = named::get("paper-2").unwrap();
+    assert_eq!((l.width() - 1, l.height()), (21, 7), "W = (21, 7)");
+    assert_eq!(l.destinations().len(), 6);
+    assert_eq!(l.shelves().len(), 10 * 5);
+    let l = named::get("figure-4").unwrap();
+    assert_eq!((l.width() - 1, l.height()), (11, 7), "11 x 7");
+    assert_eq!(l.shelves().len(), 25);
+}
