@@ -39,6 +39,9 @@ pub struct Params {
     /// Cooperative pick order: `false` takes the "first" cargo of the left table (top-most),
     /// `true` the nearest one to the robot.
     pub coop_pick_nearest: bool,
+    /// Steps without progress (no pick, no drop, no robot parked) after which the run ends as
+    /// jammed; 0 turns the check off. Not from the paper: a guard so every run ends.
+    pub jam_steps: u64,
     /// The step budget: a run that has not delivered every cargo and parked every robot by then
     /// ends as "did not finish".
     pub max_steps: u64,
@@ -57,6 +60,7 @@ impl Default for Params {
             withdraw_after: 1,
             after_wait: AfterWait::Retry,
             coop_pick_nearest: false,
+            jam_steps: 50_000,
             max_steps: 1_000_000,
         }
     }
@@ -78,6 +82,7 @@ pub const PARAMS: &[(&str, &str)] = &[
     ("withdraw_after", "replans in one task before a robot blocked again withdraws (default 1)"),
     ("after_wait", "retry | replan: after a wait, retry the move first (text) or always replan (pseudocode)"),
     ("coop_pick", "first | nearest: which cargo of its left table a cooperative robot takes"),
+    ("jam_steps", "steps without progress after which a run ends as jammed, 0 = never (default 50000)"),
     ("max_steps", "step budget of a run (default 1000000)"),
 ];
 
@@ -116,6 +121,7 @@ impl Params {
             "withdraw_max" => self.withdraw_max = int(1, 10_000)? as u32,
             "withdraw_after" => self.withdraw_after = int(0, 10_000)? as u32,
             "max_steps" => self.max_steps = int(1, 1_000_000_000)?,
+            "jam_steps" => self.jam_steps = int(0, 1_000_000_000)?,
             "after_wait" => {
                 self.after_wait = match value {
                     "retry" => AfterWait::Retry,
@@ -153,6 +159,7 @@ impl Params {
             "withdraw_max" => self.withdraw_max.to_string(),
             "withdraw_after" => self.withdraw_after.to_string(),
             "max_steps" => self.max_steps.to_string(),
+            "jam_steps" => self.jam_steps.to_string(),
             "after_wait" => match self.after_wait {
                 AfterWait::Retry => "retry".into(),
                 AfterWait::Replan => "replan".into(),

@@ -51,6 +51,8 @@ pub struct RunResult {
     pub delivered: usize,
     pub metrics: metrics::Metrics,
     pub robot_stats: Vec<metrics::RobotStats>,
+    /// Robots that ended with no reachable free parking place.
+    pub stranded: usize,
     /// Path searches the planner made, and nodes it settled.
     pub plans: u64,
     pub plan_nodes: u64,
@@ -71,8 +73,17 @@ pub fn result_of(w: &world::World, config: &world::RunConfig) -> RunResult {
     let m = w.metrics();
     let delivered = w.state.delivered();
     let cargo = w.state.cargo_list().len();
+    let stranded = w.robots.iter().filter(|r| r.is_stranded(&w.env)).count();
     let reason = match outcome {
+        world::Outcome::Finished if stranded > 0 => format!(
+            "all {cargo} cargo delivered; {stranded} robot(s) stranded: parked robots cut off every free parking place"
+        ),
         world::Outcome::Finished => format!("all {cargo} cargo delivered and every robot parked"),
+        world::Outcome::Jam => format!(
+            "did not finish: jam detected, no cargo picked or dropped and no robot parked for {} steps (since step {}), {delivered} of {cargo} cargo delivered",
+            config.params.jam_steps,
+            w.last_progress()
+        ),
         world::Outcome::StepBudget => format!(
             "did not finish: step budget of {} steps ran out with {delivered} of {cargo} cargo delivered",
             config.params.max_steps
@@ -92,6 +103,7 @@ pub fn result_of(w: &world::World, config: &world::RunConfig) -> RunResult {
         cargo,
         delivered,
         metrics: m,
+        stranded,
         robot_stats: w.robots.iter().map(|r| r.stats.clone()).collect(),
         plans,
         plan_nodes,

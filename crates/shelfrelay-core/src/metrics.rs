@@ -31,6 +31,8 @@ pub struct RobotStats {
     pub waits: u64,
     /// Times it dropped its plan because a track was still occupied after the wait.
     pub replans: u64,
+    /// Waits that closed a cycle of robots waiting on each other (a deadlock seen).
+    pub deadlocks: u64,
     /// `WITHDRAWAL_MOVE`s performed.
     pub withdrawals: u64,
     /// Cargo picked up.
@@ -62,6 +64,7 @@ pub struct Metrics {
     pub wait_steps: u64,
     pub replans: u64,
     pub withdrawals: u64,
+    pub deadlocks: u64,
     pub handovers: u64,
     pub deliveries: u64,
 }
@@ -85,6 +88,7 @@ impl Metrics {
             wait_steps: sum(|r| r.wait_steps),
             replans: sum(|r| r.replans),
             withdrawals: sum(|r| r.withdrawals),
+            deadlocks: sum(|r| r.deadlocks),
             handovers: sum(|r| r.handovers),
             deliveries: sum(|r| r.deliveries),
         }

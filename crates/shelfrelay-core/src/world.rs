@@ -283,6 +283,8 @@ pub enum Outcome {
     Finished,
     /// The step budget ran out first ("did not finish").
     StepBudget,
+    /// No progress for `jam_steps` steps: the robots are jammed ("did not finish").
+    Jam,
 }
 
 /// The full description of a run: a run is a pure function of this.
@@ -309,6 +311,9 @@ pub struct World {
     trace: Option<Vec<Event>>,
     t_total: Option<u64>,
     t_parked: Option<u64>,
+    /// The last step a cargo was picked or dropped, or a robot parked.
+    last_progress: u64,
+    jammed: bool,
 }
 
 /// Largest fleet a run accepts.
@@ -400,6 +405,8 @@ impl World {
             trace: config.trace.then(Vec::new),
             t_total: None,
             t_parked: None,
+            last_progress: 0,
+            jammed: false,
         })
     }
 
@@ -424,6 +431,10 @@ impl World {
         {
             self.t_parked = Some(self.state.t);
         }
+        let jam = self.env.params.jam_steps;
+        if jam > 0 && self.t_parked.is_none() && self.state.t - self.last_progress >= jam {
+            self.jammed = true;
+        }
     }
 
     /// Steps until done or until the step budget runs out.
@@ -433,16 +444,28 @@ impl World {
             self.t_total = Some(0);
             self.t_parked = Some(0);
         }
-        while !self.is_done() && self.state.t < self.env.params.max_steps {
+        while !self.is_done() && !self.jammed && self.state.t < self.env.params.max_steps {
             self.step();
         }
         self.outcome()
+    }
+
+    /// Whether the jam check has ended the run.
+    pub fn is_jammed(&self) -> bool {
+        self.jammed
+    }
+
+    /// The step of the last progress (a pick, a drop, a robot parked).
+    pub fn last_progress(&self) -> u64 {
+        self.last_progress
     }
 
     /// The outcome so far.
     pub fn outcome(&self) -> Outcome {
         if self.is_done() {
             Outcome::Finished
+        } else if self.jammed {
+            Outcome::Jam
         } else {
             Outcome::StepBudget
         }
@@ -473,6 +496,7 @@ impl World {
                 let r = &mut self.robots[i];
                 if r.task == Task::ReturnToOrigin && r.moves.is_empty() {
                     r.task = Task::Idle;
+                    self.last_progress = self.state.t;
                     let here = self.env.graph.cell_of(r.node);
                     self.note_task(i, "PARKED", Some(here), false);
                 }
@@ -610,6 +634,26 @@ impl World {
             (self.env.params.wait_empty_min, self.env.params.wait_empty_max)
         };
         let w = self.rng.random_range(lo..=hi);
+        // A deadlock seen: the robots waiting ahead of this one wait, in a chain, for this one.
+        let mut ahead = self.state.occupant(&self.env, cell);
+        let mut hops = 0;
+        let mut cycle = false;
+        while let Some(o) = ahead {
+            if o.0 as usize == i {
+                cycle = true;
+                break;
+            }
+            let other = &self.robots[o.0 as usize];
+            if other.wait == 0 || hops > self.robots.len() {
+                break;
+            }
+            ahead = other.blocked.and_then(|c| self.state.occupant(&self.env, c));
+            hops += 1;
+        }
+        let r = &mut self.robots[i];
+        if cycle {
+            r.stats.deadlocks += 1;
+        }
         r.wait = w;
         r.waited = false;
         r.blocked = Some(cell);
@@ -927,6 +971,9 @@ impl World {
     /// The end of an operation: a pick or a drop takes effect.
     fn finish(&mut self, i: usize, op: Op) {
         let rid = RobotId(i as u32);
+        if matches!(op, Op::Pick(_) | Op::Drop(_)) {
+            self.last_progress = self.state.t;
+        }
         match op {
             Op::Pick(c) => {
                 if let Place::Shelf(p) = self.state.cargo(c).place {

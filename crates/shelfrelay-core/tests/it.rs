@@ -251,3 +251,34 @@ fn shipped_layouts_match_the_paper() {
     assert_eq!((l.width() - 1, l.height()), (11, 7), "11 x 7");
     assert_eq!(l.shelves().len(), 25);
 }
+
+#[test]
+fn a_layout_built_to_jam_ends_as_jammed() {
+    // One alley: R0 starts at (1,2), takes the only cargo at the bottom (0,3) and must carry it
+    // up to the destination (2,0); R1, with no work left, stays parked at (1,1) in its way.
+    // y0  . | D
+    // y1  . P .
+    // y2  . P .
+    // y3  S | .
+    let layout = map::parse_map("jam", "<test>", ".|D\n.P.\n.P.\nS|.\n").unwrap();
+    let mut params = Params::default();
+    params.jam_steps = 2_000;
+    let cfg = RunConfig { layout, strategies: vec!["individual".into(); 2], seed: 1, params, trace: false };
+    let r = simulate(&cfg).unwrap();
+    assert!(!r.finished);
+    assert_eq!(r.outcome, shelfrelay_core::world::Outcome::Jam);
+    assert!(r.reason.contains("jam detected"), "{}", r.reason);
+    assert!(r.steps < 2_100, "ended by the jam check, not the budget: {}", r.steps);
+    assert!(r.metrics.withdrawals > 0);
+}
+
+#[test]
+fn deadlocks_are_seen_and_resolved_in_crowded_runs() {
+    let mut seen = 0;
+    for seed in 1..=10 {
+        let r = simulate(&config("paper-2", "individual", 5, seed)).unwrap();
+        assert!(r.finished);
+        seen += r.metrics.deadlocks;
+    }
+    assert!(seen > 0, "five robots on paper-2 meet head-on at least once in ten runs");
+}
