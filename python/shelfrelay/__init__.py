@@ -21,6 +21,7 @@ from shelfrelay.exceptions import (
     UnknownNameError,
 )
 from shelfrelay.simulation import RunResult, simulate
+from shelfrelay.experiments import sweep
 
 __version__: str = _core.__version__
 
@@ -37,6 +38,7 @@ __all__ = [
     "params",
     "simulate",
     "strategies",
+    "sweep",
 ]
 
 

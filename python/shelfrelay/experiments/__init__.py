@@ -1,0 +1,201 @@
+"""Experiments: grids of runs (:mod:`.grid`), run locally or on Dask (:mod:`.runner`), written as
+a tidy ``results.csv`` with one row per run (every row records its seed).
+
+:func:`sweep` is the Python entry point; :func:`run_experiment` also writes the table, figures and
+report (what ``shelfrelay reproduce`` and ``shelfrelay sweep`` do).
+
+>>> import shelfrelay
+>>> rows = shelfrelay.sweep(layouts=["paper-1"], strategies=["cooperative"], robots=[4], seeds=2)
+>>> [r["seed"] for r in rows], rows[0]["finished"]
+([1, 2], True)
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from shelfrelay import _core
+from shelfrelay.exceptions import ShelfrelayError
+from shelfrelay.experiments.grid import (
+    DEFAULT_LAYOUTS,
+    DEFAULT_ROBOTS,
+    DEFAULT_STRATEGIES,
+    Grid,
+    load_sweep_file,
+    make_grid,
+)
+from shelfrelay.experiments.runner import (
+    ResultsFile,
+    check_backend,
+    check_output_dir,
+    columns_for,
+    read_results,
+    run_grid,
+)
+
+__all__ = [
+    "Experiment",
+    "Grid",
+    "load_sweep_file",
+    "make_grid",
+    "read_results",
+    "run_experiment",
+    "sweep",
+]
+
+
+def sweep(
+    layouts: Sequence[str | os.PathLike[str]] | str = DEFAULT_LAYOUTS,
+    strategies: Sequence[str] | str = DEFAULT_STRATEGIES,
+    robots: Any = DEFAULT_ROBOTS,
+    seeds: Any = 10,
+    params: Mapping[str, Any] | None = None,
+    jobs: int | None = None,
+    backend: str = "local",
+    scheduler: str | None = None,
+    *,
+    as_frame: bool = False,
+    out: str | os.PathLike[str] | None = None,
+    resume: bool = False,
+) -> Any:
+    """Runs every combination of layouts x parameter values x strategies x robots x seeds.
+
+    Args:
+        layouts: shipped layout names or map/TOML files.
+        strategies: strategy tags (``"individual"``, ``"cooperative"``).
+        robots: robot counts: ``3``, ``"1-5"``, ``"1,2,5"`` or a list.
+        seeds: ``N`` for seeds 1..N, or a list of seeds.
+        params: model parameters, each one value or a list of values (cartesian product).
+        jobs: parallel workers (default: every core).
+        backend: ``"local"`` (threads on this machine) or ``"dask"``.
+        scheduler: a Dask scheduler address (``"tcp://host:8786"``); without it the dask backend
+            starts a ``LocalCluster`` of ``jobs`` workers.
+        as_frame: return a pandas ``DataFrame`` instead of a list of dicts (needs pandas).
+        out: a directory to write ``results.csv`` into as runs finish.
+        resume: with ``out``, keep the rows already in its ``results.csv`` and run only the rest.
+
+    Returns:
+        One dict per run in grid order (``run``, ``layout``, ``strategy``, ``robots``, ``seed``,
+        the parameters that differ from the defaults, then the metrics, see ``docs/sweeps.md``);
+        the same rows and order with either backend.
+
+    Raises:
+        UnknownNameError, ParameterError, LayoutError: bad input, before any run starts.
+    """
+    if as_frame and importlib.util.find_spec("pandas") is None:
+        raise ShelfrelayError("as_frame=True needs pandas, which is not installed: pip install pandas")
+    grid = make_grid(layouts, strategies, robots, seeds, params)
+    jobs = check_backend(backend, jobs, scheduler)
+    results = None
+    if out is not None:
+        d = check_output_dir(out)
+        results = ResultsFile(d / "results.csv", columns_for(grid), resume=resume)
+    try:
+        rows = run_grid(grid, jobs=jobs, backend=backend, scheduler=scheduler, results=results)
+    finally:
+        if results is not None:
+            results.close()
+    if as_frame:
+        import pandas as pd
+
+        return pd.DataFrame(rows, columns=columns_for(grid))
+    return rows
+
+
+@dataclass
+class Experiment:
+    """The outcome of :func:`run_experiment`: the rows, the written report and the wall time."""
+
+    grid: Grid
+    rows: list[dict[str, Any]]
+    report: Any
+    out: Path
+    results_csv: Path
+    seconds: float
+
+
+def all_param_values(grid: Grid) -> dict[str, str]:
+    """Every model parameter's value in a grid, as text (a swept one lists its values)."""
+    values = {name: default for name, default, _ in _core.param_info()}
+    for name, vals in grid.params.items():
+        values[name] = ", ".join(vals)
+    return values
+
+
+def run_experiment(
+    grid: Grid,
+    out: str | os.PathLike[str],
+    *,
+    paper: bool,
+    command: str,
+    jobs: int | None = None,
+    backend: str = "local",
+    scheduler: str | None = None,
+    resume: bool = False,
+    progress: Callable[[int], None] | None = None,
+    on_start: Callable[[int, int], None] | None = None,
+) -> Experiment:
+    """Runs a grid and writes ``results.csv`` (as runs finish), ``table.md``, the figures and
+    ``report.html`` into ``out``.
+
+    Args:
+        grid: the validated grid.
+        out: the output directory (created if needed; checked before any run).
+        paper: the reproduce report: figures numbered as the paper's, the paper's findings checked
+            (with extra cooperative 6-robot runs of paper-1 if the grid has none).
+        command: the exact command, written into the report.
+        jobs, backend, scheduler: as for :func:`sweep`.
+        resume: keep the rows already in ``out/results.csv`` and run only the missing ones.
+        progress: called with the number of runs finished each time some finish.
+        on_start: called with (runs in total, runs to do) before the first run.
+    """
+    import time
+
+    from shelfrelay import __version__
+    from shelfrelay.report import write_report
+
+    t0 = time.perf_counter()
+    jobs = check_backend(backend, jobs, scheduler)
+    d = check_output_dir(out)
+    csv_path = d / "results.csv"
+    results = ResultsFile(csv_path, columns_for(grid), resume=resume)
+    six_rows: list[dict[str, Any]] = []
+    notes: list[str] = []
+    extra = None
+    if paper and "paper-1" in [s.label for s in grid.layouts] and "cooperative" in grid.strategies \
+            and 6 not in grid.robots and len(grid.param_combos()) == 1:
+        extra = make_grid(["paper-1"], ["cooperative"], [6], grid.seeds,
+                          {k: v[0] for k, v in grid.params.items()})
+    try:
+        if on_start is not None:
+            done = len(results.existing)
+            total = len(grid) + (len(extra) if extra else 0)
+            on_start(total, total - min(done, len(grid)))
+        rows = run_grid(grid, jobs=jobs, backend=backend, scheduler=scheduler, results=results,
+                        progress=progress)
+        if extra is not None:
+            extra_file = ResultsFile(d / "extra_6_robots.csv", columns_for(extra))
+            try:
+                six_rows = run_grid(extra, jobs=jobs, backend=backend, scheduler=scheduler,
+                                    results=extra_file, progress=progress)
+            finally:
+                extra_file.close()
+            notes.append(
+                f"The grid has no 6-robot runs, so the finding 'cooperative uses at most 5 robots in "
+                f"Configuration 1' was checked with {len(six_rows)} extra runs (paper-1, cooperative, "
+                f"6 robots, the same seeds and parameters), written to extra_6_robots.csv."
+            )
+    finally:
+        results.close()
+    title = "shelfrelay reproduce: the paper's experiment" if paper else (
+        f"shelfrelay sweep{': ' + grid.title if grid.title else ''}")
+    report = write_report(
+        d, rows, params=grid.param_columns, all_params=all_param_values(grid), command=command,
+        version=__version__, paper=paper, title=title, six_robot_rows=six_rows, notes=notes,
+    )
+    return Experiment(grid, rows, report, d, csv_path, time.perf_counter() - t0)

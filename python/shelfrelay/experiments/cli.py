@@ -1,0 +1,186 @@
+"""The ``reproduce`` and ``sweep`` subcommands (registered into ``shelfrelay`` by ``register``).
+
+Both validate everything before the first run, show a progress bar on a terminal, write
+``results.csv`` as runs finish, then the table, figures and report, and print the table, the
+report's path and the wall time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shlex
+from pathlib import Path
+from typing import Any
+
+from shelfrelay.experiments.grid import (
+    DEFAULT_LAYOUTS,
+    DEFAULT_ROBOTS,
+    DEFAULT_STRATEGIES,
+    Grid,
+    load_sweep_file,
+    make_grid,
+)
+from shelfrelay.experiments.runner import BACKENDS, default_jobs
+
+__all__ = ["cmd_reproduce", "cmd_sweep", "register"]
+
+
+def _add_common(p: argparse.ArgumentParser, default_out: str) -> None:
+    p.add_argument("--out", default=default_out, metavar="DIR", help=f"output directory (default {default_out})")
+    p.add_argument("--jobs", type=int, default=None, metavar="N",
+                   help=f"parallel workers (default: all cores, here {default_jobs()})")
+    p.add_argument("--backend", choices=BACKENDS, default="local",
+                   help="local: threads on this machine (default); dask: tasks on a Dask scheduler")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="Dask scheduler address, e.g. tcp://HOST:8786 (with --backend dask; "
+                        "default: a LocalCluster of --jobs workers)")
+    p.add_argument("--resume", action="store_true",
+                   help="keep the rows already in DIR/results.csv and run only the missing ones")
+
+
+def register(subparsers: Any) -> None:
+    """Adds the ``reproduce`` and ``sweep`` subcommands to the ``shelfrelay`` parser."""
+    from shelfrelay.cli import params_help
+
+    rep = subparsers.add_parser(
+        "reproduce",
+        help="run the paper's experiment and write results.csv, table.md, figures and report.html",
+        description=(
+            "Run the paper's experiment: configurations paper-1 and paper-2 x strategies "
+            "individual and cooperative x 1-5 robots x seeds 1..10 (each seed gives every cargo a "
+            "random destination), in parallel. Writes DIR/results.csv (one row per run, written "
+            "as runs finish), table.md (the shape of the paper's Table 3), fig8_ttotal.png, "
+            "fig9_tr.png, fig10_trtotal.png, fig11_eu.png (the paper's Figures 8-11) and "
+            "report.html (table, figures and the paper's findings checked against the results). "
+            "Every dimension can be overridden."
+        ),
+        epilog=params_help(),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    rep.add_argument("--layouts", default=",".join(DEFAULT_LAYOUTS), metavar="A,B",
+                     help="layout names or map/TOML files, comma-separated (default paper-1,paper-2)")
+    rep.add_argument("--strategies", default=",".join(DEFAULT_STRATEGIES), metavar="A,B",
+                     help="strategies, comma-separated (default individual,cooperative)")
+    rep.add_argument("--robots", default="1-5", metavar="SPEC",
+                     help="robot counts: a range 1-8 or a list 1,2,5 (default 1-5)")
+    rep.add_argument("--seeds", default="10", metavar="N",
+                     help="number of seeds: runs use seeds 1..N (default 10); a list 1,5,9 also works")
+    rep.add_argument("--param", action="append", metavar="NAME=VALUE",
+                     help="set a model parameter for every run (repeatable)")
+    _add_common(rep, "out/reproduce")
+    rep.set_defaults(func=cmd_reproduce)
+
+    sw = subparsers.add_parser(
+        "sweep",
+        help="run a grid of runs described by a TOML sweep file",
+        description=(
+            "Run every combination of the layouts, strategies, robot counts, parameter values "
+            "(a list per parameter gives their cartesian product) and seeds of a sweep file, and "
+            "write DIR/results.csv, table.md (a table per layout and parameter setting), "
+            "ttotal.png, tr.png, trtotal.png, eu.png (each metric against robots) and report.html. "
+            "The file format is in docs/sweeps.md; relative layout paths are read from the sweep "
+            "file's folder."
+        ),
+        epilog=(
+            "sweep file example:\n"
+            '  layouts = ["paper-1", "my.txt"]\n'
+            '  strategies = ["individual", "cooperative"]\n'
+            '  robots = "1-5"            # or [1, 2, 5]\n'
+            "  seeds = 10                # seeds 1..10, or a list [1, 5, 9]\n"
+            "  [params]\n"
+            "  gt = [11, 22, 44]         # one value or a list per parameter\n"
+        ),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    sw.add_argument("file", metavar="FILE.toml", help="the sweep file")
+    _add_common(sw, "out/sweep")
+    sw.set_defaults(func=cmd_sweep)
+
+
+def _command(args: argparse.Namespace, grid: Grid) -> str:
+    """The exact command, every option explicit."""
+    parts = ["shelfrelay", args.command]
+    if args.command == "sweep":
+        parts.append(args.file)
+    else:
+        parts += ["--layouts", ",".join(s.label for s in grid.layouts),
+                  "--strategies", ",".join(grid.strategies),
+                  "--robots", ",".join(map(str, grid.robots)),
+                  "--seeds", str(len(grid.seeds)) if grid.seeds == list(range(1, len(grid.seeds) + 1))
+                  else ",".join(map(str, grid.seeds))]
+        for name, vals in grid.params.items():
+            parts += ["--param", f"{name}={vals[0]}"]
+    parts += ["--out", args.out, "--jobs", str(args.jobs or default_jobs()), "--backend", args.backend]
+    if args.scheduler:
+        parts += ["--scheduler", args.scheduler]
+    if args.resume:
+        parts.append("--resume")
+    return shlex.join(parts)
+
+
+def _execute(args: argparse.Namespace, grid: Grid, paper: bool) -> int:
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from shelfrelay.experiments import run_experiment
+    from shelfrelay.report import to_rich
+
+    console = Console()
+    if not console.is_terminal:
+        console = Console(width=max(console.width, 180))  # a log file: no wrapping of the table
+    err = Console(stderr=True)
+    jobs = args.jobs if args.jobs is not None else default_jobs()
+    where = f"Dask scheduler {args.scheduler}" if args.scheduler else (
+        f"a Dask LocalCluster of {jobs} workers" if args.backend == "dask" else f"{jobs} local cores")
+    with Progress(
+        TextColumn("runs"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+        console=err, disable=not err.is_terminal, transient=True,
+    ) as bar:
+        task = bar.add_task("runs", total=None)
+
+        def on_start(total: int, todo: int) -> None:
+            bar.update(task, total=total)
+            err.print(f"{todo} of {total} runs to do on {where}")
+
+        exp = run_experiment(
+            grid, args.out, paper=paper, command=_command(args, grid), jobs=jobs,
+            backend=args.backend, scheduler=args.scheduler, resume=args.resume,
+            progress=lambda n: bar.advance(task, n), on_start=on_start,
+        )
+    for table in to_rich(exp.report.sections):
+        console.print(table)
+    if exp.report.unfinished:
+        console.print(f"[yellow]{len(exp.report.unfinished)} run(s) did not finish[/yellow] "
+                      "(finished=false in results.csv; excluded from the means)")
+    if exp.report.findings is not None:
+        for f in exp.report.findings:
+            console.print(f"[{f.status}] {f.claim}\n    {f.measured}", markup=False, highlight=False)
+    console.print(f"results: {exp.results_csv}", highlight=False)
+    console.print(f"report: {exp.report.html}", highlight=False)
+    console.print(f"wall time: {exp.seconds:.2f} s for {len(exp.rows)} runs", highlight=False)
+    return 0
+
+
+def cmd_reproduce(args: argparse.Namespace) -> int:
+    """``shelfrelay reproduce``: the paper's experiment (every dimension overridable)."""
+    from shelfrelay.cli import parse_params
+
+    params = parse_params(args.param)
+    grid = make_grid(
+        layouts=args.layouts,
+        strategies=args.strategies,
+        robots=args.robots,
+        seeds=args.seeds,
+        params=params,
+        title="the paper's experiment",
+    )
+    return _execute(args, grid, paper=True)
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    """``shelfrelay sweep FILE.toml``: a grid of runs from a sweep file."""
+    grid = load_sweep_file(Path(args.file))
+    return _execute(args, grid, paper=False)
+
+
+_ = DEFAULT_ROBOTS  # the reproduce default "1-5" spells DEFAULT_ROBOTS

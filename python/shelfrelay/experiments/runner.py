@@ -1,0 +1,417 @@
+"""Running a :class:`~shelfrelay.experiments.grid.Grid`: the local and Dask backends, and the
+incremental ``results.csv``.
+
+Both backends cut the grid into chunks of runs of one layout and call the core's
+``simulate_many`` once per chunk. The local backend uses threads: ``simulate_many`` releases the
+GIL, so threads run in parallel on every core without the start-up and pickling cost of processes
+(measured on 2 cores, the paper's 200 runs: threads 0.6 s, a ``ProcessPoolExecutor`` 1.0 s). The
+Dask backend sends the same chunks as tasks to a scheduler. Either way a finished chunk's rows are
+appended to ``results.csv`` at once (flushed), and the file is rewritten in grid order at the end,
+so an interrupted sweep keeps every finished row and ``resume`` runs only the missing ones.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import os
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import FIRST_COMPLETED, Future, ThreadPoolExecutor, wait
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any
+
+from shelfrelay import _core
+from shelfrelay.exceptions import ParameterError, ShelfrelayError
+from shelfrelay.experiments.grid import Grid, LayoutSpec, Run
+
+__all__ = [
+    "BACKENDS",
+    "METRIC_COLUMNS",
+    "ResultsFile",
+    "check_backend",
+    "check_output_dir",
+    "columns_for",
+    "default_jobs",
+    "row_from_result",
+    "run_chunk",
+    "run_grid",
+]
+
+BACKENDS = ("local", "dask")
+
+#: Metric columns of ``results.csv`` after the run's identity and its parameter columns.
+METRIC_COLUMNS = [
+    "T_total",
+    "T_parked",
+    "TR",
+    "TRtotal",
+    "EU",
+    "TR_moves",
+    "moves",
+    "waits",
+    "wait_steps",
+    "replans",
+    "withdrawals",
+    "handovers",
+    "deliveries",
+    "delivered",
+    "cargo",
+    "robots_working",
+    "steps",
+    "finished",
+    "outcome",
+    "reason",
+]
+ID_COLUMNS = ["run", "layout", "strategy", "robots", "seed"]
+_METRIC_KEYS = {
+    "T_total": "t_total",
+    "T_parked": "t_parked",
+    "TR": "tr",
+    "TRtotal": "tr_total",
+    "EU": "eu",
+    "TR_moves": "tr_moves",
+    "moves": "moves",
+    "waits": "waits",
+    "wait_steps": "wait_steps",
+    "replans": "replans",
+    "withdrawals": "withdrawals",
+    "handovers": "handovers",
+    "deliveries": "deliveries",
+}
+_INT = {"run", "robots", "seed", "TRtotal", "moves", "waits", "wait_steps", "replans", "withdrawals",
+        "handovers", "deliveries", "delivered", "cargo", "robots_working", "steps"}
+_OPT_INT = {"T_total", "T_parked"}
+_FLOAT = {"TR", "EU", "TR_moves"}
+
+ProgressFn = Callable[[int], None]
+
+
+def default_jobs() -> int:
+    """The number of cores this process may use."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not on Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def columns_for(grid: Grid) -> list[str]:
+    """The columns of ``results.csv`` for this grid."""
+    return [*ID_COLUMNS, *grid.param_columns, *METRIC_COLUMNS]
+
+
+def _param_value(text: str) -> int | str:
+    return int(text) if text.lstrip("-").isdigit() else text
+
+
+def row_from_result(run: Run, result_json: str, param_columns: Sequence[str]) -> dict[str, Any]:
+    """One row of the results (typed values) from a run and the core's result JSON."""
+    d = json.loads(result_json)
+    m = d["metrics"]
+    row: dict[str, Any] = {
+        "run": run.index,
+        "layout": run.layout,
+        "strategy": run.strategy,
+        "robots": run.robots,
+        "seed": run.seed,
+    }
+    for c in param_columns:
+        row[c] = _param_value(str(d["params"][c]))
+    for col, key in _METRIC_KEYS.items():
+        row[col] = m[key]
+    for col in _FLOAT:
+        row[col] = float(row[col])
+    row["delivered"] = d["delivered"]
+    row["cargo"] = d["cargo"]
+    row["robots_working"] = sum(1 for s in d["robot_stats"] if s["picks"] > 0)
+    row["steps"] = d["steps"]
+    row["finished"] = bool(d["finished"])
+    row["outcome"] = d["outcome"]
+    row["reason"] = d["reason"]
+    return row
+
+
+def _to_text(value: Any) -> str:
+    if value is None:
+        return ""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return repr(value)
+    return str(value)
+
+
+def _from_text(column: str, text: str) -> Any:
+    if column in _INT:
+        return int(text)
+    if column in _OPT_INT:
+        return int(text) if text else None
+    if column in _FLOAT:
+        return float(text)
+    if column == "finished":
+        if text not in ("true", "false"):
+            raise ValueError(f"finished is {text!r}")
+        return text == "true"
+    if column in ID_COLUMNS or column in METRIC_COLUMNS:
+        return text
+    return _param_value(text)  # a parameter column
+
+
+def check_output_dir(out: str | os.PathLike[str]) -> Path:
+    """Creates the output directory if needed and checks that files can be written into it.
+
+    Raises :class:`ParameterError` naming the directory when it cannot be written.
+    """
+    d = Path(out)
+    try:
+        d.mkdir(parents=True, exist_ok=True)
+        probe = d / ".shelfrelay-write-test"
+        probe.write_text("", encoding="utf-8")
+        probe.unlink()
+    except OSError as e:
+        raise ParameterError(
+            f"cannot write to the output directory {d}: {e.strerror or e}"
+        ) from None
+    return d
+
+
+class ResultsFile:
+    """``results.csv`` written as runs finish: appended and flushed per chunk, then rewritten in
+    grid order by :meth:`finalize`. With ``resume``, the rows already in the file are kept."""
+
+    def __init__(self, path: str | os.PathLike[str], columns: Sequence[str], *, resume: bool = False):
+        """Opens ``path`` for ``columns``; with ``resume`` reads the rows already there."""
+        self.path = Path(path)
+        self.columns = list(columns)
+        self.existing: list[dict[str, Any]] = []
+        if resume and self.path.exists():
+            self.existing = self._read()
+        self._rows_written = list(self.existing)
+        try:
+            self._fh = self.path.open("w", encoding="utf-8", newline="")
+        except OSError as e:
+            raise ParameterError(f"cannot write {self.path}: {e.strerror}") from None
+        self._writer = csv.DictWriter(self._fh, fieldnames=self.columns, lineterminator="\n")
+        self._writer.writeheader()
+        for row in sorted(self.existing, key=lambda r: r["run"]):
+            self._writer.writerow({c: _to_text(row[c]) for c in self.columns})
+        self._fh.flush()
+
+    def _read(self) -> list[dict[str, Any]]:
+        text = self.path.read_text(encoding="utf-8")
+        if text and not text.endswith("\n"):
+            text = text[: text.rfind("\n") + 1]  # drop a line cut off by an interruption
+        reader = csv.DictReader(io.StringIO(text))
+        if reader.fieldnames is None:
+            return []
+        if list(reader.fieldnames) != self.columns:
+            raise ParameterError(
+                f"cannot resume: {self.path} has the columns {','.join(reader.fieldnames)}, "
+                f"but this sweep writes {','.join(self.columns)}; it comes from another sweep "
+                "(use another --out directory, or remove the file)"
+            )
+        rows = []
+        for raw in reader:
+            try:
+                rows.append({c: _from_text(c, raw[c]) for c in self.columns})
+            except (TypeError, ValueError, KeyError):
+                continue  # a damaged line: that run is done again
+        return rows
+
+    def append(self, rows: Sequence[dict[str, Any]]) -> None:
+        """Appends finished rows and flushes them to disk."""
+        for row in rows:
+            self._writer.writerow({c: _to_text(row[c]) for c in self.columns})
+        self._fh.flush()
+        os.fsync(self._fh.fileno())
+
+    def finalize(self, rows: Sequence[dict[str, Any]]) -> None:
+        """Rewrites the file with exactly ``rows`` in grid order (atomically)."""
+        self.close()
+        tmp = self.path.with_suffix(".csv.tmp")
+        with tmp.open("w", encoding="utf-8", newline="") as fh:
+            w = csv.DictWriter(fh, fieldnames=self.columns, lineterminator="\n")
+            w.writeheader()
+            for row in sorted(rows, key=lambda r: r["run"]):
+                w.writerow({c: _to_text(row[c]) for c in self.columns})
+        os.replace(tmp, self.path)
+
+    def close(self) -> None:
+        """Closes the file (the rows appended so far stay)."""
+        if not self._fh.closed:
+            self._fh.close()
+
+
+def read_results(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
+    """Reads a ``results.csv`` back as typed rows (parameter columns are whatever the header has)."""
+    with Path(path).open(encoding="utf-8", newline="") as fh:
+        reader = csv.DictReader(fh)
+        return [{c: _from_text(c, v) for c, v in raw.items()} for raw in reader]
+
+
+def _jobs_of(runs: Sequence[Run]) -> list[tuple[list[str], int, list[tuple[str, str]]]]:
+    return [([r.strategy] * r.robots, r.seed, list(r.params)) for r in runs]
+
+
+def run_chunk(spec: LayoutSpec, jobs: list[tuple[list[str], int, list[tuple[str, str]]]]) -> list[str]:
+    """Runs a chunk of runs of one layout (the unit of work of every backend; a Dask task).
+
+    Returns the core's result JSON of each job, in order.
+    """
+    return _core.simulate_many(spec.load(), jobs)
+
+
+def _chunks(grid: Grid, runs: Sequence[Run], workers: int) -> list[tuple[LayoutSpec, list[Run]]]:
+    """Cuts runs into chunks of one layout; each chunk takes every k-th run so that slow and fast
+    runs (many robots, few robots) mix and the workers finish together."""
+    size = max(1, min(8, len(runs) // max(1, workers * 4)))
+    out: list[tuple[LayoutSpec, list[Run]]] = []
+    for spec in grid.layouts:
+        mine = [r for r in runs if r.layout == spec.label]
+        if not mine:
+            continue
+        n = math.ceil(len(mine) / size)
+        out.extend((spec, mine[k::n]) for k in range(n))
+    return out
+
+
+def _run_local(
+    grid: Grid, runs: Sequence[Run], jobs: int, emit: Callable[[list[Run], list[str]], None]
+) -> None:
+    chunks = _chunks(grid, runs, jobs)
+    layouts = {spec.label: spec.load() for spec in grid.layouts}
+    pool = ThreadPoolExecutor(max_workers=jobs, thread_name_prefix="shelfrelay")
+    pending: dict[Future[list[str]], list[Run]] = {}
+    try:
+        for spec, chunk in chunks:
+            fut = pool.submit(_core.simulate_many, layouts[spec.label], _jobs_of(chunk))
+            pending[fut] = chunk
+        while pending:
+            done, _ = wait(pending, return_when=FIRST_COMPLETED)
+            for fut in done:
+                emit(pending.pop(fut), fut.result())
+    finally:
+        pool.shutdown(wait=not pending, cancel_futures=True)
+
+
+@contextmanager
+def dask_client(scheduler: str | None, jobs: int) -> Iterator[Any]:
+    """A ``distributed.Client`` on ``scheduler``, or on a fresh ``LocalCluster`` of ``jobs``
+    single-threaded workers; closed (with its cluster) on exit."""
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError:
+        raise ShelfrelayError(
+            "the dask backend needs Dask: pip install shelfrelay[dask]"
+        ) from None
+    if scheduler:
+        try:
+            client = Client(scheduler, timeout="10s")
+        except (OSError, TimeoutError) as e:
+            raise ParameterError(f"cannot connect to the Dask scheduler {scheduler}: {e}") from None
+        with client:
+            yield client
+    else:
+        with (
+            LocalCluster(
+                n_workers=jobs, threads_per_worker=1, dashboard_address=None, processes=True
+            ) as cluster,
+            Client(cluster) as client,
+        ):
+            yield client
+
+
+def _run_dask(
+    grid: Grid,
+    runs: Sequence[Run],
+    jobs: int,
+    scheduler: str | None,
+    emit: Callable[[list[Run], list[str]], None],
+) -> None:
+    from distributed import as_completed
+
+    with dask_client(scheduler, jobs) as client:
+        workers = len(client.scheduler_info().get("workers", {})) or jobs
+        chunk_of: dict[Any, list[Run]] = {}
+        for spec, chunk in _chunks(grid, runs, workers):
+            chunk_of[client.submit(run_chunk, spec, _jobs_of(chunk), pure=False)] = chunk
+        try:
+            for fut in as_completed(list(chunk_of)):
+                emit(chunk_of[fut], fut.result())
+        finally:
+            client.cancel(list(chunk_of))
+
+
+def check_backend(backend: str, jobs: int | None, scheduler: str | None) -> int:
+    """Validates the backend options; returns the number of workers (default: every core)."""
+    if backend not in BACKENDS:
+        raise ParameterError(f"invalid backend {backend!r}; allowed: {', '.join(BACKENDS)}")
+    if jobs is None:
+        jobs = default_jobs()
+    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
+        raise ParameterError(f"invalid jobs: {jobs!r}; allowed: 1 or more")
+    if scheduler and backend != "dask":
+        raise ParameterError("a scheduler address needs the dask backend (--backend dask)")
+    if scheduler is not None and not isinstance(scheduler, str):
+        raise ParameterError(f"invalid scheduler: {scheduler!r}; allowed: an address like tcp://HOST:8786")
+    return jobs
+
+
+def run_grid(
+    grid: Grid,
+    *,
+    jobs: int | None = None,
+    backend: str = "local",
+    scheduler: str | None = None,
+    results: ResultsFile | None = None,
+    progress: ProgressFn | None = None,
+    runs: Sequence[Run] | None = None,
+) -> list[dict[str, Any]]:
+    """Runs every run of ``grid`` (or just ``runs``) and returns their rows in grid order.
+
+    Args:
+        grid: the validated grid.
+        jobs: parallel workers (threads locally, LocalCluster workers for Dask); default all cores.
+        backend: ``"local"`` or ``"dask"``.
+        scheduler: a Dask scheduler address (``tcp://HOST:PORT``); without it a LocalCluster.
+        results: a :class:`ResultsFile` to append finished rows to; its existing rows are kept and
+            their runs are not run again.
+        progress: called with the number of runs each time a chunk finishes.
+        runs: a subset of the grid's runs (default all).
+    """
+    jobs = check_backend(backend, jobs, scheduler)
+    all_runs = list(grid.runs() if runs is None else runs)
+    columns = grid.param_columns
+    rows: dict[int, dict[str, Any]] = {}
+    if results is not None:
+        wanted = {r.key(columns): r for r in all_runs}
+        for row in results.existing:
+            key = (row["layout"], row["strategy"], str(row["robots"]), str(row["seed"]),
+                   *(str(row[c]) for c in columns))
+            run = wanted.get(key)
+            if run is not None:
+                rows[run.index] = {**row, "run": run.index}
+    todo = [r for r in all_runs if r.index not in rows]
+    if progress is not None and rows:
+        progress(len(rows))
+
+    def emit(chunk: list[Run], texts: list[str]) -> None:
+        new = [row_from_result(r, t, columns) for r, t in zip(chunk, texts, strict=True)]
+        for row in new:
+            rows[row["run"]] = row
+        if results is not None:
+            results.append(new)
+        if progress is not None:
+            progress(len(new))
+
+    if todo:
+        if backend == "local":
+            _run_local(grid, todo, jobs, emit)
+        else:
+            _run_dask(grid, todo, jobs, scheduler, emit)
+    ordered = [rows[r.index] for r in all_runs]
+    if results is not None:
+        results.finalize(ordered)
+    return ordered

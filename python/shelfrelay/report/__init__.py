@@ -1,0 +1,109 @@
+"""Reports of experiments: the summary table (:mod:`.table`), the figures (:mod:`.plots`), the
+paper's findings checked (:mod:`.findings`) and the self-contained HTML page (:mod:`.html`).
+
+:func:`write_report` writes all of them for a set of result rows.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from shelfrelay.report.findings import Finding, check_findings
+from shelfrelay.report.plots import PAPER_FIGURES, SWEEP_FIGURES, write_figures
+from shelfrelay.report.table import Section, sections, to_markdown, to_rich
+
+__all__ = [
+    "Finding",
+    "Report",
+    "Section",
+    "check_findings",
+    "sections",
+    "to_markdown",
+    "to_rich",
+    "unfinished_runs",
+    "write_report",
+]
+
+
+@dataclass
+class Report:
+    """What :func:`write_report` wrote: the tables, the files and the findings."""
+
+    sections: list[Section]
+    table_md: Path
+    figures: list[Path]
+    html: Path
+    findings: list[Finding] | None = None
+    unfinished: list[str] = field(default_factory=list)
+
+
+def unfinished_runs(rows: Sequence[dict[str, Any]], params: Sequence[str] = ()) -> list[str]:
+    """A description of each unfinished run: its identity and the reason it stopped."""
+    out = []
+    for r in rows:
+        if not r["finished"]:
+            setting = "".join(f", {p}={r[p]}" for p in params)
+            out.append(
+                f"run {r['run']}: {r['layout']}, {r['strategy']}, {r['robots']} robot(s), "
+                f"seed {r['seed']}{setting}: {r['reason']}"
+            )
+    return out
+
+
+def write_report(
+    out_dir: str | Path,
+    rows: Sequence[dict[str, Any]],
+    *,
+    params: Sequence[str],
+    all_params: dict[str, str],
+    command: str,
+    version: str,
+    paper: bool,
+    title: str,
+    six_robot_rows: Sequence[dict[str, Any]] = (),
+    notes: Sequence[str] = (),
+) -> Report:
+    """Writes ``table.md``, the four figures and ``report.html`` into ``out_dir``.
+
+    Args:
+        out_dir: the output directory (it exists and is writable).
+        rows: the result rows, in grid order.
+        params: the parameter columns of the rows.
+        all_params: every model parameter's value used, for the report.
+        command: the exact command that produced the rows.
+        version: the software version.
+        paper: the reproduce report (figures numbered as the paper's, findings checked) rather
+            than a sweep's.
+        title: the report's title.
+        six_robot_rows: extra cooperative 6-robot runs of paper-1 for the "one per alley" finding.
+        notes: remarks for the report (e.g. that extra runs were made).
+    """
+    from shelfrelay.report import html as html_mod
+
+    out = Path(out_dir)
+    secs = sections(rows, params)
+    table_md = out / "table.md"
+    table_md.write_text(to_markdown(secs, title), encoding="utf-8")
+    names = PAPER_FIGURES if paper else SWEEP_FIGURES
+    figures = write_figures(rows, out, names)
+    captions = [f"{names[c][1] or c}: {c} against the number of robots" for c in names]
+    findings = check_findings(rows, six_robot_rows) if paper else None
+    unfinished = unfinished_runs(rows, params)
+    page = html_mod.render(
+        title=title,
+        sections=secs,
+        figures=list(zip(figures, captions, strict=True)),
+        command=command,
+        params=all_params,
+        version=version,
+        runs=len(rows),
+        unfinished=unfinished,
+        findings=findings,
+        notes=notes,
+    )
+    report = out / "report.html"
+    report.write_text(page, encoding="utf-8")
+    return Report(secs, table_md, figures, report, findings, unfinished)

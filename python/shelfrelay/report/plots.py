@@ -1,0 +1,109 @@
+"""The figures: each metric against the number of robots, as the paper's Figures 8-11.
+
+One panel per layout (configuration), one colour per strategy (and parameter setting); every
+finished run is a dot, jittered slightly sideways so equal values stay visible, and the mean over
+the finished runs is a line. Drawn with matplotlib's Agg backend (no display needed) at a fixed
+size: ``PANEL_WIDTH * panels`` by ``HEIGHT`` inches at ``DPI``.
+"""
+
+from __future__ import annotations
+
+import random
+import statistics
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from shelfrelay.experiments.grid import display_name, short_strategy
+from shelfrelay.report.table import METRICS, Metric, param_columns_of
+
+__all__ = ["DPI", "HEIGHT", "PANEL_WIDTH", "PAPER_FIGURES", "SWEEP_FIGURES", "figure_size", "metric_figure", "write_figures"]
+
+PANEL_WIDTH = 5.5
+HEIGHT = 4.5
+DPI = 100
+
+#: File names of the reproduce figures, numbered as in the paper.
+PAPER_FIGURES = {
+    "T_total": ("fig8_ttotal.png", "Figure 8"),
+    "TR": ("fig9_tr.png", "Figure 9"),
+    "TRtotal": ("fig10_trtotal.png", "Figure 10"),
+    "EU": ("fig11_eu.png", "Figure 11"),
+}
+#: File names of the sweep figures.
+SWEEP_FIGURES = {
+    "T_total": ("ttotal.png", ""),
+    "TR": ("tr.png", ""),
+    "TRtotal": ("trtotal.png", ""),
+    "EU": ("eu.png", ""),
+}
+
+_TITLES = {
+    "T_total": "Total time T_total to complete the distribution task",
+    "TR": "Average robot operation time TR",
+    "TRtotal": "Total execution time TRtotal of all robots",
+    "EU": "Empty runs %EU of all robots",
+}
+
+
+def figure_size(panels: int) -> tuple[int, int]:
+    """Width and height in pixels of a figure with this many panels."""
+    return round(PANEL_WIDTH * panels * DPI), round(HEIGHT * DPI)
+
+
+def metric_figure(rows: Sequence[dict[str, Any]], metric: Metric, path: str | Path, suptitle: str = "") -> Path:
+    """Draws one metric against robots, one panel per layout, and writes it as a PNG to ``path``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib.figure import Figure
+
+    pcols = param_columns_of(rows)
+    layouts = list(dict.fromkeys(r["layout"] for r in rows))
+    fig = Figure(figsize=(PANEL_WIDTH * len(layouts), HEIGHT), dpi=DPI, layout="constrained")
+    axes = fig.subplots(1, len(layouts), squeeze=False)[0]
+    rng = random.Random(0)  # fixed jitter: the same rows give the same picture
+    colors = ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown", "tab:pink",
+              "tab:gray", "tab:olive", "tab:cyan"]
+    for ax, layout in zip(axes, layouts, strict=True):
+        mine = [r for r in rows if r["layout"] == layout]
+        series = list(dict.fromkeys((r["strategy"], *(r[p] for p in pcols)) for r in mine))
+        k = len(series)
+        unfinished = sum(1 for r in mine if not r["finished"])
+        for i, key in enumerate(series):
+            runs = [r for r in mine if (r["strategy"], *(r[p] for p in pcols)) == key and r["finished"]]
+            label = short_strategy(key[0]) + "".join(f", {p}={v}" for p, v in zip(pcols, key[1:], strict=True))
+            color = colors[i % len(colors)]
+            offset = (i - (k - 1) / 2) * 0.12
+            xs = [r["robots"] + offset + rng.uniform(-0.04, 0.04) for r in runs]
+            ax.scatter(xs, [r[metric.column] for r in runs], s=12, alpha=0.55, color=color, linewidths=0)
+            robots = sorted({r["robots"] for r in runs})
+            means = [statistics.fmean(r[metric.column] for r in runs if r["robots"] == rn) for rn in robots]
+            ax.plot([rn + offset for rn in robots], means, "-o", color=color, markersize=4, label=f"{label} (mean)")
+        title = display_name(layout)
+        if unfinished:
+            title += f"\n{unfinished} unfinished run(s) not shown"
+        ax.set_title(title)
+        ax.set_xlabel("number of robots RN")
+        ax.set_ylabel(f"{metric.label} [{metric.unit}]")
+        all_robots = sorted({r["robots"] for r in mine})
+        ax.set_xticks(all_robots)
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize="small")
+    if suptitle:
+        fig.suptitle(suptitle)
+    out = Path(path)
+    fig.savefig(out, format="png", metadata={"Software": None})
+    return out
+
+
+def write_figures(
+    rows: Sequence[dict[str, Any]], out_dir: str | Path, names: dict[str, tuple[str, str]] = PAPER_FIGURES
+) -> list[Path]:
+    """Writes one figure per metric into ``out_dir``; returns their paths (in metric order)."""
+    paths = []
+    for m in METRICS:
+        file, number = names[m.column]
+        title = f"{number}: {_TITLES[m.column]}" if number else _TITLES[m.column]
+        paths.append(metric_figure(rows, m, Path(out_dir) / file, title))
+    return paths

@@ -1,0 +1,196 @@
+"""The summary table: the shape of the paper's Table 3 (``T_total``, ``TR``, ``TRtotal``, ``%EU``
+for Ind and Coop, one row per robot count ``RN``), one table per layout and parameter setting.
+
+Each cell is the mean over the finished runs, the sample standard deviation and the number of
+runs, e.g. ``1653 ± 120 (n=10)``. Runs that hit their step budget are left out of the means and
+counted in the ``unfinished`` column. The same :class:`Section` objects render as Markdown, HTML
+and a rich table, so the three never disagree.
+"""
+
+from __future__ import annotations
+
+import html
+import statistics
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from shelfrelay.experiments.grid import display_name, short_strategy
+
+__all__ = [
+    "METRICS",
+    "Section",
+    "Stat",
+    "format_cell",
+    "group_key",
+    "sections",
+    "stat",
+    "to_html",
+    "to_markdown",
+    "to_rich",
+]
+
+
+@dataclass(frozen=True)
+class Metric:
+    """A metric of the table and figures: its results.csv column, the paper's name, its unit."""
+
+    column: str
+    label: str
+    unit: str
+    decimals: int
+    what: str
+
+
+#: The paper's four quantities, in the order of Table 3 and Figures 8-11.
+METRICS = [
+    Metric("T_total", "T_total", "steps", 0, "steps until every cargo was delivered"),
+    Metric("TR", "TR", "moves (cycles)", 0, "mean busy steps per robot"),
+    Metric("TRtotal", "TRtotal", "moves (cycles)", 0, "busy steps of all robots"),
+    Metric("EU", "%EU", "%", 1, "share of busy steps without cargo"),
+]
+
+
+@dataclass(frozen=True)
+class Stat:
+    """Mean, sample standard deviation (``None`` below 2 runs) and number of finished runs."""
+
+    mean: float | None
+    sd: float | None
+    n: int
+
+
+def stat(values: Sequence[float]) -> Stat:
+    """The :class:`Stat` of some values (the finished runs' values of one metric)."""
+    vals = [float(v) for v in values]
+    if not vals:
+        return Stat(None, None, 0)
+    return Stat(statistics.fmean(vals), statistics.stdev(vals) if len(vals) > 1 else None, len(vals))
+
+
+def format_cell(s: Stat, decimals: int) -> str:
+    """``"1653 ± 120 (n=10)"``; ``"1653 (n=1)"`` for one run; ``"- (n=0)"`` for none."""
+    if s.mean is None:
+        return "- (n=0)"
+    if s.sd is None:
+        return f"{s.mean:.{decimals}f} (n={s.n})"
+    return f"{s.mean:.{decimals}f} ± {s.sd:.{decimals}f} (n={s.n})"
+
+
+def param_columns_of(rows: Sequence[dict[str, Any]], known: Sequence[str] | None = None) -> list[str]:
+    """The parameter columns of result rows (every column that is not an id or a metric)."""
+    from shelfrelay.experiments.runner import ID_COLUMNS, METRIC_COLUMNS
+
+    if known is not None:
+        return list(known)
+    if not rows:
+        return []
+    fixed = set(ID_COLUMNS) | set(METRIC_COLUMNS)
+    return [c for c in rows[0] if c not in fixed]
+
+
+def group_key(row: dict[str, Any], params: Sequence[str]) -> tuple[Any, ...]:
+    """``(layout, parameter values...)``: the rows of one table."""
+    return (row["layout"], *(row[p] for p in params))
+
+
+@dataclass
+class Section:
+    """One table: a heading, the column names, the rows of cell texts, and a note below it."""
+
+    heading: str
+    header: list[str]
+    rows: list[list[str]]
+    note: str
+    layout: str
+    params: dict[str, Any]
+
+
+def sections(rows: Sequence[dict[str, Any]], params: Sequence[str] | None = None) -> list[Section]:
+    """The tables of a set of result rows: one per layout and parameter setting, in grid order."""
+    pcols = param_columns_of(rows, params)
+    groups: dict[tuple[Any, ...], list[dict[str, Any]]] = {}
+    for r in rows:
+        groups.setdefault(group_key(r, pcols), []).append(r)
+    out = []
+    for key, grows in groups.items():
+        layout = key[0]
+        setting = dict(zip(pcols, key[1:], strict=True))
+        strategies = list(dict.fromkeys(r["strategy"] for r in grows))
+        robots = sorted({r["robots"] for r in grows})
+        header = ["RN"] + [f"{m.label} {short_strategy(s)}" for m in METRICS for s in strategies]
+        header.append("unfinished")
+        body = []
+        total_unfinished = 0
+        for rn in robots:
+            cells = [str(rn)]
+            for m in METRICS:
+                for s in strategies:
+                    runs = [r for r in grows if r["robots"] == rn and r["strategy"] == s]
+                    cells.append(format_cell(stat([r[m.column] for r in runs if r["finished"]]), m.decimals))
+            parts = []
+            for s in strategies:
+                runs = [r for r in grows if r["robots"] == rn and r["strategy"] == s]
+                bad = sum(1 for r in runs if not r["finished"])
+                total_unfinished += bad
+                parts.append(f"{short_strategy(s)} {bad}/{len(runs)}")
+            cells.append(", ".join(parts))
+            body.append(cells)
+        heading = display_name(layout)
+        if setting:
+            heading += ", " + ", ".join(f"{k}={v}" for k, v in setting.items())
+        note = (
+            "Each cell: mean ± sample standard deviation (n = number of finished runs). "
+            "Unfinished runs (step budget ran out) are excluded from the means and counted in the "
+            f"'unfinished' column (unfinished/all runs): {total_unfinished} unfinished in this table."
+        )
+        out.append(Section(heading, header, body, note, layout, setting))
+    return out
+
+
+def to_markdown(secs: Sequence[Section], title: str = "Results") -> str:
+    """The tables as a Markdown document."""
+    lines = [f"# {title}", ""]
+    lines.append(
+        "Shape of the paper's Table 3: " + "; ".join(f"{m.label} ({m.unit}, {m.what})" for m in METRICS)
+        + ". Ind = individual strategy, Coop = cooperative strategy, RN = number of robots."
+    )
+    lines.append("")
+    for s in secs:
+        lines += [f"## {s.heading}", ""]
+        lines.append("| " + " | ".join(s.header) + " |")
+        lines.append("|" + "|".join("---:" if i else "---" for i in range(len(s.header))) + "|")
+        for row in s.rows:
+            lines.append("| " + " | ".join(row) + " |")
+        lines += ["", s.note, ""]
+    return "\n".join(lines)
+
+
+def to_html(secs: Sequence[Section]) -> str:
+    """The tables as HTML fragments (a heading, a ``<table>`` and its note each)."""
+    parts = []
+    for s in secs:
+        head = "".join(f"<th>{html.escape(h)}</th>" for h in s.header)
+        body = "".join(
+            "<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in row) + "</tr>" for row in s.rows
+        )
+        parts.append(
+            f"<h3>{html.escape(s.heading)}</h3>\n<table><thead><tr>{head}</tr></thead>"
+            f"<tbody>{body}</tbody></table>\n<p class=\"note\">{html.escape(s.note)}</p>"
+        )
+    return "\n".join(parts)
+
+
+def to_rich(secs: Sequence[Section]) -> list[Any]:
+    """The tables as ``rich.table.Table`` objects for the terminal."""
+    from rich.table import Table
+
+    out = []
+    for s in secs:
+        t = Table(title=s.heading, caption=s.note, caption_justify="left")
+        for i, h in enumerate(s.header):
+            t.add_column(h, justify="left" if i == 0 else "right")
+        for row in s.rows:
+            t.add_row(*row)
+        out.append(t)
+    return out
