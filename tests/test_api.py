@@ -1,0 +1,179 @@
+"""The Python API: simulate(), Layout, results, and bad input."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import shelfrelay
+from shelfrelay import Layout, LayoutError, ParameterError, ShelfrelayError, UnknownNameError
+
+TINY = "+-+D\n|S|.\nP-+.\n"
+
+
+def test_default_run_finishes_with_consistent_metrics():
+    r = shelfrelay.simulate(layout="paper-1", strategy="cooperative", robots=4, seed=1)
+    assert r.finished and r.outcome == "finished"
+    assert r.delivered == r.cargo == 50
+    m = r.metrics
+    busy = sum(s["busy_steps"] for s in r.robot_stats)
+    empty = sum(s["busy_empty"] for s in r.robot_stats)
+    assert m["tr_total"] == busy
+    assert m["tr"] == pytest.approx(busy / 4)
+    assert m["eu"] == pytest.approx(100 * empty / busy)
+    assert m["t_total"] <= m["t_parked"] == r.steps
+    assert sum(s["deliveries"] for s in r.robot_stats) == 50
+    assert r.params["gt"] == 22 and r.params["after_wait"] == "retry"
+
+
+def test_tiny_run_matches_the_hand_count():
+    # Worked out in crates/shelfrelay-core/tests/it.rs: 44 steps to deliver, 70 to park.
+    r = shelfrelay.simulate(Layout.from_text(TINY), "individual", 1, seed=3)
+    assert (r.t_total, r.metrics["t_parked"]) == (44, 70)
+
+
+def test_same_inputs_same_result_and_seeds_differ():
+    a = shelfrelay.simulate("paper-2", "individual", 3, seed=5)
+    b = shelfrelay.simulate("paper-2", "individual", 3, seed=5)
+    c = shelfrelay.simulate("paper-2", "individual", 3, seed=6)
+    assert a.to_dict() == b.to_dict()
+    assert a.to_dict() != c.to_dict()
+
+
+def test_mixed_fleet_and_per_robot_strategies():
+    r = shelfrelay.simulate("paper-1", ["cooperative", "individual", "cooperative"], 3, seed=2)
+    assert [s["strategy"] for s in r.robot_stats] == ["cooperative", "individual", "cooperative"]
+    r2 = shelfrelay.simulate("paper-1", "cooperative,individual,cooperative", 3, seed=2)
+    assert r2.to_dict() == r.to_dict()
+
+
+def test_trace_is_recorded_on_request():
+    r = shelfrelay.simulate("figure-4", "cooperative", 2, seed=1, trace=True)
+    t = r.trace
+    assert t["format"] == "shelfrelay-trace" and t["version"] == 1
+    assert len(t["cargo"]) == 25 and len(t["robots"]) == 2
+    assert sum(1 for e in t["events"] if e["e"] == "drop" and e["into"] == "destination") == 25
+    assert shelfrelay.simulate("figure-4", "cooperative", 2, seed=1).trace is None
+
+
+def test_layouts_named_and_from_files(tmp_path):
+    assert shelfrelay.layouts()[:3] == ["paper-1", "paper-2", "figure-4"]
+    p1 = Layout.named("paper-1")
+    assert (p1.width, p1.height, p1.cargo, len(p1.destinations)) == (12, 12, 50, 12)
+    f = tmp_path / "mine.txt"
+    f.write_text(TINY)
+    lay = Layout.from_file(f)
+    assert lay.name == "mine" and lay.cargo == 1
+    t = tmp_path / "fam.toml"
+    t.write_text('name = "fam"\ntables = 3\nplaces = 4\ndestinations = 2\n')
+    fam = Layout.from_file(t)
+    assert (fam.name, fam.width, fam.height, fam.cargo) == ("fam", 8, 6, 12)
+    # A path string is read as a file too.
+    assert shelfrelay.simulate(str(t), "individual", 1, seed=1).finished
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "error", "match"),
+    [
+        ({"layout": "paper-9"}, UnknownNameError, r"valid layouts are: paper-1, paper-2, figure-4"),
+        ({"strategy": "greedy"}, UnknownNameError, r"valid strategys? are: individual, cooperative"),
+        ({"robots": 0}, ParameterError, r"robots: 0; a run needs at least 1"),
+        ({"robots": -2}, ParameterError, r"at least 1"),
+        ({"robots": True}, ParameterError, r"not a whole number"),
+        ({"robots": 2.5}, ParameterError, r"not a whole number"),
+        ({"robots": 7}, ParameterError, r"7 robots but layout \"paper-1\" has only 6 parking places"),
+        ({"seed": -1}, ParameterError, r"seed"),
+        ({"seed": 2**64}, ParameterError, r"seed"),
+        ({"gt": 0}, ParameterError, r"gt: 0 is out of range; allowed: 1 to"),
+        ({"gf": -1}, ParameterError, r"gf: -1 is out of range"),
+        ({"gs": 1.5}, ParameterError, r"gs: 1.5 is a float"),
+        ({"speed": 3}, UnknownNameError, r"unknown parameter \"speed\"; valid parameters are: gt"),
+        ({"after_wait": "sometimes"}, ParameterError, r"allowed: retry, replan"),
+        ({"strategy": ["individual", "cooperative"], "robots": 3}, ParameterError, r"2 strategies for 3 robots"),
+        ({"layout": 42}, ParameterError, r"layout: 42 is a int"),
+    ],
+)
+def test_bad_input_raises_a_clear_error(kwargs, error, match):
+    args = {"layout": "paper-1", "strategy": "individual", "robots": 2, "seed": 1} | kwargs
+    with pytest.raises(error, match=match):
+        shelfrelay.simulate(**args)
+
+
+def test_malformed_and_unworkable_maps(tmp_path):
+    with pytest.raises(LayoutError, match=r"<string>:2:2: unknown map character 'X'"):
+        Layout.from_text("+-+D\n|X|.\nP-+.\n")
+    bad = tmp_path / "bad.txt"
+    bad.write_text("+-+D\n|S|.\nP-+.\nS...\n")
+    with pytest.raises(LayoutError, match=r"at cell \(x=0, y=3\): no track reaches this stocked shelf"):
+        Layout.from_file(bad)
+    with pytest.raises(LayoutError, match=r"no parking place"):
+        Layout.from_text("+-+D\n|S|.\n+-+.\n")
+    with pytest.raises(LayoutError, match=r"destination"):
+        Layout.from_text("+-+.D\n|S|..\nP-+..\n")
+    with pytest.raises(ShelfrelayError, match=r"cannot read .*missing.txt"):
+        Layout.from_file(tmp_path / "missing.txt")
+    toml = tmp_path / "x.toml"
+    toml.write_text("tables = 5\nplaces = ten\n")
+    with pytest.raises(LayoutError, match=r"x.toml:2:"):
+        Layout.from_file(toml)
+    # Errors are one hierarchy.
+    assert issubclass(LayoutError, ShelfrelayError) and issubclass(UnknownNameError, ShelfrelayError)
+
+
+def test_step_budget_gives_an_honest_unfinished_result():
+    r = shelfrelay.simulate("paper-1", "individual", 3, seed=1, max_steps=200)
+    assert not r.finished and r.outcome == "step_budget" and r.steps == 200
+    assert r.t_total is None
+    assert "did not finish" in r.reason
+    assert json.loads(json.dumps(r.to_dict()))["finished"] is False
+
+
+small_layouts = st.sampled_from(["figure-4", "paper-1", "paper-2"])
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    layout=small_layouts,
+    robots=st.integers(1, 6),
+    seed=st.integers(0, 2**64 - 1),
+    mix=st.lists(st.sampled_from(["individual", "cooperative"]), min_size=6, max_size=6),
+    gt=st.integers(1, 40),
+)
+def test_any_valid_run_delivers_everything_or_ends_honestly(layout, robots, seed, mix, gt):
+    r = shelfrelay.simulate(layout, mix[:robots], robots, seed=seed, gt=gt, max_steps=300_000)
+    if r.finished:
+        assert r.delivered == r.cargo
+        assert r.t_total is not None and r.t_total <= r.steps
+    else:
+        assert r.outcome in ("step_budget", "jam") and "did not finish" in r.reason
+    assert 0.0 <= r.eu <= 100.0
+    picks = sum(s["picks"] for s in r.robot_stats)
+    drops = sum(s["deliveries"] + s["handovers"] for s in r.robot_stats)
+    carried = 0 if r.finished else 1
+    # Every pick is followed by one drop; at most one cargo per robot is still on board.
+    assert drops <= picks <= drops + carried * robots
+    assert sum(s["deliveries"] for s in r.robot_stats) == r.delivered
+
+junk = st.one_of(
+    st.none(), st.booleans(), st.integers(-(2**70), 2**70), st.floats(allow_nan=True), st.text(max_size=8),
+    st.lists(st.integers(), max_size=3), st.dictionaries(st.text(max_size=3), st.integers(), max_size=2),
+)
+
+
+@settings(max_examples=150, deadline=None)
+@given(
+    layout=st.one_of(st.sampled_from(["paper-1", "nope", ""]), junk),
+    strategy=st.one_of(st.sampled_from(["individual", "cooperative", "x"]), junk),
+    robots=st.one_of(st.integers(-3, 9), junk),
+    seed=st.one_of(st.integers(-5, 2**65), junk),
+    pname=st.sampled_from(["gt", "gs", "max_steps", "after_wait", "bogus"]),
+    pval=junk,
+)
+def test_garbage_arguments_raise_only_shelfrelay_errors(layout, strategy, robots, seed, pname, pval):
+    try:
+        shelfrelay.simulate(layout, strategy, robots, seed, **{pname: pval, "max_steps": 3000})
+    except ShelfrelayError as e:
+        assert str(e)

@@ -1,0 +1,80 @@
+"""The command line: run, layouts, help and errors."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from shelfrelay.cli import build_parser, main
+
+
+def test_run_prints_a_summary(capsys):
+    assert main(["run", "--layout", "paper-1", "--strategy", "cooperative", "--robots", "4", "--seed", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "layout paper-1, 4 robot(s) (cooperative), seed 1" in out
+    assert "T_total" in out and "%EU" in out and "R4" in out
+
+
+def test_run_json_and_trace(tmp_path, capsys):
+    trace = tmp_path / "t.json"
+    assert main(["run", "--layout", "figure-4", "--robots", "2", "--json", "--trace", str(trace)]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["finished"] is True and result["robots"] == 2
+    t = json.loads(trace.read_text())
+    assert t["format"] == "shelfrelay-trace" and t["result"]["metrics"] == result["metrics"]
+
+
+def test_unfinished_run_exits_3(capsys):
+    assert main(["run", "--max-steps", "100"]) == 3
+    assert "did not finish: step budget of 100 steps" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["run", "--layout", "nope"], 'unknown layout "nope"; valid layouts are: paper-1'),
+        (["run", "--strategy", "lazy"], 'unknown strategy "lazy"'),
+        (["run", "--robots", "0"], "at least 1 robot"),
+        (["run", "--param", "gt=0"], "gt: 0 is out of range"),
+        (["run", "--param", "gt"], "write NAME=VALUE"),
+        (["run", "--param", "warp=9"], 'unknown parameter "warp"'),
+        (["run", "--layout", "missing/file.txt"], "cannot read missing/file.txt"),
+        (["run", "--trace", "/nonexistent-dir/t.json"], "cannot write the trace to /nonexistent-dir/t.json"),
+    ],
+)
+def test_bad_input_exits_2_with_a_message(argv, message, capsys):
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("shelfrelay: error: ") and message in err
+    assert "Traceback" not in err
+
+
+def test_layouts_list_and_show(capsys):
+    assert main(["layouts"]) == 0
+    out = capsys.readouterr().out
+    for name in ("paper-1", "paper-2", "figure-4"):
+        assert name in out
+    assert main(["layouts", "--show", "figure-4"]) == 0
+    shown = capsys.readouterr().out.splitlines()
+    assert shown[1] == "+-+-+-+-+-+D" and shown[-1] == "PPPPPP+-+-+."
+
+
+def test_every_subcommand_has_help():
+    parser = build_parser()
+    sub = next(a for a in parser._actions if a.dest == "command")
+    for name, p in sub.choices.items():
+        assert p.description or p.format_help(), name
+        text = p.format_help()
+        assert "usage:" in text
+
+
+def test_module_entry_point_runs():
+    out = subprocess.run(
+        [sys.executable, "-m", "shelfrelay", "run", "--layout", "figure-4", "--robots", "1"],
+        capture_output=True, text=True, timeout=60, check=False,
+    )
+    assert out.returncode == 0, out.stderr
+    assert "all 25 cargo delivered" in out.stdout
