@@ -1,0 +1,177 @@
+//! A fuzz harness for the layout parsers and checker, and for the simulation of whatever they
+//! accept: mutations of the committed corpus (`tests/corpus/`) and arbitrary bytes. No input may
+//! panic, hang or allocate without bound; every accepted layout must simulate with the world's
+//! invariants holding at every step and end (finished, step budget or jam).
+//!
+//! Deterministic: a fixed seed and iteration count (`SHELFRELAY_FUZZ_ITERS`, default 2000), so CI
+//! runs it in bounded time; set a larger count to fuzz longer, `SHELFRELAY_FUZZ_SEED` to explore
+//! other inputs. A failing input is written to `target/fuzz-failures/`.
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use shelfrelay_core::config::Params;
+use shelfrelay_core::layout::{map, params, Layout};
+use shelfrelay_core::world::{RunConfig, World};
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::path::Path;
+
+const LEGEND: &[u8] = b"-|+SsDP. \n#";
+
+fn corpus() -> Vec<(String, Vec<u8>)> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/corpus");
+    let mut files: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().path()).collect();
+    files.sort();
+    files
+        .into_iter()
+        .map(|p| (p.file_name().unwrap().to_string_lossy().to_string(), std::fs::read(&p).unwrap()))
+        .collect()
+}
+
+fn mutate(rng: &mut ChaCha8Rng, input: &[u8]) -> Vec<u8> {
+    let mut v = input.to_vec();
+    for _ in 0..rng.random_range(1..=6) {
+        let len = v.len().max(1);
+        match rng.random_range(0..8) {
+            // Replace a byte by a legend character (a near-valid map).
+            0 | 1 => {
+                let i = rng.random_range(0..len).min(v.len().saturating_sub(1));
+                if !v.is_empty() {
+                    v[i] = LEGEND[rng.random_range(0..LEGEND.len())];
+                }
+            }
+            // Insert a legend character.
+            2 => {
+                let i = rng.random_range(0..=v.len());
+                v.insert(i, LEGEND[rng.random_range(0..LEGEND.len())]);
+            }
+            // Delete a span.
+            3 => {
+                if !v.is_empty() {
+                    let i = rng.random_range(0..v.len());
+                    let n = rng.random_range(1..=8).min(v.len() - i);
+                    v.drain(i..i + n);
+                }
+            }
+            // Duplicate a line.
+            4 => {
+                let lines: Vec<&[u8]> = v.split(|&b| b == b'\n').collect();
+                let k = rng.random_range(0..lines.len());
+                let mut out = Vec::new();
+                for (j, l) in lines.iter().enumerate() {
+                    out.extend_from_slice(l);
+                    out.push(b'\n');
+                    if j == k {
+                        out.extend_from_slice(l);
+                        out.push(b'\n');
+                    }
+                }
+                v = out;
+            }
+            // An arbitrary byte.
+            5 => {
+                let i = rng.random_range(0..=v.len());
+                v.insert(i, rng.random());
+            }
+            // Truncate.
+            6 => {
+                let n = rng.random_range(0..=v.len());
+                v.truncate(n);
+            }
+            // Change a number (TOML files): digits grow or vanish.
+            _ => {
+                if let Some(i) = v.iter().position(|b| b.is_ascii_digit()) {
+                    let digits: &[u8] = [&b"0"[..], b"1", b"99999", b"-3", b"4000", b"x"][rng.random_range(0..6)];
+                    v.splice(i..i + 1, digits.iter().copied());
+                }
+            }
+        }
+    }
+    v
+}
+
+fn parse_both(name: &str, bytes: &[u8]) -> Vec<Layout> {
+    let text = String::from_utf8_lossy(bytes);
+    let mut out = Vec::new();
+    if let Ok(l) = map::parse_map(name, name, &text) {
+        out.push(l);
+    }
+    if let Ok(l) = params::parse_toml(name, name, &text) {
+        out.push(l);
+    }
+    out
+}
+
+fn simulate_checked(layout: &Layout, seed: u64) -> Result<(), String> {
+    let robots = layout.parking().len().min(1 + (seed % 3) as usize);
+    let strategies = (0..robots).map(|i| if (seed as usize + i) % 2 == 0 { "individual" } else { "cooperative" }.to_string()).collect();
+    let mut params = Params::default();
+    params.max_steps = 30_000;
+    params.jam_steps = 3_000;
+    let cfg = RunConfig { layout: layout.clone(), strategies, seed, params, trace: false };
+    let mut w = World::new(&cfg).map_err(|e| format!("set-up refused a checked layout: {e}"))?;
+    let limit = params.max_steps;
+    while !w.is_done() && !w.is_jammed() && w.state.t < limit {
+        w.step();
+        w.check_invariants().map_err(|e| format!("step {}: {e}", w.state.t))?;
+    }
+    Ok(())
+}
+
+#[test]
+fn layouts_never_panic_and_accepted_ones_simulate() {
+    let iters: usize = std::env::var("SHELFRELAY_FUZZ_ITERS").ok().and_then(|s| s.parse().ok()).unwrap_or(2000);
+    let seed: u64 = std::env::var("SHELFRELAY_FUZZ_SEED").ok().and_then(|s| s.parse().ok()).unwrap_or(20261212);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let corpus = corpus();
+    assert!(corpus.len() >= 8, "the committed corpus is there");
+    let (mut accepted, mut simulated) = (0usize, 0usize);
+    for i in 0..iters {
+        let input = if i % 10 == 9 {
+            // Arbitrary bytes now and then.
+            (0..rng.random_range(0..200)).map(|_| rng.random::<u8>()).collect()
+        } else {
+            let (_, base) = &corpus[rng.random_range(0..corpus.len())];
+            mutate(&mut rng, base)
+        };
+        let run_seed: u64 = rng.random();
+        let outcome = catch_unwind(AssertUnwindSafe(|| {
+            let layouts = parse_both("fuzz", &input);
+            let mut sims = 0;
+            for l in &layouts {
+                if l.len() <= 4_000 {
+                    simulate_checked(l, run_seed)?;
+                    sims += 1;
+                }
+            }
+            Ok::<_, String>((layouts.len(), sims))
+        }));
+        let failure = match outcome {
+            Ok(Ok((a, s))) => {
+                accepted += a;
+                simulated += s;
+                None
+            }
+            Ok(Err(e)) => Some(e),
+            Err(_) => Some("panic".to_string()),
+        };
+        if let Some(why) = failure {
+            let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../target/fuzz-failures");
+            std::fs::create_dir_all(&dir).unwrap();
+            let file = dir.join(format!("input-{seed}-{i}.txt"));
+            std::fs::write(&file, &input).unwrap();
+            panic!("fuzz input {i} failed ({why}); saved to {}", file.display());
+        }
+    }
+    eprintln!("fuzz: {iters} inputs, {accepted} layouts accepted, {simulated} simulated");
+    assert!(accepted > iters / 20, "mutations stay near-valid often enough to reach the simulator: {accepted}");
+}
+
+#[test]
+fn huge_maps_are_refused_before_allocating() {
+    let e = params::parse_toml("big", "big.toml", "tables = 2000\nplaces = 2000\ndestinations = 1\n").unwrap_err().to_string();
+    assert!(e.contains("more than the limit"), "{e}");
+    let line = "-".repeat(5_000);
+    let text = format!("{line}\n").repeat(1_000);
+    let e = map::parse_map("big", "big.txt", &text).unwrap_err().to_string();
+    assert!(e.contains("more than the limit of 4000000 cells"), "{e}");
+}
