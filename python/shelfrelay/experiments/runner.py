@@ -3,8 +3,10 @@ incremental ``results.csv``.
 
 Both backends cut the grid into chunks of runs of one layout and call the core's
 ``simulate_many`` once per chunk. The local backend uses threads: ``simulate_many`` releases the
-GIL, so threads run in parallel on every core without the start-up and pickling cost of processes
-(measured on 2 cores, the paper's 200 runs: threads 0.6 s, a ``ProcessPoolExecutor`` 1.0 s). The
+GIL (checked: Python code keeps running while a thread is inside it), so threads run in parallel
+without the start-up and pickling cost of processes. Measured on a 2-core machine, the paper's 200
+runs (median of 5): 2 threads 0.55 s, a 2-process ``ProcessPoolExecutor`` 0.66 s (the other core
+was partly busy, so neither gained much over 1 thread, 0.49 s). The
 Dask backend sends the same chunks as tasks to a scheduler. Either way a finished chunk's rows are
 appended to ``results.csv`` at once (flushed), and the file is rewritten in grid order at the end,
 so an interrupted sweep keeps every finished row and ``resume`` runs only the missing ones.
@@ -34,7 +36,9 @@ __all__ = [
     "check_backend",
     "check_output_dir",
     "columns_for",
+    "dask_client",
     "default_jobs",
+    "import_distributed",
     "row_from_result",
     "run_chunk",
     "run_grid",
@@ -296,16 +300,21 @@ def _run_local(
         pool.shutdown(wait=not pending, cancel_futures=True)
 
 
+def import_distributed() -> Any:
+    """The ``distributed`` module, imported lazily; a clear error when Dask is not installed."""
+    try:
+        import distributed
+    except ImportError:
+        raise ShelfrelayError("the dask backend needs Dask: pip install shelfrelay[dask]") from None
+    return distributed
+
+
 @contextmanager
 def dask_client(scheduler: str | None, jobs: int) -> Iterator[Any]:
     """A ``distributed.Client`` on ``scheduler``, or on a fresh ``LocalCluster`` of ``jobs``
     single-threaded workers; closed (with its cluster) on exit."""
-    try:
-        from distributed import Client, LocalCluster
-    except ImportError:
-        raise ShelfrelayError(
-            "the dask backend needs Dask: pip install shelfrelay[dask]"
-        ) from None
+    distributed = import_distributed()
+    Client, LocalCluster = distributed.Client, distributed.LocalCluster
     if scheduler:
         try:
             client = Client(scheduler, timeout="10s")
@@ -330,8 +339,7 @@ def _run_dask(
     scheduler: str | None,
     emit: Callable[[list[Run], list[str]], None],
 ) -> None:
-    from distributed import as_completed
-
+    as_completed = import_distributed().as_completed
     with dask_client(scheduler, jobs) as client:
         workers = len(client.scheduler_info().get("workers", {})) or jobs
         chunk_of: dict[Any, list[Run]] = {}
@@ -356,6 +364,8 @@ def check_backend(backend: str, jobs: int | None, scheduler: str | None) -> int:
         raise ParameterError("a scheduler address needs the dask backend (--backend dask)")
     if scheduler is not None and not isinstance(scheduler, str):
         raise ParameterError(f"invalid scheduler: {scheduler!r}; allowed: an address like tcp://HOST:8786")
+    if backend == "dask":
+        import_distributed()
     return jobs
 
 
