@@ -528,6 +528,10 @@ impl World {
         }
         // Bounded: each pass either starts something or plans once more.
         for _ in 0..4 {
+            if self.robots[i].wait > 0 {
+                // Planning started a wait (a withdrawal with nowhere to go).
+                return;
+            }
             let r = &self.robots[i];
             let idle_like = matches!(r.task, Task::Idle | Task::ReturnToOrigin | Task::Stranded);
             if idle_like && r.carrying.is_none() && self.has_work(i) {
@@ -572,6 +576,10 @@ impl World {
                                 self.plan(i, None);
                             } else {
                                 self.plan(i, Some(cell));
+                            }
+                            // A withdrawal with nowhere to go has started a wait already.
+                            if self.robots[i].wait > 0 {
+                                return;
                             }
                             // The new plan may start with a free move; if not, wait again.
                             if let Some(Op::Forward(n)) = self.robots[i].moves.front() {

@@ -175,3 +175,55 @@ fn huge_maps_are_refused_before_allocating() {
     let e = map::parse_map("big", "big.txt", &text).unwrap_err().to_string();
     assert!(e.contains("more than the limit of 4000000 cells"), "{e}");
 }
+
+#[test]
+fn random_family_layouts_deliver_everything_or_end_honestly() {
+    // Property over random members of the parametric family and random fleets (both strategies,
+    // mixed): every run delivers every cargo, or ends by the step budget or the jam check; the
+    // invariants hold at every step.
+    let count: usize = std::env::var("SHELFRELAY_FAMILY_LAYOUTS").ok().and_then(|s| s.parse().ok()).unwrap_or(1000);
+    let mut rng = ChaCha8Rng::seed_from_u64(99);
+    let (mut finished, mut unfinished) = (0, 0);
+    for i in 0..count {
+        let tables = rng.random_range(1..=6u32);
+        let places = rng.random_range(1..=8u32);
+        let every = if rng.random_bool(0.3) { rng.random_range(1..=3u32) } else { 0 };
+        let file = params::LayoutFile {
+            tables: Some(tables as i64),
+            places: Some(places as i64),
+            destinations: Some(1),
+            corridor_every: Some(every as i64),
+            ..Default::default()
+        };
+        let fam = params::family(&file).unwrap();
+        let text = format!(
+            "tables = {tables}\nplaces = {places}\ndestinations = {}\nparking = {}\ncorridor_every = {every}\n",
+            rng.random_range(1..=fam.yw()),
+            rng.random_range(1..=fam.xw()),
+        );
+        let layout = params::parse_toml("family", "<random>", &text).unwrap_or_else(|e| panic!("{text}: {e}"));
+        let robots = rng.random_range(1..=layout.parking().len().min(6));
+        let strategies = (0..robots)
+            .map(|_| if rng.random_bool(0.5) { "individual" } else { "cooperative" }.to_string())
+            .collect();
+        let mut params = Params::default();
+        params.max_steps = 200_000;
+        params.jam_steps = 20_000;
+        let cfg = RunConfig { layout, strategies, seed: rng.random(), params, trace: false };
+        let mut w = World::new(&cfg).unwrap();
+        while !w.is_done() && !w.is_jammed() && w.state.t < params.max_steps {
+            w.step();
+            if let Err(e) = w.check_invariants() {
+                panic!("layout {i} ({text}), step {}: {e}", w.state.t);
+            }
+        }
+        if w.is_done() {
+            assert_eq!(w.state.delivered(), w.state.cargo_list().len());
+            finished += 1;
+        } else {
+            unfinished += 1;
+        }
+    }
+    eprintln!("family: {count} random layouts, {finished} finished, {unfinished} ended by budget or jam");
+    assert!(finished * 10 >= count * 9, "nearly every random family run finishes: {finished} of {count}");
+}
