@@ -192,7 +192,7 @@ fn step_budget_ends_a_run_honestly() {
 #[test]
 fn unknown_names_list_the_valid_ones() {
     let e = named::get("paper-3").unwrap_err().to_string();
-    assert_eq!(e, "unknown layout \"paper-3\"; valid layouts are: paper-1, paper-2, figure-4");
+    assert_eq!(e, "unknown layout \"paper-3\"; valid layouts are: paper-1, paper-2, figure-4, large-20x20, large-50x50, large-100x50");
     let mut cfg = config("paper-1", "individual", 1, 1);
     cfg.strategies = vec!["greedy".into()];
     let e = World::new(&cfg).err().unwrap().to_string();
