@@ -1,0 +1,91 @@
+"""The viewer's subcommands: ``shelfrelay view`` and ``shelfrelay export-html``.
+
+The main command line (``shelfrelay.cli``) calls :func:`register`. Handlers raise
+:class:`shelfrelay.ShelfrelayError` for bad input; ``shelfrelay.cli.main`` prints it and exits 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import webbrowser
+from pathlib import Path
+
+from shelfrelay.exceptions import ParameterError
+from shelfrelay.viewer import load_trace
+from shelfrelay.viewer.export import export_html
+from shelfrelay.viewer.server import MAX_CELLS, MAX_ROBOTS, MAX_STEPS, make_server
+
+__all__ = ["cmd_export_html", "cmd_view", "register"]
+
+DEFAULT_PORT = 8765
+
+
+def cmd_view(args: argparse.Namespace) -> int:
+    """``shelfrelay view [TRACE]``: serve the viewer on 127.0.0.1 and open it in a browser."""
+    if not 0 <= args.port <= 65535:
+        raise ParameterError(f"invalid --port {args.port}; allowed: 0 (a free port) to 65535")
+    trace_text = trace_name = None
+    if args.trace is not None:
+        trace_text, _ = load_trace(args.trace)
+        trace_name = Path(args.trace).name
+    server = make_server(port=args.port, trace_text=trace_text, trace_name=trace_name, verbose=args.verbose)
+    try:
+        print(f"serving on {server.url}", flush=True)
+        print("press Ctrl+C to stop", flush=True)
+        if not args.no_browser:
+            try:
+                webbrowser.open(server.url)
+            except webbrowser.Error as e:
+                print(f"cannot open a browser ({e}); open {server.url} yourself", file=sys.stderr)
+        server.serve_forever()
+    except KeyboardInterrupt:
+        print("stopped", flush=True)
+    finally:
+        server.server_close()
+    return 0
+
+
+def cmd_export_html(args: argparse.Namespace) -> int:
+    """``shelfrelay export-html TRACE -o OUT``: write a self-contained page of the trace."""
+    out = Path(args.output) if args.output else Path(args.trace).with_suffix(".html")
+    if out.resolve() == Path(args.trace).resolve():
+        raise ParameterError(f"the output {out} would overwrite the trace; choose another -o")
+    written = export_html(args.trace, out)
+    print(f"wrote {written} (open it in a browser; it needs no server)")
+    return 0
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Adds the ``view`` and ``export-html`` subcommands to the main parser."""
+    view = subparsers.add_parser(
+        "view",
+        help="open the web viewer (run simulations in the browser or replay a trace)",
+        description=(
+            "Start a small local web server on 127.0.0.1 and open the viewer page: choose a layout, "
+            "strategy, robots and seed and press Run, or replay TRACE (written by "
+            "`shelfrelay run --trace`). The server refuses runs with more than "
+            f"{MAX_ROBOTS} robots or layouts over {MAX_CELLS} cells, and caps max_steps at "
+            f"{MAX_STEPS}. Stop it with Ctrl+C."
+        ),
+    )
+    view.add_argument("trace", nargs="?", metavar="TRACE.json", help="a trace file to open (optional)")
+    view.add_argument(
+        "--port", type=int, default=DEFAULT_PORT,
+        help=f"port to listen on (default {DEFAULT_PORT}; 0 picks a free port)",
+    )
+    view.add_argument("--no-browser", action="store_true", help="do not open a browser, only print the address")
+    view.add_argument("--verbose", action="store_true", help="log every request")
+    view.set_defaults(func=cmd_view)
+
+    exp = subparsers.add_parser(
+        "export-html",
+        help="write a trace as one self-contained HTML page",
+        description=(
+            "Write one HTML file with the viewer's script, style and TRACE inlined; it plays in a "
+            "browser without a server or a network."
+        ),
+    )
+    exp.add_argument("trace", metavar="TRACE.json", help="a trace written by `shelfrelay run --trace`")
+    exp.add_argument("-o", "--output", metavar="OUT.html", help="the file to write (default: TRACE with .html)")
+    exp.set_defaults(func=cmd_export_html)
