@@ -177,3 +177,12 @@ def test_garbage_arguments_raise_only_shelfrelay_errors(layout, strategy, robots
         shelfrelay.simulate(layout, strategy, robots, seed, **{pname: pval, "max_steps": 3000})
     except ShelfrelayError as e:
         assert str(e)
+
+
+def test_a_rust_panic_arrives_as_an_exception_not_an_abort():
+    from shelfrelay import InternalError, _core
+
+    with pytest.raises(InternalError, match=r"internal error in shelfrelay \(please report it\): boom 42"):
+        _core._debug_panic("boom 42")
+    # The interpreter is still fine afterwards.
+    assert shelfrelay.simulate("figure-4", "individual", 1, seed=1).finished

@@ -232,6 +232,13 @@ fn trace_format() -> (String, u32) {
     (core::trace::FORMAT.to_string(), core::trace::VERSION)
 }
 
+/// Panics inside the core call wrapper, for the test that no panic crosses into Python as an
+/// abort: it must arrive as `InternalError` with the message.
+#[pyfunction]
+fn _debug_panic(py: Python<'_>, message: String) -> PyResult<()> {
+    enter(py, move || -> core::Result<()> { panic!("{message}") })
+}
+
 /// The native core of shelfrelay.
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -244,6 +251,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(strategy_names, m)?)?;
     m.add_function(wrap_pyfunction!(param_info, m)?)?;
     m.add_function(wrap_pyfunction!(trace_format, m)?)?;
+    m.add_function(wrap_pyfunction!(_debug_panic, m)?)?;
     m.add("ShelfrelayError", py.get_type::<ShelfrelayError>())?;
     m.add("LayoutError", py.get_type::<LayoutError>())?;
     m.add("UnknownNameError", py.get_type::<UnknownNameError>())?;
