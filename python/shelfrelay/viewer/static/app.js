@@ -1013,7 +1013,7 @@
       if (!resp.ok) throw new Error(errorText(text, resp));
       if (openTraceText(text, "the simulation's trace")) {
         const res = app.replay.trace.result || {};
-        if (res.finished === false) showMessage("The run did not finish: " + (res.reason || "step budget used up"), "info");
+        if (res.finished === false) showMessage(res.reason ? "Run: " + res.reason : "The run did not finish (step budget used up)", "info");
         ui.canvas.focus();
       }
     } catch (e) {
