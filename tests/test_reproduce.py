@@ -153,7 +153,7 @@ def test_default_reproduce_report_holds_table_findings_and_provenance(full: tupl
         for cell in line:
             assert f"<td>{html.escape(cell)}</td>" in page
     assert f"<code>{shelfrelay.__version__}</code>" in page
-    assert "shelfrelay reproduce --layouts paper-1,paper-2 --strategies individual,cooperative" in page
+    assert "shelfrelay reproduce --layouts paper-1,paper-2 --strategies individual,cooperative --robots 1-5 --seeds 10" in page
     assert "<td>gt</td><td>22</td>" in page
     rows = read_results(out / "results.csv")
     six = read_results(out / "extra_6_robots.csv")

@@ -247,7 +247,7 @@ seeds = 60
     kept = read_csv(csv_path)
     if proc.returncode == 0:
         pytest.fail("the sweep ended before it could be interrupted; make it longer")
-    assert proc.returncode == 130 and "interrupted" in err
+    assert proc.returncode == 130 and "interrupted" in err and "--resume" in err
     assert 10 <= len(kept) < 120
     assert all(r["finished"] == "true" for r in kept)
     assert cli.main(["sweep", str(sweep_file), "--out", str(out), "--resume"]) == 0

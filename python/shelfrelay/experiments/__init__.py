@@ -152,7 +152,7 @@ def run_experiment(
         jobs, backend, scheduler: as for :func:`sweep`.
         resume: keep the rows already in ``out/results.csv`` and run only the missing ones.
         progress: called with the number of runs finished each time some finish.
-        on_start: called with (runs in total, runs to do) before the first run.
+        on_start: called with (runs in total, rows already in results.csv) before the first run.
     """
     import time
 
@@ -173,9 +173,7 @@ def run_experiment(
                           {k: v[0] for k, v in grid.params.items()})
     try:
         if on_start is not None:
-            done = len(results.existing)
-            total = len(grid) + (len(extra) if extra else 0)
-            on_start(total, total - min(done, len(grid)))
+            on_start(len(grid) + (len(extra) if extra else 0), len(results.existing))
         rows = run_grid(grid, jobs=jobs, backend=backend, scheduler=scheduler, results=results,
                         progress=progress)
         if extra is not None:

@@ -14,7 +14,6 @@ from typing import Any
 
 from shelfrelay.experiments.grid import (
     DEFAULT_LAYOUTS,
-    DEFAULT_ROBOTS,
     DEFAULT_STRATEGIES,
     Grid,
     load_sweep_file,
@@ -97,6 +96,13 @@ def register(subparsers: Any) -> None:
     sw.set_defaults(func=cmd_sweep)
 
 
+def _spell(numbers: list[int]) -> str:
+    """``[1, 2, 3]`` -> ``"1-3"``; anything else comma-separated."""
+    if len(numbers) > 2 and numbers == list(range(numbers[0], numbers[-1] + 1)):
+        return f"{numbers[0]}-{numbers[-1]}"
+    return ",".join(map(str, numbers))
+
+
 def _command(args: argparse.Namespace, grid: Grid) -> str:
     """The exact command, every option explicit."""
     parts = ["shelfrelay", args.command]
@@ -105,7 +111,7 @@ def _command(args: argparse.Namespace, grid: Grid) -> str:
     else:
         parts += ["--layouts", ",".join(s.label for s in grid.layouts),
                   "--strategies", ",".join(grid.strategies),
-                  "--robots", ",".join(map(str, grid.robots)),
+                  "--robots", _spell(grid.robots),
                   "--seeds", str(len(grid.seeds)) if grid.seeds == list(range(1, len(grid.seeds) + 1))
                   else ",".join(map(str, grid.seeds))]
         for name, vals in grid.params.items():
@@ -138,15 +144,21 @@ def _execute(args: argparse.Namespace, grid: Grid, paper: bool) -> int:
     ) as bar:
         task = bar.add_task("runs", total=None)
 
-        def on_start(total: int, todo: int) -> None:
+        def on_start(total: int, existing: int) -> None:
             bar.update(task, total=total)
-            err.print(f"{todo} of {total} runs to do on {where}")
+            kept = f" ({existing} rows already in results.csv are kept)" if existing else ""
+            err.print(f"{total} runs on {where}{kept}")
 
-        exp = run_experiment(
-            grid, args.out, paper=paper, command=_command(args, grid), jobs=jobs,
-            backend=args.backend, scheduler=args.scheduler, resume=args.resume,
-            progress=lambda n: bar.advance(task, n), on_start=on_start,
-        )
+        try:
+            exp = run_experiment(
+                grid, args.out, paper=paper, command=_command(args, grid), jobs=jobs,
+                backend=args.backend, scheduler=args.scheduler, resume=args.resume,
+                progress=lambda n: bar.advance(task, n), on_start=on_start,
+            )
+        except KeyboardInterrupt:
+            err.print(f"the finished runs are in {Path(args.out) / 'results.csv'}; "
+                      "run the same command with --resume to do the rest", highlight=False)
+            raise
     for table in to_rich(exp.report.sections):
         console.print(table)
     if exp.report.unfinished:
@@ -182,5 +194,3 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     grid = load_sweep_file(Path(args.file))
     return _execute(args, grid, paper=False)
 
-
-_ = DEFAULT_ROBOTS  # the reproduce default "1-5" spells DEFAULT_ROBOTS

@@ -20,6 +20,7 @@ The sweep file (TOML, see ``docs/sweeps.md``)::
 
 from __future__ import annotations
 
+import functools
 import itertools
 import os
 import tomllib
@@ -71,9 +72,14 @@ def short_strategy(strategy: str) -> str:
     return _SHORT.get(strategy, strategy)
 
 
+@functools.cache
+def _defaults() -> tuple[tuple[str, str], ...]:
+    return tuple((name, default) for name, default, _ in _core.param_info())
+
+
 def param_defaults() -> dict[str, str]:
     """Every model parameter's default value, as the core writes it."""
-    return {name: default for name, default, _ in _core.param_info()}
+    return dict(_defaults())
 
 
 @dataclass(frozen=True)

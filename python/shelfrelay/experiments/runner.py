@@ -267,10 +267,13 @@ def run_chunk(spec: LayoutSpec, jobs: list[tuple[list[str], int, list[tuple[str,
     return _core.simulate_many(spec.load(), jobs)
 
 
-def _chunks(grid: Grid, runs: Sequence[Run], workers: int) -> list[tuple[LayoutSpec, list[Run]]]:
-    """Cuts runs into chunks of one layout; each chunk takes every k-th run so that slow and fast
-    runs (many robots, few robots) mix and the workers finish together."""
-    size = max(1, min(8, len(runs) // max(1, workers * 4)))
+def _chunks(
+    grid: Grid, runs: Sequence[Run], workers: int, max_size: int = 8
+) -> list[tuple[LayoutSpec, list[Run]]]:
+    """Cuts runs into chunks of one layout (at most ``max_size`` runs, about 4 per worker or more);
+    each chunk takes every k-th run so that slow and fast runs (many robots, few robots) mix and
+    the workers finish together."""
+    size = max(1, min(max_size, len(runs) // max(1, workers * 4)))
     out: list[tuple[LayoutSpec, list[Run]]] = []
     for spec in grid.layouts:
         mine = [r for r in runs if r.layout == spec.label]
@@ -343,7 +346,8 @@ def _run_dask(
     with dask_client(scheduler, jobs) as client:
         workers = len(client.scheduler_info().get("workers", {})) or jobs
         chunk_of: dict[Any, list[Run]] = {}
-        for spec, chunk in _chunks(grid, runs, workers):
+        # Bigger chunks than locally: a task costs a few milliseconds of scheduling.
+        for spec, chunk in _chunks(grid, runs, workers, max_size=64):
             chunk_of[client.submit(run_chunk, spec, _jobs_of(chunk), pure=False)] = chunk
         try:
             for fut in as_completed(list(chunk_of)):
