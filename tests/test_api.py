@@ -79,7 +79,7 @@ def test_layouts_named_and_from_files(tmp_path):
     ("kwargs", "error", "match"),
     [
         ({"layout": "paper-9"}, UnknownNameError, r"valid layouts are: paper-1, paper-2, figure-4"),
-        ({"strategy": "greedy"}, UnknownNameError, r"valid strategys? are: individual, cooperative"),
+        ({"strategy": "greedy"}, UnknownNameError, r"valid strategies are: individual, cooperative"),
         ({"robots": 0}, ParameterError, r"robots: 0; a run needs at least 1"),
         ({"robots": -2}, ParameterError, r"at least 1"),
         ({"robots": True}, ParameterError, r"not a whole number"),

@@ -20,7 +20,7 @@ pub enum Error {
         cell: Option<(usize, usize)>,
     },
     /// A name that is not one of the known ones (layout, strategy, parameter).
-    #[error("unknown {kind} {name:?}; valid {kind}s are: {}", valid.join(", "))]
+    #[error("unknown {kind} {name:?}; valid {} are: {}", plural(kind), valid.join(", "))]
     UnknownName {
         kind: &'static str,
         name: String,
@@ -32,6 +32,13 @@ pub enum Error {
     /// A file that cannot be read.
     #[error("cannot read {path}: {message}")]
     Io { path: String, message: String },
+}
+
+fn plural(kind: &str) -> String {
+    match kind.strip_suffix('y') {
+        Some(stem) => format!("{stem}ies"),
+        None => format!("{kind}s"),
+    }
 }
 
 /// Result alias of the core.

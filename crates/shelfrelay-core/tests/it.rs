@@ -196,7 +196,7 @@ fn unknown_names_list_the_valid_ones() {
     let mut cfg = config("paper-1", "individual", 1, 1);
     cfg.strategies = vec!["greedy".into()];
     let e = World::new(&cfg).err().unwrap().to_string();
-    assert!(e.contains("valid strategys are: individual, cooperative") || e.contains("individual, cooperative"), "{e}");
+    assert!(e.contains("valid strategies are: individual, cooperative"), "{e}");
     let e = Params::default().set("gz", "1").unwrap_err();
     assert!(matches!(e, Error::UnknownName { .. }));
 }

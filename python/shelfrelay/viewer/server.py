@@ -20,6 +20,7 @@ from __future__ import annotations
 import json
 import mimetypes
 import sys
+import threading
 import traceback
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from typing import Any
@@ -32,6 +33,8 @@ from shelfrelay.viewer import STATIC_DIR
 
 __all__ = [
     "MAX_BODY",
+    "MAX_CONCURRENT",
+    "MAX_ROBOT_STEPS",
     "MAX_CELLS",
     "MAX_ROBOTS",
     "MAX_STEPS",
@@ -49,6 +52,15 @@ MAX_ROBOTS = 200
 MAX_CELLS = 250_000
 #: Step budget (`max_steps`) of every simulation the server runs.
 MAX_STEPS = 200_000
+#: Robot-steps budget of one simulation (robots x steps): bounds the size of a trace, so the
+#: step budget of a request is ``min(MAX_STEPS, MAX_ROBOT_STEPS // robots)``.
+MAX_ROBOT_STEPS = 2_000_000
+#: Simulations running at once; further requests wait for a slot.
+MAX_CONCURRENT = 2
+#: Requests that may wait for a slot; beyond that the server answers 503 at once.
+MAX_WAITING = 32
+#: Seconds a request waits for a slot before a 503.
+SLOT_WAIT = 60.0
 # A too-large body is read and dropped up to this size (so the client gets the 413), then the
 # connection is closed.
 _DRAIN_LIMIT = 16_000_000
@@ -74,6 +86,32 @@ def _int_field(body: dict[str, Any], key: str, default: int | None, lo: int, hi:
     if not lo <= v <= hi:
         raise RequestError(400, f"{key} must be from {lo} to {hi}, got {v}")
     return v
+
+
+_slots = threading.BoundedSemaphore(MAX_CONCURRENT)
+_waiting_lock = threading.Lock()
+_waiting = 0
+
+
+def _run_in_slot(fn: Any) -> Any:
+    """Runs ``fn`` when one of the :data:`MAX_CONCURRENT` simulation slots is free: memory stays
+    bounded however many requests arrive; a request that cannot get a slot gets a 503."""
+    global _waiting
+    with _waiting_lock:
+        if _waiting >= MAX_WAITING:
+            raise RequestError(503, f"the server is busy ({MAX_WAITING} simulations waiting); try again")
+        _waiting += 1
+    try:
+        got = _slots.acquire(timeout=SLOT_WAIT)
+    finally:
+        with _waiting_lock:
+            _waiting -= 1
+    if not got:
+        raise RequestError(503, f"the server is busy: no simulation slot in {SLOT_WAIT:.0f} s; try again")
+    try:
+        return fn()
+    finally:
+        _slots.release()
 
 
 def simulate_request(body: Any) -> str:
@@ -124,9 +162,12 @@ def simulate_request(body: Any) -> str:
             f"layout {layout.name!r} is too big for the viewer: {layout.width} x {layout.height} "
             f"= {cells} cells, the limit is {MAX_CELLS}",
         )
-    result = shelfrelay.simulate(
-        layout=layout, strategy=strategy, robots=robots, seed=seed, trace=True,
-        max_steps=MAX_STEPS,
+    max_steps = min(MAX_STEPS, MAX_ROBOT_STEPS // robots)
+    result = _run_in_slot(
+        lambda: shelfrelay.simulate(
+            layout=layout, strategy=strategy, robots=robots, seed=seed, trace=True,
+            max_steps=max_steps,
+        )
     )
     if result.trace_json is None:
         raise InternalError("the simulation returned no trace although one was asked for")
@@ -313,6 +354,7 @@ class Handler(BaseHTTPRequestHandler):
                         "max_robots": MAX_ROBOTS,
                         "max_cells": MAX_CELLS,
                         "max_steps": MAX_STEPS,
+                        "max_robot_steps": MAX_ROBOT_STEPS,
                         "max_body": MAX_BODY,
                     },
                     "trace": self.server.trace_text is not None,
