@@ -17,7 +17,13 @@ use shelfrelay_core::{
 };
 
 fn run(layout: &Layout, strategies: Vec<String>, seed: u64, params: Params, traced: bool) {
-    let cfg = RunConfig { layout: layout.clone(), strategies, seed, params, trace: false };
+    let cfg = RunConfig {
+        layout: layout.clone(),
+        strategies,
+        seed,
+        params,
+        trace: false,
+    };
     if traced {
         let (_, t) = simulate_traced(&cfg).unwrap();
         println!("{t}");
@@ -30,8 +36,18 @@ fn run(layout: &Layout, strategies: Vec<String>, seed: u64, params: Params, trac
 fn fleet(kind: &str, n: usize) -> Vec<String> {
     (0..n)
         .map(|i| match kind {
-            "mixed" => if i % 2 == 0 { "cooperative" } else { "individual" }.to_string(),
-            "mixed2" => if i % 3 == 0 { "individual" } else { "cooperative" }.to_string(),
+            "mixed" => if i % 2 == 0 {
+                "cooperative"
+            } else {
+                "individual"
+            }
+            .to_string(),
+            "mixed2" => if i % 3 == 0 {
+                "individual"
+            } else {
+                "cooperative"
+            }
+            .to_string(),
             s => s.to_string(),
         })
         .collect()
@@ -58,7 +74,13 @@ fn main() {
                 }
             }
         }
-        for (k, v) in [("after_wait", "replan"), ("coop_pick", "nearest"), ("gt", "7"), ("withdraw_after", "0"), ("gs", "3")] {
+        for (k, v) in [
+            ("after_wait", "replan"),
+            ("coop_pick", "nearest"),
+            ("gt", "7"),
+            ("withdraw_after", "0"),
+            ("gs", "3"),
+        ] {
             let mut p = d;
             p.set(k, v).unwrap();
             for s in ["individual", "cooperative", "mixed"] {
@@ -71,7 +93,12 @@ fn main() {
             run(&l, fleet(s, 3), 5, d, true);
         }
     }
-    for (t, pl, k, dest, n) in [(10, 10, 5, 8, 8), (6, 30, 10, 20, 5), (30, 20, 10, 15, 40), (20, 20, 10, 20, 20)] {
+    for (t, pl, k, dest, n) in [
+        (10, 10, 5, 8, 8),
+        (6, 30, 10, 20, 5),
+        (30, 20, 10, 15, 40),
+        (20, 20, 10, 20, 20),
+    ] {
         let text = format!("tables = {t}\nplaces = {pl}\ncorridor_every = {k}\ndestinations = {dest}\nparking = {}\n", 2 * t + 1);
         let l = parse_toml("family", "<fingerprint>", &text).unwrap();
         for s in ["individual", "cooperative", "mixed"] {

@@ -68,6 +68,10 @@ pub struct Env {
     pick_from: Vec<u32>,
     /// For each cell: whether it is a parking place.
     is_parking: Vec<bool>,
+    /// For each cell: the alley whose `left` (`right`) list holds the shelf there, or `u32::MAX`
+    /// (a shelf is on the left of at most one alley and on the right of at most one).
+    left_of: Vec<u32>,
+    right_of: Vec<u32>,
 }
 
 impl Env {
@@ -111,7 +115,27 @@ impl Env {
         for &p in layout.parking() {
             is_parking[layout.index(p)] = true;
         }
-        Env { layout, graph, params, alleys, pick_from, is_parking }
+        let (mut left_of, mut right_of) = (vec![u32::MAX; layout.len()], vec![u32::MAX; layout.len()]);
+        for (i, a) in alleys.iter().enumerate() {
+            for &p in &a.left {
+                left_of[layout.index(p)] = i as u32;
+            }
+            for &p in &a.right {
+                right_of[layout.index(p)] = i as u32;
+            }
+        }
+        Env { layout, graph, params, alleys, pick_from, is_parking, left_of, right_of }
+    }
+
+    /// The nodes from which a robot picks the cargo of the shelf at `p` (the alley on its right).
+    pub fn pick_nodes(&self, p: Pos) -> impl Iterator<Item = Node> + '_ {
+        let alley = self.layout.handling_cell(p, 1);
+        let ports: &[Port] = match alley.map(|q| self.layout.cell(q)) {
+            Some(Cell::Turntable) => &[Port::N, Port::S],
+            Some(_) => &[Port::N],
+            None => &[],
+        };
+        ports.iter().map(move |&s| self.graph.node(&self.layout, alley.expect("ports imply a cell"), s))
     }
 
     /// The shelf a robot on node `n` picks from (the shelf on its left, facing along y).
@@ -140,6 +164,25 @@ pub struct State {
     holders: Vec<Option<RobotId>>,
     free_on_shelves: usize,
     delivered: usize,
+    /// Counters the strategies read instead of rescanning shelves, kept by the few methods that
+    /// change cargo places and reservations (`set_shelf`, `set_free`, `set_holder`).
+    counts: Counts,
+}
+
+/// Running counts over the global orders list (see [`State::alley_counts`]).
+#[derive(Debug, Clone, Default)]
+struct Counts {
+    /// Per alley: cargo on its left shelves, cargo on its right shelves, free cargo on its left.
+    left: Vec<u32>,
+    right: Vec<u32>,
+    free_left: Vec<u32>,
+    /// Alleys with a free cargo on the left that no robot holds.
+    open: usize,
+    /// Per robot: the alley it holds (`u32::MAX`: none).
+    held: Vec<u32>,
+    /// The free cargo (on a shelf, not taken), in no particular order, and each one's index in it.
+    free: Vec<CargoId>,
+    free_at: Vec<u32>,
 }
 
 impl State {
@@ -181,6 +224,98 @@ impl State {
     /// How many cargo have reached their destination.
     pub fn delivered(&self) -> usize {
         self.delivered
+    }
+
+    /// For alley `a`: the cargo on its left shelves (`Σ ON_SHELF(C*, S(xa-1, *))`), on its right
+    /// shelves (`Σ ON_SHELF(C*, S(xa+1, *))`), and the free cargo (not taken) on its left. O(1).
+    pub fn alley_counts(&self, a: usize) -> (u32, u32, u32) {
+        (self.counts.left[a], self.counts.right[a], self.counts.free_left[a])
+    }
+
+    /// How many alleys have a free cargo on their left shelves and no robot holding them. O(1).
+    pub fn open_alleys(&self) -> usize {
+        self.counts.open
+    }
+
+    /// The alley robot `r` holds in the global orders list, if any. O(1).
+    pub fn held_by(&self, r: RobotId) -> Option<usize> {
+        match self.counts.held[r.0 as usize] {
+            u32::MAX => None,
+            a => Some(a as usize),
+        }
+    }
+
+    /// The free cargo (on a shelf, taken by no robot), in no particular order.
+    pub fn free_cargo(&self) -> &[CargoId] {
+        &self.counts.free
+    }
+
+    fn is_open(&self, a: usize) -> bool {
+        self.counts.free_left[a] > 0 && self.holders[a].is_none()
+    }
+
+    /// Puts cargo `c` on the shelf at `p` or (`None`) takes the cargo there off it, keeping the
+    /// per-alley counts.
+    fn set_shelf(&mut self, env: &Env, p: Pos, c: Option<CargoId>) {
+        let pi = env.layout.index(p);
+        let delta: i64 = match (self.shelf[pi].is_some(), c.is_some()) {
+            (false, true) => 1,
+            (true, false) => -1,
+            _ => 0,
+        };
+        self.shelf[pi] = c;
+        let (l, r) = (env.left_of[pi], env.right_of[pi]);
+        if l != u32::MAX {
+            self.counts.left[l as usize] = (self.counts.left[l as usize] as i64 + delta) as u32;
+        }
+        if r != u32::MAX {
+            self.counts.right[r as usize] = (self.counts.right[r as usize] as i64 + delta) as u32;
+        }
+    }
+
+    /// Marks the cargo `c`, on the shelf at `p`, free (`true`: on the shelf and taken by no
+    /// robot) or not, keeping `free_on_shelves`, the free list and the per-alley counts.
+    fn set_free(&mut self, env: &Env, c: CargoId, p: Pos, free: bool) {
+        let ci = c.0 as usize;
+        if free {
+            self.free_on_shelves += 1;
+            self.counts.free_at[ci] = self.counts.free.len() as u32;
+            self.counts.free.push(c);
+        } else {
+            self.free_on_shelves -= 1;
+            let at = self.counts.free_at[ci] as usize;
+            self.counts.free.swap_remove(at);
+            if let Some(&moved) = self.counts.free.get(at) {
+                self.counts.free_at[moved.0 as usize] = at as u32;
+            }
+            self.counts.free_at[ci] = u32::MAX;
+        }
+        let a = env.left_of[env.layout.index(p)];
+        if a != u32::MAX {
+            let a = a as usize;
+            let was = self.is_open(a);
+            if free {
+                self.counts.free_left[a] += 1;
+            } else {
+                self.counts.free_left[a] -= 1;
+            }
+            self.counts.open = self.counts.open + self.is_open(a) as usize - was as usize;
+        }
+    }
+
+    /// Sets the robot holding alley `a` in the global orders list.
+    fn set_holder(&mut self, a: usize, r: Option<RobotId>) {
+        let was = self.is_open(a);
+        if let Some(old) = self.holders[a] {
+            if self.counts.held[old.0 as usize] == a as u32 {
+                self.counts.held[old.0 as usize] = u32::MAX;
+            }
+        }
+        self.holders[a] = r;
+        if let Some(new) = r {
+            self.counts.held[new.0 as usize] = a as u32;
+        }
+        self.counts.open = self.counts.open + self.is_open(a) as usize - was as usize;
     }
 }
 
@@ -383,16 +518,33 @@ impl World {
                 conflicts: 0,
             });
         }
-        let free = cargo.len();
-        let state = State {
+        let n_cargo = cargo.len();
+        let n_alleys = env.alleys.len();
+        let mut state = State {
             t: 0,
             cargo,
-            shelf,
+            shelf: vec![None; layout.len()],
             occupant,
-            holders: vec![None; env.alleys.len()],
-            free_on_shelves: free,
+            holders: vec![None; n_alleys],
+            free_on_shelves: 0,
             delivered: 0,
+            counts: Counts {
+                left: vec![0; n_alleys],
+                right: vec![0; n_alleys],
+                free_left: vec![0; n_alleys],
+                open: 0,
+                held: vec![u32::MAX; n],
+                free: Vec::with_capacity(n_cargo),
+                free_at: vec![u32::MAX; n_cargo],
+            },
         };
+        for (pi, c) in shelf.into_iter().enumerate() {
+            if let Some(c) = c {
+                let p = layout.pos(pi);
+                state.set_shelf(&env, p, Some(c));
+                state.set_free(&env, c, p, true);
+            }
+        }
         let planner = Planner::new(env.graph.node_slots());
         Ok(World {
             env,
@@ -728,9 +880,9 @@ impl World {
             let goals = self.env.graph.handling_nodes(&self.env.layout, shelf, 1);
             if let Some(path) = self.path(at, &goals, avoid) {
                 self.state.cargo[choice.cargo.0 as usize].taken_by = Some(rid);
-                self.state.free_on_shelves -= 1;
+                self.state.set_free(&self.env, choice.cargo, shelf, false);
                 if let Some(a) = choice.hold {
-                    self.state.holders[a] = Some(rid);
+                    self.state.set_holder(a, Some(rid));
                     self.robots[i].hold = Some(a);
                 }
                 self.queue_path(i, &path);
@@ -752,15 +904,35 @@ impl World {
         let parked_cell = |c: Pos| {
             Some(c) == avoid || (env.is_parking(c) && state.occupant(env, c).is_some_and(|o| o != rid))
         };
-        let reach = self.planner.reachable(&env.graph, at, parked_cell);
-        let first_free = parking.iter().position(|&p| {
-            !parked_cell(p) && Port::ALL.iter().any(|&s| reach(env.graph.node(&env.layout, p, s)))
-        });
-        drop(reach);
-        let target = match (mine, first_free) {
-            (Some(m), Some(f)) if f >= m => None,
-            (Some(_), None) => None,
-            (_, Some(f)) => Some(parking[f]),
+        // The free places in order, each tried with an A* search that also gives the path; the
+        // first search that fails has closed everything the robot can reach, which answers the
+        // rest. (A robot on a parking place stays unless a free place before its own is reachable.)
+        let goals_of = |p: Pos| Port::ALL.map(|s| env.graph.node(&env.layout, p, s));
+        let mut first_free: Option<(usize, Option<Path>)> = None;
+        let mut exhausted = false;
+        for (f, &p) in parking.iter().enumerate() {
+            if mine.is_some_and(|m| f >= m) {
+                break;
+            }
+            if parked_cell(p) {
+                continue;
+            }
+            if exhausted {
+                let reach = self.planner.closed_in_last_search();
+                if goals_of(p).iter().any(|&n| reach(n)) {
+                    first_free = Some((f, None));
+                    break;
+                }
+            } else if let Some(path) = self.planner.astar(&env.graph, at, &goals_of(p), parked_cell) {
+                first_free = Some((f, Some(path)));
+                break;
+            } else {
+                exhausted = true;
+            }
+        }
+        let (target, mut found_path) = match (mine, first_free) {
+            (Some(_), None) => (None, None),
+            (_, Some((f, path))) => (Some(parking[f]), path),
             (None, None) => {
                 // Stranded: every free parking place is cut off by parked robots.
                 if self.robots[i].task != Task::Stranded {
@@ -779,8 +951,10 @@ impl World {
         };
         let goals: Vec<Node> = Port::ALL.iter().map(|&s| self.env.graph.node(&self.env.layout, target, s)).collect();
         let (env, state) = (&self.env, &self.state);
-        let path = self.planner.shortest_path(&env.graph, at, |n| goals.contains(&n), |c| {
-            Some(c) == avoid || (env.is_parking(c) && state.occupant(env, c).is_some_and(|o| o != rid))
+        let path = found_path.take().or_else(|| {
+            self.planner.astar(&env.graph, at, &goals, |c| {
+                Some(c) == avoid || (env.is_parking(c) && state.occupant(env, c).is_some_and(|o| o != rid))
+            })
         });
         match path {
             Some(path) => {
@@ -793,21 +967,23 @@ impl World {
     }
 
     fn path(&mut self, from: Node, goals: &[Node], avoid: Option<Pos>) -> Option<Path> {
-        self.planner.shortest_path(&self.env.graph, from, |n| goals.contains(&n), |c| Some(c) == avoid)
+        self.planner.astar(&self.env.graph, from, goals, |c| Some(c) == avoid)
     }
 
     fn release(&mut self, i: usize) {
         let rid = RobotId(i as u32);
         if let Some(a) = self.robots[i].hold.take() {
             if self.state.holders[a] == Some(rid) {
-                self.state.holders[a] = None;
+                self.state.set_holder(a, None);
             }
         }
         if let Task::GotoPick(c) = self.robots[i].task {
             let cargo = &mut self.state.cargo[c.0 as usize];
-            if cargo.taken_by == Some(rid) && matches!(cargo.place, Place::Shelf(_)) {
-                cargo.taken_by = None;
-                self.state.free_on_shelves += 1;
+            if let (Some(r), Place::Shelf(p)) = (cargo.taken_by, cargo.place) {
+                if r == rid {
+                    cargo.taken_by = None;
+                    self.state.set_free(&self.env, c, p, true);
+                }
             }
         }
     }
@@ -985,8 +1161,7 @@ impl World {
         match op {
             Op::Pick(c) => {
                 if let Place::Shelf(p) = self.state.cargo(c).place {
-                    let pi = self.env.layout.index(p);
-                    self.state.shelf[pi] = None;
+                    self.state.set_shelf(&self.env, p, None);
                 }
                 let cargo = &mut self.state.cargo[c.0 as usize];
                 cargo.place = Place::Robot(rid);
@@ -1003,9 +1178,8 @@ impl World {
                 match target {
                     Some(DropTarget::Shelf(p)) => {
                         cargo.place = Place::Shelf(p);
-                        let pi = self.env.layout.index(p);
-                        self.state.shelf[pi] = Some(c);
-                        self.state.free_on_shelves += 1;
+                        self.state.set_shelf(&self.env, p, Some(c));
+                        self.state.set_free(&self.env, c, p, true);
                         self.robots[i].stats.handovers += 1;
                     }
                     Some(DropTarget::Destination(k)) => {
@@ -1043,6 +1217,17 @@ impl World {
     /// The planner's counters: searches made and nodes settled.
     pub fn planner_work(&self) -> (u64, u64) {
         (self.planner.searches, self.planner.settled)
+    }
+
+    /// Turns timing of path searches on or off (off by default: two clock reads per search).
+    /// For benchmarks; a run's result does not depend on it.
+    pub fn set_plan_timing(&mut self, on: bool) {
+        self.planner.timing = on;
+    }
+
+    /// Nanoseconds spent in path searches while timing was on (see [`World::set_plan_timing`]).
+    pub fn plan_time_ns(&self) -> u64 {
+        self.planner.time_ns
     }
 
     /// Checks the invariants of the world, for tests: one robot per track cell, every cargo in
@@ -1097,8 +1282,25 @@ impl World {
             .iter()
             .filter(|c| matches!(c.place, Place::Shelf(_)) && c.taken_by.is_none())
             .count();
-        if free != self.state.free_on_shelves {
+        if free != self.state.free_on_shelves || free != self.state.counts.free.len() {
             return Err(format!("free cargo count {} != {free}", self.state.free_on_shelves));
+        }
+        let counts = &self.state.counts;
+        for (a, alley) in self.env.alleys.iter().enumerate() {
+            let on = |ps: &[Pos]| ps.iter().filter(|&&p| self.state.on_shelf(&self.env, p).is_some()).count() as u32;
+            let free_left = alley.left.iter().filter(|&&p| self.state.free_cargo_on(&self.env, p).is_some()).count() as u32;
+            if (counts.left[a], counts.right[a], counts.free_left[a]) != (on(&alley.left), on(&alley.right), free_left) {
+                return Err(format!("alley {} counters do not match its shelves", alley.x));
+            }
+        }
+        let open = (0..self.env.alleys.len()).filter(|&a| self.state.is_open(a)).count();
+        if open != counts.open {
+            return Err(format!("open alley count {} != {open}", counts.open));
+        }
+        for r in &self.robots {
+            if self.state.held_by(r.id) != r.hold.filter(|&a| self.state.holders[a] == Some(r.id)) {
+                return Err(format!("robot {} holds an alley the counters do not show", r.id.0));
+            }
         }
         Ok(())
     }

@@ -282,3 +282,122 @@ fn deadlocks_are_seen_and_resolved_in_crowded_runs() {
     }
     assert!(seen > 0, "five robots on paper-2 meet head-on at least once in ten runs");
 }
+
+/// A random member of the parametric family, sometimes with parking over the whole bottom row.
+fn random_family(rng: &mut rand_chacha::ChaCha8Rng) -> shelfrelay_core::layout::Layout {
+    use rand::Rng;
+    let tables = rng.random_range(1..=6u32);
+    let places = rng.random_range(1..=9u32);
+    let every = rng.random_range(0..=4u32);
+    let p = params::Params { tables, places, destinations: 1, parking: 1, corridor_every: every };
+    let dest = rng.random_range(1..=p.yw());
+    let parking = rng.random_range(1..=2 * tables + 1);
+    let text = format!("tables = {tables}\nplaces = {places}\ncorridor_every = {every}\ndestinations = {dest}\nparking = {parking}\n");
+    params::parse_toml("random", "<test>", &text).unwrap()
+}
+
+#[test]
+fn astar_and_nearest_agree_with_dijkstra_node_for_node() {
+    // Property (as petgraph's astar_compare_with_dijkstra, but stricter): A* returns the very path
+    // Dijkstra returns, not just one of the same cost, and `nearest` the very goal, on random
+    // family layouts, random weights (small ones make many ties), random starts, goals and
+    // blocked cells.
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2025);
+    let mut compared = 0;
+    for _ in 0..150 {
+        let l = random_family(&mut rng);
+        let pick = |rng: &mut rand_chacha::ChaCha8Rng| [1u32, 1, 2, 3, 22][rng.random_range(0..5)];
+        let w = Weights { gt: pick(&mut rng), gs: pick(&mut rng), gf: pick(&mut rng), gp: 5, gm: 4 };
+        let g = Graph::new(&l, w);
+        let nodes: Vec<_> = (0..g.node_slots() as u32).map(shelfrelay_core::graph::Node).filter(|&n| g.is_node(n)).collect();
+        let mut p = Planner::new(g.node_slots());
+        for _ in 0..30 {
+            let start = nodes[rng.random_range(0..nodes.len())];
+            let k = [1, 1, 2, 4, 30, 80][rng.random_range(0..6)];
+            let goals: Vec<_> = (0..k).map(|_| nodes[rng.random_range(0..nodes.len())]).collect();
+            let blocked: Vec<Pos> = (0..rng.random_range(0..4)).map(|_| g.cell_of(nodes[rng.random_range(0..nodes.len())])).collect();
+            let is_blocked = |c: Pos| blocked.contains(&c);
+            let reference = p.shortest_path(&g, start, |n| goals.contains(&n), is_blocked);
+            let fast = p.astar(&g, start, &goals, is_blocked);
+            assert_eq!(fast, reference, "{} {w:?} from {start:?} to {goals:?} blocked {blocked:?}", l.to_map());
+            let first = p.first_goal(&g, start, |n| goals.contains(&n), is_blocked);
+            assert_eq!(first, reference.as_ref().map(|r| (*r.nodes.last().unwrap(), r.cost)));
+            assert_eq!(p.nearest(&g, start, &goals, is_blocked), first);
+            compared += 1;
+        }
+    }
+    assert_eq!(compared, 150 * 30);
+}
+
+#[test]
+fn large_family_layouts_work_for_every_fleet() {
+    // A 30 x 20 warehouse (600 cargo, a cross-corridor after 10 places) with 20 robots: every
+    // cargo is delivered by each strategy and by a mixed fleet. (Bigger ones: the benchmark,
+    // `cargo run --release --example bench`.)
+    let text = "tables = 30\nplaces = 20\ncorridor_every = 10\ndestinations = 15\nparking = 61\n";
+    let layout = params::parse_toml("large-30x20", "<test>", text).unwrap();
+    assert_eq!(layout.shelves().len(), 600);
+    assert_eq!(layout.height(), 20 + 2 + 1, "one cross-corridor between the two blocks of 10");
+    for fleet in ["individual", "cooperative", "mixed"] {
+        let strategies = (0..20)
+            .map(|i| match fleet {
+                "mixed" => if i % 2 == 0 { "cooperative" } else { "individual" }.to_string(),
+                s => s.to_string(),
+            })
+            .collect();
+        let cfg = RunConfig { layout: layout.clone(), strategies, seed: 1, params: Params::default(), trace: false };
+        let mut w = World::new(&cfg).unwrap();
+        w.run();
+        w.check_invariants().unwrap();
+        let r = shelfrelay_core::result_of(&w, &cfg);
+        assert!(r.finished, "{fleet}: {}", r.reason);
+        assert_eq!(r.delivered, 600, "{fleet}");
+    }
+}
+
+#[test]
+fn large_presets_are_listed_after_the_paper_and_sized_as_named() {
+    let names = named::names();
+    assert_eq!(&names[..3], ["paper-1", "paper-2", "figure-4"]);
+    for (name, tables, places) in [("large-20x20", 20, 20), ("large-50x50", 50, 50), ("large-100x50", 100, 50)] {
+        let l = named::get(name).unwrap();
+        assert_eq!(l.shelves().len(), tables * places, "{name}");
+        assert_eq!(l.width() as usize, 2 * tables + 2, "{name}: alleys, tables and the destination column");
+        assert_eq!(l.height() as usize, places + 2 + (places - 1) / 10, "{name}: a cross-corridor every 10 places");
+        assert_eq!(l.parking().len(), 2 * tables + 1, "{name}: the whole bottom corridor");
+        assert_eq!(l.destinations().len(), places.min(l.height() as usize), "{name}");
+    }
+}
+
+#[test]
+fn nearest_in_columns_agrees_with_dijkstra_on_pick_positions() {
+    // Property: the column-heuristic A* finds the same nearest goal as Dijkstra when the goals
+    // are pick positions of random shelves (handling nodes, facing along y), as the individual
+    // strategy's search for the closest free cargo uses it.
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+    for _ in 0..120 {
+        let l = random_family(&mut rng);
+        let pick = |rng: &mut rand_chacha::ChaCha8Rng| [1u32, 1, 2, 3, 22][rng.random_range(0..5)];
+        let w = Weights { gt: pick(&mut rng), gs: pick(&mut rng), gf: pick(&mut rng), gp: 5, gm: 4 };
+        let g = Graph::new(&l, w);
+        let nodes: Vec<_> = (0..g.node_slots() as u32).map(shelfrelay_core::graph::Node).filter(|&n| g.is_node(n)).collect();
+        let mut p = Planner::new(g.node_slots());
+        for _ in 0..25 {
+            let share = rng.random_range(1..=10);
+            let shelves: Vec<Pos> = l.shelves().iter().copied().filter(|_| rng.random_range(0..10) < share).collect();
+            let goals: Vec<_> = shelves.iter().flat_map(|&s| g.handling_nodes(&l, s, 1)).collect();
+            let mut columns = vec![false; l.width() as usize];
+            for &n in &goals {
+                columns[g.cell_of(n).x as usize] = true;
+            }
+            let start = nodes[rng.random_range(0..nodes.len())];
+            let blocked = [g.cell_of(nodes[rng.random_range(0..nodes.len())])];
+            let is_blocked = |c: Pos| blocked.contains(&c);
+            let reference = p.first_goal(&g, start, |n| goals.contains(&n), is_blocked);
+            let fast = p.nearest_in_columns(&g, start, &columns, |n| goals.contains(&n), is_blocked);
+            assert_eq!(fast, reference, "{} {w:?} from {start:?}", l.to_map());
+        }
+    }
+}

@@ -1,9 +1,109 @@
 //! Shortest paths over the [`Graph`]: plain functions with goal and obstacle closures.
+//!
+//! Two planners answer the same question. [`Planner::shortest_path`] is Dijkstra's algorithm, the
+//! reference: it settles nodes in `(distance, node id)` order and stops at the first goal.
+//! [`Planner::astar`] is A* with an admissible, consistent heuristic read off the grid (see
+//! [`Planner::astar`]); it returns the very same path, not just one of the same cost, so a run is
+//! bit-identical whichever planner the world uses. [`Planner::nearest`] finds the first goal of a
+//! many-goal search (the individual strategy's "closest cargo") with A* towards the few goals when
+//! they are few, and with Dijkstra when they are many (a near goal then ends the search early).
+//!
+//! Why the paths are the same: Dijkstra's predecessor of a node `v` is the first node `u`, in
+//! settling order, that reaches `v` at its final distance, that is the smallest `(d(u), u)` among
+//! the "tight" neighbours (`d(u) + w(u, v) = d(v)`), or the largest `w(u, v)` and then the smallest
+//! id. Its goal is the smallest `(d(g), g)`. A* with a consistent heuristic knows the exact distance
+//! of every node it closes; it keeps going until the smallest estimate left exceeds the goal's
+//! distance, which closes every node on every shortest path, and then walks back from the goal
+//! choosing predecessors by that same rule (edges are symmetric, so a node's edges out are its
+//! edges in).
 
 use super::{Graph, Node};
 use crate::layout::Pos;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
+
+/// Number of goal nodes up to which [`Planner::nearest`] runs A* towards every goal; above it,
+/// Dijkstra (many goals are usually near, and the heuristic costs one term per goal).
+pub const NEAREST_ASTAR_MAX_GOALS: usize = 48;
+
+/// The axis a robot on a node faces: along x (a horizontal track, a turntable's E or W side) or
+/// along y. Moving along x needs the first, along y the second; a turn switches them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Geo {
+    x: i32,
+    y: i32,
+    vertical: bool,
+}
+
+/// A* keys grow monotonically and, with a consistent heuristic on a symmetric graph, a key pushed
+/// is at most `2 * max edge cost` above the key popped last: a ring of that many buckets gives
+/// O(1) pushes and pops (Dial's queue). Within a key, the order does not matter to A*'s result.
+/// Weights too large for a small ring fall back to a binary heap.
+#[derive(Debug, Clone, Default)]
+struct MonotoneQueue {
+    buckets: Vec<Vec<u32>>,
+    /// The key of the bucket being emptied; every key queued is in `cur..cur + buckets.len()`.
+    cur: u64,
+    len: usize,
+    heap: BinaryHeap<Reverse<(u64, u32)>>,
+    use_heap: bool,
+}
+
+/// Largest ring [`MonotoneQueue`] uses; above it, the heap.
+const MAX_BUCKETS: u64 = 4096;
+
+impl MonotoneQueue {
+    fn reset(&mut self, max_edge: u64, first: u64) {
+        let ring = 2 * max_edge + 1;
+        self.use_heap = ring > MAX_BUCKETS;
+        self.heap.clear();
+        for b in &mut self.buckets {
+            b.clear();
+        }
+        if !self.use_heap && self.buckets.len() as u64 != ring {
+            self.buckets = vec![Vec::new(); ring as usize];
+        }
+        self.cur = first;
+        self.len = 0;
+    }
+
+    #[inline]
+    fn push(&mut self, key: u64, n: u32) {
+        if self.use_heap {
+            self.heap.push(Reverse((key, n)));
+            return;
+        }
+        debug_assert!(key >= self.cur && key < self.cur + self.buckets.len() as u64, "A* keys stay in the ring");
+        let r = self.buckets.len() as u64;
+        self.buckets[(key % r) as usize].push(n);
+        self.len += 1;
+    }
+
+    #[inline]
+    fn pop(&mut self) -> Option<(u64, u32)> {
+        if self.use_heap {
+            return self.heap.pop().map(|Reverse(x)| x);
+        }
+        if self.len == 0 {
+            return None;
+        }
+        let r = self.buckets.len() as u64;
+        loop {
+            if let Some(n) = self.buckets[(self.cur % r) as usize].pop() {
+                self.len -= 1;
+                return Some((self.cur, n));
+            }
+            self.cur += 1;
+        }
+    }
+}
+
+/// A goal of an A* search, with its place on the grid for the heuristic.
+#[derive(Debug, Clone, Copy)]
+struct Target {
+    node: Node,
+    geo: Geo,
+}
 
 /// A path `P = [T(x0, y0), ..., T(xi, yi)]` through the graph, the start node first.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -22,10 +122,27 @@ pub struct Planner {
     stamp: Vec<u32>,
     generation: u32,
     heap: BinaryHeap<Reverse<(u32, u32)>>,
+    /// A*'s queue, keyed by the estimate `f = g + h` (in u64: `h` may exceed u32 on huge grids).
+    aheap: MonotoneQueue,
+    /// A*: the heuristic of a node (valid where `stamp` is current), and whether it is closed
+    /// (`closed[n] == generation`).
+    estimate: Vec<u32>,
+    closed: Vec<u32>,
+    /// Grid place and axis of every node slot, built on the first A* search over a graph.
+    geo: Vec<Geo>,
+    targets: Vec<Target>,
+    /// Per column, for [`Planner::nearest_in_columns`]: distance to the nearest goal column, and
+    /// to the nearest other than itself.
+    col_near: Vec<u64>,
+    col_other: Vec<u64>,
     /// Number of searches made (a metric of the planner's work).
     pub searches: u64,
-    /// Number of nodes settled over all searches.
+    /// Number of nodes settled (closed) over all searches.
     pub settled: u64,
+    /// Whether to time searches (see [`Planner::time_ns`]); off by default.
+    pub timing: bool,
+    /// Nanoseconds spent in searches while `timing` was on.
+    pub time_ns: u64,
 }
 
 impl Planner {
@@ -37,9 +154,28 @@ impl Planner {
             stamp: vec![0; slots],
             generation: 0,
             heap: BinaryHeap::new(),
+            aheap: MonotoneQueue::default(),
+            estimate: vec![0; slots],
+            closed: vec![0; slots],
+            geo: Vec::new(),
+            targets: Vec::new(),
+            col_near: Vec::new(),
+            col_other: Vec::new(),
             searches: 0,
             settled: 0,
+            timing: false,
+            time_ns: 0,
         }
+    }
+
+    fn next_generation(&mut self) -> u32 {
+        self.generation = self.generation.wrapping_add(1);
+        if self.generation == 0 {
+            self.stamp.iter_mut().for_each(|s| *s = 0);
+            self.closed.iter_mut().for_each(|s| *s = 0);
+            self.generation = 1;
+        }
+        self.generation
     }
 
     /// Dijkstra's shortest path from `start` to the nearest node for which `is_goal` holds.
@@ -65,13 +201,24 @@ impl Planner {
         is_goal: impl Fn(Node) -> bool,
         blocked: impl Fn(Pos) -> bool,
     ) -> Option<Path> {
-        self.searches += 1;
-        self.generation = self.generation.wrapping_add(1);
-        if self.generation == 0 {
-            self.stamp.iter_mut().for_each(|s| *s = 0);
-            self.generation = 1;
+        let t0 = self.timing.then(std::time::Instant::now);
+        let found = self.dijkstra(graph, start, is_goal, blocked).map(|(g, d)| self.path_to(g, d));
+        if let Some(t0) = t0 {
+            self.time_ns += t0.elapsed().as_nanos() as u64;
         }
-        let gen = self.generation;
+        found
+    }
+
+    /// Dijkstra's search proper: the first goal settled and its distance.
+    fn dijkstra(
+        &mut self,
+        graph: &Graph,
+        start: Node,
+        is_goal: impl Fn(Node) -> bool,
+        blocked: impl Fn(Pos) -> bool,
+    ) -> Option<(Node, u32)> {
+        self.searches += 1;
+        let gen = self.next_generation();
         self.heap.clear();
         let s = start.0 as usize;
         self.stamp[s] = gen;
@@ -86,7 +233,7 @@ impl Planner {
             self.settled += 1;
             let node = Node(n);
             if is_goal(node) {
-                return Some(self.path_to(node, d));
+                return Some((node, d));
             }
             let here = graph.cell_of(node);
             for e in graph.edges(node) {
@@ -108,6 +255,349 @@ impl Planner {
         None
     }
 
+    /// The first goal Dijkstra's search settles (the smallest `(distance, node id)` among the
+    /// reachable goals), without building its path.
+    ///
+    /// Arguments and Returns: as [`Planner::shortest_path`], but the goal node and its distance.
+    /// Complexity: O((V + E) log V) in the part of the graph nearer than the goal.
+    pub fn first_goal(
+        &mut self,
+        graph: &Graph,
+        start: Node,
+        is_goal: impl Fn(Node) -> bool,
+        blocked: impl Fn(Pos) -> bool,
+    ) -> Option<(Node, u32)> {
+        let t0 = self.timing.then(std::time::Instant::now);
+        let found = self.dijkstra(graph, start, is_goal, blocked);
+        if let Some(t0) = t0 {
+            self.time_ns += t0.elapsed().as_nanos() as u64;
+        }
+        found
+    }
+
+    /// A* from `start` to the nearest of `goals`: the same path as
+    /// `shortest_path(graph, start, |n| goals.contains(&n), blocked)`, node for node.
+    ///
+    /// The heuristic is a lower bound read off the grid: `gf` per cell of Manhattan distance, plus
+    /// `gt` per 90-degree turn the robot cannot avoid (moving along x needs a robot facing along x,
+    /// along y one facing along y, and it must end facing as the goal node does), the smallest over
+    /// the goals. It never overestimates (turntable crossings, `gs`, and detours to a turntable are
+    /// left out) and it is consistent: a forward move changes the Manhattan term by one cell and
+    /// keeps the axis, a turn changes the turn count by at most one.
+    ///
+    /// Arguments: `goals` are the goal nodes (duplicates allowed); `blocked(cell)` the cells the
+    /// path may not enter (the start cell is always allowed).
+    /// Returns: the path, or `None` when no goal can be reached (then every node reachable from
+    /// `start` has been closed: see [`Planner::closed_in_last_search`]).
+    /// Complexity: O((V' + E') log V') where V' are the nodes whose estimate through them is at
+    /// most the goal's distance (the nodes of shortest paths, and a margin around them), plus
+    /// O(|goals|) per node pushed for the heuristic; O(V) memory held by the planner. Never more
+    /// nodes than Dijkstra's search of the same path, up to its ties.
+    ///
+    /// Example:
+    /// ```
+    /// use shelfrelay_core::{graph::{Graph, Weights, Port, planner::Planner}, layout::{named, Pos}};
+    /// let layout = named::get("paper-1").unwrap();
+    /// let g = Graph::new(&layout, Weights::default());
+    /// let mut planner = Planner::new(g.node_slots());
+    /// let a = g.node(&layout, Pos::new(0, 11), Port::E);
+    /// let b = g.node(&layout, Pos::new(6, 5), Port::N);
+    /// let fast = planner.astar(&g, a, &[b], |_| false).unwrap();
+    /// let reference = planner.shortest_path(&g, a, |n| n == b, |_| false).unwrap();
+    /// assert_eq!(fast, reference);
+    /// ```
+    pub fn astar(&mut self, graph: &Graph, start: Node, goals: &[Node], blocked: impl Fn(Pos) -> bool) -> Option<Path> {
+        let t0 = self.timing.then(std::time::Instant::now);
+        let found = self.astar_search(graph, start, goals, &blocked).map(|(g, d)| self.walk_back(graph, start, g, d, &blocked));
+        if let Some(t0) = t0 {
+            self.time_ns += t0.elapsed().as_nanos() as u64;
+        }
+        found
+    }
+
+    /// The goal [`Planner::first_goal`] would find among `goals` (the nearest, ties to the smallest
+    /// node id) and its distance: by A* towards every goal when there are at most
+    /// [`NEAREST_ASTAR_MAX_GOALS`], by Dijkstra otherwise.
+    ///
+    /// Arguments: as [`Planner::astar`]. Returns: the goal and its distance, or `None`.
+    /// Complexity: that of [`Planner::astar`] (its heuristic costs O(|goals|) per node) or of
+    /// [`Planner::first_goal`].
+    pub fn nearest(&mut self, graph: &Graph, start: Node, goals: &[Node], blocked: impl Fn(Pos) -> bool) -> Option<(Node, u32)> {
+        let t0 = self.timing.then(std::time::Instant::now);
+        let found = if goals.len() <= NEAREST_ASTAR_MAX_GOALS {
+            self.astar_search(graph, start, goals, &blocked)
+        } else {
+            // The goal test of a many-goal search: a mark per goal node, so it costs O(1).
+            let mark = self.next_generation();
+            for g in goals {
+                self.closed[g.0 as usize] = mark;
+            }
+            let marks = std::mem::take(&mut self.closed);
+            let found = self.dijkstra(graph, start, |n| marks[n.0 as usize] == mark, &blocked);
+            self.closed = marks;
+            found
+        };
+        if let Some(t0) = t0 {
+            self.time_ns += t0.elapsed().as_nanos() as u64;
+        }
+        found
+    }
+
+    /// The goal [`Planner::first_goal`] would find (the nearest node for which `is_goal` holds,
+    /// ties to the smallest id) by A* with a heuristic that knows only the goals' columns: the
+    /// search for the nearest of very many goals, such as every free cargo's pick position.
+    ///
+    /// The heuristic is the grid bound of [`Planner::astar`] without its y term, which makes it
+    /// depend on a goal's column only: a robot facing along y in a goal column may be there
+    /// already (0); elsewhere it needs `gf` per column to the nearest goal column and two turns
+    /// (`2 gt`) to face along x and back; a robot facing along x needs one turn (`gt`) and the
+    /// columns. Consistent for the same reasons, and cheap: two sweeps over the width per search.
+    ///
+    /// Arguments: `columns[x]` says whether column `x` holds a goal (its length the grid width);
+    /// every node with `is_goal` must lie in such a column and face along y (a handling node),
+    /// otherwise the result may differ from Dijkstra's. `blocked` as [`Planner::astar`].
+    /// Returns: the goal and its distance, or `None`.
+    /// Complexity: O(W) for the heuristic table plus O((V' + E') log V') for the nodes whose
+    /// estimate is at most the goal's distance; at worst Dijkstra's O((V + E) log V).
+    pub fn nearest_in_columns(
+        &mut self,
+        graph: &Graph,
+        start: Node,
+        columns: &[bool],
+        is_goal: impl Fn(Node) -> bool,
+        blocked: impl Fn(Pos) -> bool,
+    ) -> Option<(Node, u32)> {
+        let t0 = self.timing.then(std::time::Instant::now);
+        self.searches += 1;
+        if self.geo.len() != graph.node_slots() {
+            self.build_geo(graph);
+        }
+        let w = graph.weights();
+        let (gf, gt) = (w.gf as u64, w.gt as u64);
+        // near[x]: columns to the nearest goal column (0 if x is one); other[x]: to the nearest
+        // goal column other than x. u32::MAX / 4 where there is none.
+        const FAR: u64 = u32::MAX as u64 / 4;
+        let width = columns.len();
+        let mut near = std::mem::take(&mut self.col_near);
+        let mut other = std::mem::take(&mut self.col_other);
+        near.clear();
+        near.resize(width, FAR);
+        other.clear();
+        other.resize(width, FAR);
+        let mut last: Option<usize> = None;
+        for x in 0..width {
+            if let Some(l) = last {
+                other[x] = (x - l) as u64;
+            }
+            if columns[x] {
+                last = Some(x);
+            }
+        }
+        last = None;
+        for x in (0..width).rev() {
+            if let Some(l) = last {
+                other[x] = other[x].min((l - x) as u64);
+            }
+            if columns[x] {
+                last = Some(x);
+            }
+            near[x] = if columns[x] { 0 } else { other[x] };
+        }
+        let geo_owned = std::mem::take(&mut self.geo);
+        let (geo, near_r, other_r) = (&geo_owned, &near, &other);
+        let estimate = |n: Node| -> u64 {
+            let v = geo[n.0 as usize];
+            let x = v.x as usize;
+            if v.vertical {
+                let here = if columns[x] { 0 } else { u64::MAX };
+                here.min(gf * other_r[x] + 2 * gt)
+            } else {
+                gt + gf * near_r[x]
+            }
+        };
+        let found = self.astar_core(graph, start, estimate, is_goal, &blocked);
+        self.geo = geo_owned;
+        self.col_near = near;
+        self.col_other = other;
+        if let Some(t0) = t0 {
+            self.time_ns += t0.elapsed().as_nanos() as u64;
+        }
+        found
+    }
+
+    /// A test of which nodes the last [`Planner::astar`] or [`Planner::nearest`] search closed (its
+    /// exact distance known); after a search that found no goal, which nodes `start` reaches.
+    pub fn closed_in_last_search(&self) -> impl Fn(Node) -> bool + '_ {
+        let generation = self.generation;
+        move |n: Node| self.closed[n.0 as usize] == generation
+    }
+
+    fn build_geo(&mut self, graph: &Graph) {
+        let slots = graph.node_slots();
+        self.geo = (0..slots)
+            .map(|i| {
+                let n = Node(i as u32);
+                let c = graph.cell_of(n);
+                let turntable = graph.is_node(n) && (i % 4 != 0 || (i + 1 < slots && graph.is_node(Node(i as u32 + 1))));
+                let vertical = if turntable {
+                    graph.port_of(n).is_vertical()
+                } else {
+                    graph.edges(n).iter().any(|e| graph.cell_of(e.to).y != c.y)
+                };
+                Geo { x: c.x as i32, y: c.y as i32, vertical }
+            })
+            .collect();
+    }
+
+    /// The heuristic of `n` towards `targets`.
+    #[inline]
+    fn estimate_of(geo: &[Geo], targets: &[Target], gf: u64, gt: u64, n: Node) -> u64 {
+        let v = geo[n.0 as usize];
+        let mut best = u64::MAX;
+        for t in targets {
+            let (dx, dy) = ((v.x - t.geo.x).unsigned_abs(), (v.y - t.geo.y).unsigned_abs());
+            let turns = if v.vertical != t.geo.vertical {
+                1
+            } else if (v.vertical && dx != 0) || (!v.vertical && dy != 0) {
+                2
+            } else {
+                0
+            };
+            best = best.min(gf * (dx as u64 + dy as u64) + gt * turns);
+        }
+        best
+    }
+
+    /// A* towards the current `targets` (see [`Planner::astar`]).
+    fn astar_search(&mut self, graph: &Graph, start: Node, goals: &[Node], blocked: &impl Fn(Pos) -> bool) -> Option<(Node, u32)> {
+        self.searches += 1;
+        if self.geo.len() != graph.node_slots() {
+            self.build_geo(graph);
+        }
+        let w = graph.weights();
+        let (gf, gt) = (w.gf as u64, w.gt as u64);
+        let mut targets = std::mem::take(&mut self.targets);
+        targets.clear();
+        for &g in goals {
+            targets.push(Target { node: g, geo: self.geo[g.0 as usize] });
+        }
+        let geo = std::mem::take(&mut self.geo);
+        let found = {
+            let estimate = |n: Node| Planner::estimate_of(&geo, &targets, gf, gt, n);
+            let is_goal = |n: Node| targets.iter().any(|t| t.node == n);
+            self.astar_core(graph, start, estimate, is_goal, blocked)
+        };
+        self.geo = geo;
+        self.targets = targets;
+        found
+    }
+
+    /// A* proper: the goal Dijkstra would settle first and its distance. Keeps closing nodes until
+    /// the smallest estimate left exceeds that distance, so every node of every shortest path to
+    /// it is closed for [`Planner::walk_back`], and every goal as near as the first is seen.
+    /// `estimate` must be consistent and zero on goals.
+    fn astar_core(
+        &mut self,
+        graph: &Graph,
+        start: Node,
+        estimate: impl Fn(Node) -> u64,
+        is_goal: impl Fn(Node) -> bool,
+        blocked: &impl Fn(Pos) -> bool,
+    ) -> Option<(Node, u32)> {
+        let gen = self.next_generation();
+        let mut heap = std::mem::take(&mut self.aheap);
+        let w = graph.weights();
+        let s = start.0 as usize;
+        self.stamp[s] = gen;
+        self.dist[s] = 0;
+        // Clamped as every estimate is (the clamp keeps it consistent).
+        let h = estimate(start).min(u32::MAX as u64);
+        self.estimate[s] = h as u32;
+        heap.reset(w.gt.max(w.gs).max(w.gf) as u64, h);
+        heap.push(h, start.0);
+        let mut found: Option<(Node, u32)> = None;
+        while let Some((f, n)) = heap.pop() {
+            if let Some((_, d)) = found {
+                if f > d as u64 {
+                    break;
+                }
+            }
+            let ni = n as usize;
+            if self.closed[ni] == gen {
+                continue;
+            }
+            self.closed[ni] = gen;
+            self.settled += 1;
+            let d = self.dist[ni];
+            let node = Node(n);
+            if is_goal(node) {
+                match found {
+                    None => found = Some((node, d)),
+                    Some((g, gd)) if d == gd && node.0 < g.0 => found = Some((node, d)),
+                    _ => {}
+                }
+            }
+            let here = graph.cell_of(node);
+            for e in graph.edges(node) {
+                let ti = e.to.0 as usize;
+                if self.closed[ti] == gen {
+                    continue;
+                }
+                let nd = d + e.cost;
+                let seen = self.stamp[ti] == gen;
+                if seen && self.dist[ti] <= nd {
+                    continue;
+                }
+                let there = graph.cell_of(e.to);
+                if there != here && blocked(there) {
+                    continue;
+                }
+                if !seen {
+                    self.stamp[ti] = gen;
+                    self.estimate[ti] = estimate(e.to).min(u32::MAX as u64) as u32;
+                }
+                self.dist[ti] = nd;
+                heap.push(nd as u64 + self.estimate[ti] as u64, e.to.0);
+            }
+        }
+        self.aheap = heap;
+        found
+    }
+
+    /// The path Dijkstra would return to `goal`, from the exact distances of the closed nodes:
+    /// from the goal back to `start`, each node's predecessor is its tight neighbour with the
+    /// smallest `(distance, id)`, as Dijkstra's first relaxation at the final distance.
+    fn walk_back(&self, graph: &Graph, start: Node, goal: Node, cost: u32, blocked: &impl Fn(Pos) -> bool) -> Path {
+        let gen = self.generation;
+        let mut nodes = vec![goal];
+        let mut v = goal;
+        while v != start {
+            let dv = self.dist[v.0 as usize];
+            let cv = graph.cell_of(v);
+            let enter_ok = !blocked(cv);
+            let mut best: Option<(u32, u32)> = None;
+            for e in graph.edges(v) {
+                let u = e.to;
+                let ui = u.0 as usize;
+                if self.closed[ui] != gen || self.dist[ui].checked_add(e.cost) != Some(dv) {
+                    continue;
+                }
+                if graph.cell_of(u) != cv && !enter_ok {
+                    continue;
+                }
+                let key = (self.dist[ui], u.0);
+                if best.is_none_or(|b| key < b) {
+                    best = Some(key);
+                }
+            }
+            let (_, u) = best.expect("a closed node other than the start has a tight closed predecessor");
+            v = Node(u);
+            nodes.push(v);
+        }
+        nodes.reverse();
+        Path { cost, nodes }
+    }
+
     fn path_to(&self, goal: Node, cost: u32) -> Path {
         let mut nodes = vec![goal];
         let mut n = goal.0;
@@ -124,7 +614,7 @@ impl Planner {
     ///
     /// Complexity: O((V + E) log V).
     pub fn reachable(&mut self, graph: &Graph, start: Node, blocked: impl Fn(Pos) -> bool) -> impl Fn(Node) -> bool + '_ {
-        let _ = self.shortest_path(graph, start, |_| false, blocked);
+        let _ = self.dijkstra(graph, start, |_| false, blocked);
         let generation = self.generation;
         move |n: Node| self.stamp[n.0 as usize] == generation
     }
@@ -134,7 +624,7 @@ impl Planner {
     ///
     /// Complexity: O((V + E) log V).
     pub fn distances(&mut self, graph: &Graph, start: Node) -> Vec<u32> {
-        let _ = self.shortest_path(graph, start, |_| false, |_| false);
+        let _ = self.dijkstra(graph, start, |_| false, |_| false);
         (0..graph.node_slots())
             .map(|i| if self.stamp[i] == self.generation { self.dist[i] } else { u32::MAX })
             .collect()

@@ -12,18 +12,19 @@ pub struct Cooperative;
 impl Cooperative {
     /// "Find alley xa with max(Σ ON_SHELF(C*, S(xa-1, *)) - Σ ON_SHELF(C*, S(xa+1, *)))" among the
     /// alleys no other robot holds and with a cargo left to pick; ties go to the left-most alley.
+    ///
+    /// Complexity: O(alleys), from the per-alley counters of [`State::alley_counts`](crate::world::State::alley_counts).
     fn best_alley(ctx: &Ctx) -> Option<usize> {
         let mut best: Option<(i64, usize)> = None;
-        for (i, alley) in ctx.env.alleys.iter().enumerate() {
+        for i in 0..ctx.env.alleys.len() {
             if ctx.state.alley_holder(i).is_some_and(|r| r != ctx.robot) {
                 continue;
             }
-            if !alley.left.iter().any(|&p| ctx.state.free_cargo_on(ctx.env, p).is_some()) {
+            let (left, right, free_left) = ctx.state.alley_counts(i);
+            if free_left == 0 {
                 continue;
             }
-            let left = alley.left.iter().filter(|&&p| ctx.state.on_shelf(ctx.env, p).is_some()).count() as i64;
-            let right = alley.right.iter().filter(|&&p| ctx.state.on_shelf(ctx.env, p).is_some()).count() as i64;
-            let score = left - right;
+            let score = left as i64 - right as i64;
             if best.is_none_or(|(s, _)| score > s) {
                 best = Some((score, i));
             }
@@ -38,7 +39,14 @@ impl Strategy for Cooperative {
     }
 
     fn has_work(&self, ctx: &Ctx) -> bool {
-        ctx.state.free_on_shelves() > 0 && Cooperative::best_alley(ctx).is_some()
+        // `best_alley(ctx).is_some()` in O(1): an open alley (free cargo on its left, no holder),
+        // or the alley this robot holds with free cargo on its left. Called every step for idle
+        // robots.
+        ctx.state.free_on_shelves() > 0
+            && (ctx.state.open_alleys() > 0
+                || ctx.state.held_by(ctx.robot).is_some_and(|a| {
+                    ctx.state.alley_holder(a) == Some(ctx.robot) && ctx.state.alley_counts(a).2 > 0
+                }))
     }
 
     fn choose_pick(&mut self, ctx: &mut Ctx) -> Option<PickChoice> {

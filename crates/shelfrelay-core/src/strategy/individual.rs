@@ -2,7 +2,9 @@
 //! has taken, and deliver it straight to its destination.
 
 use super::{Ctx, DropTarget, PickChoice, Strategy};
-use crate::world::CargoId;
+use crate::graph::planner::NEAREST_ASTAR_MAX_GOALS;
+use crate::graph::Node;
+use crate::world::{CargoId, Place};
 
 /// Algorithm 1: "For given n find m that indicates Cm closest to Rn", then `GOTO_PICK` and
 /// `GOTO_DROP` to the cargo's own destination.
@@ -23,16 +25,37 @@ impl Strategy for Individual {
             return None;
         }
         // One search from the robot to the nearest handling node of a free cargo: "closest" is
-        // measured along the weighted graph, as the robot would drive.
+        // measured along the weighted graph, as the robot would drive (ties: the smallest node
+        // id, as Dijkstra's search settles them). With few free cargo left, A* towards each of
+        // them; with many, A* towards their columns.
         let (env, state) = (ctx.env, ctx.state);
         let avoid = ctx.avoid;
-        let path = ctx.planner.shortest_path(
-            &env.graph,
-            ctx.at,
-            |n| env.pick_shelf(n).is_some_and(|p| state.free_cargo_on(env, p).is_some()),
-            |c| Some(c) == avoid,
-        )?;
-        let goal = *path.nodes.last()?;
+        let (goal, _) = if state.free_on_shelves() * 2 <= NEAREST_ASTAR_MAX_GOALS {
+            let goals: Vec<Node> = state
+                .free_cargo()
+                .iter()
+                .filter_map(|&c| match state.cargo(c).place {
+                    Place::Shelf(p) => Some(p),
+                    _ => None,
+                })
+                .flat_map(|p| env.pick_nodes(p))
+                .collect();
+            ctx.planner.nearest(&env.graph, ctx.at, &goals, |c| Some(c) == avoid)?
+        } else {
+            // Many: A* that knows which alley columns still have a free cargo on their left (the
+            // pick positions of those cargo are there, facing along y).
+            let mut columns = vec![false; env.layout.width() as usize];
+            for (a, alley) in env.alleys.iter().enumerate() {
+                columns[alley.x as usize] = state.alley_counts(a).2 > 0;
+            }
+            ctx.planner.nearest_in_columns(
+                &env.graph,
+                ctx.at,
+                &columns,
+                |n| env.pick_shelf(n).is_some_and(|p| state.free_cargo_on(env, p).is_some()),
+                |c| Some(c) == avoid,
+            )?
+        };
         let shelf = env.pick_shelf(goal)?;
         let cargo = state.free_cargo_on(env, shelf)?;
         Some(PickChoice { cargo, hold: None })

@@ -1,0 +1,235 @@
+//! The Rust benchmark harness (no criterion): for each case, wall time, simulated steps,
+//! robot-steps per second, plans made and mean plan time, peak memory. The same cases as
+//! `shelfrelay bench` (python/shelfrelay/bench.py), without the Python layer.
+//!
+//! ```text
+//! cargo run --release --example bench               # every case
+//! cargo run --release --example bench -- --quick    # a short version
+//! cargo run --release --example bench -- --json out.json
+//! ```
+//!
+//! Peak memory is the process's resident high-water mark (`VmHWM`) after the case, reset before
+//! it through `/proc/self/clear_refs` (Linux), minus the resident size before it.
+
+use shelfrelay_core::{
+    config::Params,
+    layout::{map, named, params, Layout},
+    result_of,
+    world::{RunConfig, World},
+};
+use std::time::Instant;
+
+/// One benchmark case: a layout and a list of runs on it.
+struct Case {
+    name: String,
+    /// Which growth series this case belongs to and what it doubles, for the growth table.
+    group: &'static str,
+    layout: Layout,
+    runs: Vec<(Vec<String>, u64)>,
+}
+
+/// A family layout with only every `every`-th shelf stocked (reading order), so cargo can grow
+/// without the warehouse.
+fn family(name: &str, tables: u32, places: u32, robots: u32, every: usize) -> Layout {
+    let text = format!(
+        "tables = {tables}\nplaces = {places}\ncorridor_every = 10\ndestinations = {}\nparking = {}\n",
+        places.min(20),
+        (2 * tables + 1).max(robots)
+    );
+    let full = params::parse_toml(name, "<bench>", &text).unwrap();
+    let mut k = 0usize;
+    let drawn: String = full
+        .to_map()
+        .chars()
+        .map(|c| {
+            if c == 'S' {
+                k += 1;
+                if (k - 1) % every == 0 {
+                    'S'
+                } else {
+                    's'
+                }
+            } else {
+                c
+            }
+        })
+        .collect();
+    let mut l = map::parse_map(name, "<bench>", &drawn).unwrap();
+    l.name = name.to_string();
+    l
+}
+
+fn fleet(strategy: &str, n: usize) -> Vec<String> {
+    (0..n)
+        .map(|i| match strategy {
+            "mixed" => if i % 2 == 0 {
+                "cooperative"
+            } else {
+                "individual"
+            }
+            .to_string(),
+            s => s.to_string(),
+        })
+        .collect()
+}
+
+fn cases(quick: bool) -> Vec<Case> {
+    let mut out = Vec::new();
+    let seeds: u64 = if quick { 1 } else { 10 };
+    // The paper grid: 2 layouts x 2 strategies x 1-5 robots x 10 seeds = 200 runs (one layout per
+    // case here; the Python bench sums them into one case).
+    for name in ["paper-1", "paper-2"] {
+        let mut runs = Vec::new();
+        for s in ["individual", "cooperative"] {
+            for n in 1..=5 {
+                for seed in 1..=seeds {
+                    runs.push((fleet(s, n), seed));
+                }
+            }
+        }
+        out.push(Case {
+            name: format!("paper-grid/{name}"),
+            group: "paper",
+            layout: named::get(name).unwrap(),
+            runs,
+        });
+    }
+    for s in ["individual", "cooperative"] {
+        out.push(Case {
+            name: format!("paper-1/{s}/4"),
+            group: "paper",
+            layout: named::get("paper-1").unwrap(),
+            runs: vec![(fleet(s, 4), 1)],
+        });
+    }
+    // Growth: a base warehouse, then cells, robots and cargo each doubled in turn.
+    let (t, p, r) = if quick { (10, 10, 5) } else { (20, 20, 10) };
+    for s in ["individual", "cooperative"] {
+        for (what, tables, robots, every) in [
+            ("base", t, r, 2),
+            ("cells x2", 2 * t, r, 4),
+            ("robots x2", t, 2 * r, 2),
+            ("cargo x2", t, r, 1),
+        ] {
+            let name = format!("grow/{s}/{what}");
+            let layout = family(&name, tables, p, robots as u32, every);
+            out.push(Case {
+                name,
+                group: "growth",
+                layout,
+                runs: vec![(fleet(s, robots), 1)],
+            });
+        }
+    }
+    // Large presets.
+    let large: &[(&str, usize)] = if quick {
+        &[("large-20x20", 20)]
+    } else {
+        &[
+            ("large-20x20", 20),
+            ("large-50x50", 50),
+            ("large-100x50", 50),
+            ("large-100x50", 100),
+        ]
+    };
+    for &(name, robots) in large {
+        for s in ["individual", "cooperative", "mixed"] {
+            if s == "mixed" && robots != 100 && !quick {
+                continue;
+            }
+            out.push(Case {
+                name: format!("{name}/{s}/{robots}"),
+                group: "large",
+                layout: named::get(name).unwrap(),
+                runs: vec![(fleet(s, robots), 1)],
+            });
+        }
+    }
+    out
+}
+
+fn status_kb(key: &str) -> Option<u64> {
+    let s = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = s.lines().find(|l| l.starts_with(key))?;
+    line.split_whitespace().nth(1)?.parse().ok()
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let quick = args.iter().any(|a| a == "--quick");
+    let json_out = args
+        .iter()
+        .position(|a| a == "--json")
+        .and_then(|i| args.get(i + 1).cloned());
+    let mut rows = Vec::new();
+    println!(
+        "{:<34} {:>5} {:>9} {:>11} {:>13} {:>11} {:>9} {:>10} {:>8} {:>8}",
+        "case",
+        "runs",
+        "wall s",
+        "steps",
+        "robot-steps",
+        "M r-steps/s",
+        "plans",
+        "plan us",
+        "peak MB",
+        "finished"
+    );
+    for case in cases(quick) {
+        let _ = std::fs::write("/proc/self/clear_refs", "5");
+        let rss0 = status_kb("VmRSS:").unwrap_or(0);
+        let (mut steps, mut rsteps, mut plans, mut nodes, mut plan_ns, mut finished) =
+            (0u64, 0u64, 0u64, 0u64, 0u64, 0usize);
+        let t0 = Instant::now();
+        for (strategies, seed) in &case.runs {
+            let n = strategies.len() as u64;
+            let cfg = RunConfig {
+                layout: case.layout.clone(),
+                strategies: strategies.clone(),
+                seed: *seed,
+                params: Params::default(),
+                trace: false,
+            };
+            let mut w = World::new(&cfg).unwrap();
+            w.set_plan_timing(true);
+            w.run();
+            let r = result_of(&w, &cfg);
+            steps += r.steps;
+            rsteps += r.steps * n;
+            plans += r.plans;
+            nodes += r.plan_nodes;
+            plan_ns += w.plan_time_ns();
+            finished += r.finished as usize;
+        }
+        let wall = t0.elapsed().as_secs_f64();
+        let peak_mb = status_kb("VmHWM:").unwrap_or(0).saturating_sub(rss0) as f64 / 1024.0;
+        let mean_us = plan_ns as f64 / plans.max(1) as f64 / 1e3;
+        println!(
+            "{:<34} {:>5} {:>9.3} {:>11} {:>13} {:>11.2} {:>9} {:>10.2} {:>8.1} {:>4}/{:<3}",
+            case.name,
+            case.runs.len(),
+            wall,
+            steps,
+            rsteps,
+            rsteps as f64 / wall / 1e6,
+            plans,
+            mean_us,
+            peak_mb,
+            finished,
+            case.runs.len()
+        );
+        rows.push(serde_json::json!({
+            "case": case.name, "group": case.group, "runs": case.runs.len(),
+            "cells": case.layout.len(), "cargo": case.layout.shelves().iter().filter(|&&p| case.layout.cell(p) == (shelfrelay_core::layout::Cell::Shelf { stocked: true })).count(),
+            "robots": case.runs[0].0.len(),
+            "wall_s": wall, "steps": steps, "robot_steps": rsteps, "robot_steps_per_s": rsteps as f64 / wall,
+            "plans": plans, "plan_nodes": nodes, "mean_plan_us": mean_us, "plan_time_share": plan_ns as f64 / 1e9 / wall,
+            "peak_mb": peak_mb, "finished": finished,
+        }));
+    }
+    if let Some(path) = json_out {
+        let doc = serde_json::json!({"tool": "shelfrelay-core examples/bench", "quick": quick, "cases": rows});
+        std::fs::write(&path, serde_json::to_string_pretty(&doc).unwrap()).unwrap();
+        println!("written {path}");
+    }
+}
