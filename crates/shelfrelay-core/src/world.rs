@@ -451,6 +451,10 @@ pub struct World {
     jammed: bool,
 }
 
+/// Nodes a flood fill from a free parking place may visit to prove it cut off (see
+/// [`Planner::cut_off`]) before the robot searches for it.
+const CUT_OFF_BUDGET: usize = 256;
+
 /// Largest fleet a run accepts.
 pub const MAX_ROBOTS: usize = 100_000;
 
@@ -859,6 +863,7 @@ impl World {
         }
         // Not carrying: back to line 1 of the algorithm. Release what this robot had taken.
         self.release(i);
+        let searches_before = self.planner.searches;
         let choice = if self.strategies[i].has_work(&Ctx {
             env: &self.env,
             state: &self.state,
@@ -878,7 +883,10 @@ impl World {
                 _ => unreachable!("strategies choose cargo on shelves"),
             };
             let goals = self.env.graph.handling_nodes(&self.env.layout, shelf, 1);
-            if let Some(path) = self.path(at, &goals, avoid) {
+            // The strategy's search for the nearest cargo (same start, same avoided cell) has
+            // found the path already when it was the only search since.
+            let reused = self.planner.path_of_last_nearest(&self.env.graph, at, &goals, |c| Some(c) == avoid, searches_before);
+            if let Some(path) = reused.or_else(|| self.path(at, &goals, avoid)) {
                 self.state.cargo[choice.cargo.0 as usize].taken_by = Some(rid);
                 self.state.set_free(&self.env, choice.cargo, shelf, false);
                 if let Some(a) = choice.hold {
@@ -923,6 +931,9 @@ impl World {
                     first_free = Some((f, None));
                     break;
                 }
+            } else if self.planner.cut_off(&env.graph, &goals_of(p), here, parked_cell, CUT_OFF_BUDGET) == Some(true) {
+                // A pocket between parked robots: proved unreachable without a search from here.
+                continue;
             } else if let Some(path) = self.planner.astar(&env.graph, at, &goals_of(p), parked_cell) {
                 first_free = Some((f, Some(path)));
                 break;

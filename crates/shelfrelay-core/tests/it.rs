@@ -401,3 +401,37 @@ fn nearest_in_columns_agrees_with_dijkstra_on_pick_positions() {
         }
     }
 }
+
+#[test]
+fn cut_off_never_contradicts_a_search() {
+    // Property: when the bounded flood fill from a goal says it is cut off from the start's
+    // cell, no search from the start reaches it; when it says reached, a search does.
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(99);
+    let mut proofs = 0;
+    for _ in 0..150 {
+        let l = random_family(&mut rng);
+        let g = Graph::new(&l, Weights::default());
+        let nodes: Vec<_> = (0..g.node_slots() as u32).map(shelfrelay_core::graph::Node).filter(|&n| g.is_node(n)).collect();
+        let mut p = Planner::new(g.node_slots());
+        for _ in 0..20 {
+            let start = nodes[rng.random_range(0..nodes.len())];
+            let goal = nodes[rng.random_range(0..nodes.len())];
+            let blocked: Vec<Pos> = (0..rng.random_range(0..8))
+                .map(|_| g.cell_of(nodes[rng.random_range(0..nodes.len())]))
+                .filter(|&c| c != g.cell_of(start) && c != g.cell_of(goal))
+                .collect();
+            let is_blocked = |c: Pos| blocked.contains(&c);
+            let reached = p.astar(&g, start, &[goal], is_blocked).is_some();
+            match p.cut_off(&g, &[goal], g.cell_of(start), is_blocked, 64) {
+                Some(true) => {
+                    assert!(!reached, "{} cut off but reached", l.to_map());
+                    proofs += 1;
+                }
+                Some(false) => assert!(reached, "{} fill met the start but no path", l.to_map()),
+                None => {}
+            }
+        }
+    }
+    assert!(proofs > 0, "some goals were walled in");
+}

@@ -98,6 +98,17 @@ impl MonotoneQueue {
     }
 }
 
+/// What A* knows of one node in the current search (one record, so one cache line per node):
+/// `stamp == generation` when it has been reached (then `dist` and `estimate` hold), `closed ==
+/// generation` when its distance is final.
+#[derive(Debug, Clone, Copy, Default)]
+struct AState {
+    stamp: u32,
+    closed: u32,
+    dist: u32,
+    estimate: u32,
+}
+
 /// A goal of an A* search, with its place on the grid for the heuristic.
 #[derive(Debug, Clone, Copy)]
 struct Target {
@@ -126,8 +137,9 @@ pub struct Planner {
     aheap: MonotoneQueue,
     /// A*: the heuristic of a node (valid where `stamp` is current), and whether it is closed
     /// (`closed[n] == generation`).
-    estimate: Vec<u32>,
-    closed: Vec<u32>,
+    astate: Vec<AState>,
+    /// Goal marks of [`Planner::nearest`]'s many-goal search.
+    marks: Vec<u32>,
     /// Grid place and axis of every node slot, built on the first A* search over a graph.
     geo: Vec<Geo>,
     targets: Vec<Target>,
@@ -135,6 +147,13 @@ pub struct Planner {
     /// to the nearest other than itself.
     col_near: Vec<u64>,
     col_other: Vec<u64>,
+    /// The last many-goal A* search (`nearest`, `nearest_in_columns`): its serial number (the
+    /// `searches` count after it), start, goal found and distance.
+    last_nearest: Option<(u64, Node, Node, u32)>,
+    /// [`Planner::cut_off`]'s marks and stack.
+    fill: Vec<u32>,
+    fill_gen: u32,
+    fill_stack: Vec<u32>,
     /// Number of searches made (a metric of the planner's work).
     pub searches: u64,
     /// Number of nodes settled (closed) over all searches.
@@ -155,12 +174,16 @@ impl Planner {
             generation: 0,
             heap: BinaryHeap::new(),
             aheap: MonotoneQueue::default(),
-            estimate: vec![0; slots],
-            closed: vec![0; slots],
+            astate: vec![AState::default(); slots],
+            marks: vec![0; slots],
             geo: Vec::new(),
             targets: Vec::new(),
             col_near: Vec::new(),
             col_other: Vec::new(),
+            last_nearest: None,
+            fill: Vec::new(),
+            fill_gen: 0,
+            fill_stack: Vec::new(),
             searches: 0,
             settled: 0,
             timing: false,
@@ -172,7 +195,8 @@ impl Planner {
         self.generation = self.generation.wrapping_add(1);
         if self.generation == 0 {
             self.stamp.iter_mut().for_each(|s| *s = 0);
-            self.closed.iter_mut().for_each(|s| *s = 0);
+            self.astate.iter_mut().for_each(|s| *s = AState::default());
+            self.marks.iter_mut().for_each(|s| *s = 0);
             self.generation = 1;
         }
         self.generation
@@ -325,16 +349,18 @@ impl Planner {
     pub fn nearest(&mut self, graph: &Graph, start: Node, goals: &[Node], blocked: impl Fn(Pos) -> bool) -> Option<(Node, u32)> {
         let t0 = self.timing.then(std::time::Instant::now);
         let found = if goals.len() <= NEAREST_ASTAR_MAX_GOALS {
-            self.astar_search(graph, start, goals, &blocked)
+            let found = self.astar_search(graph, start, goals, &blocked);
+            self.last_nearest = found.map(|(g, d)| (self.searches, start, g, d));
+            found
         } else {
             // The goal test of a many-goal search: a mark per goal node, so it costs O(1).
             let mark = self.next_generation();
             for g in goals {
-                self.closed[g.0 as usize] = mark;
+                self.marks[g.0 as usize] = mark;
             }
-            let marks = std::mem::take(&mut self.closed);
+            let marks = std::mem::take(&mut self.marks);
             let found = self.dijkstra(graph, start, |n| marks[n.0 as usize] == mark, &blocked);
-            self.closed = marks;
+            self.marks = marks;
             found
         };
         if let Some(t0) = t0 {
@@ -415,7 +441,8 @@ impl Planner {
                 gt + gf * near_r[x]
             }
         };
-        let found = self.astar_core(graph, start, estimate, is_goal, &blocked);
+        let found = self.astar_core(graph, geo, start, estimate, is_goal, &blocked);
+        self.last_nearest = found.map(|(g, d)| (self.searches, start, g, d));
         self.geo = geo_owned;
         self.col_near = near;
         self.col_other = other;
@@ -425,11 +452,91 @@ impl Planner {
         found
     }
 
+    /// The path of the last search, when it was a many-goal A* search ([`Planner::nearest`] or
+    /// [`Planner::nearest_in_columns`]) from `start`, the only search made since the caller read
+    /// `searches_before` from [`Planner::searches`], and its goal is among `goals`: then it is the
+    /// path [`Planner::astar`] would return for `goals`, without searching again (Dijkstra's
+    /// path to a node does not depend on the other goals, and that search closed every node of
+    /// every shortest path to its goal).
+    ///
+    /// Arguments: `blocked` must be the cells that search avoided.
+    /// Returns: the path, or `None` when the last search cannot answer.
+    /// Complexity: O(path length x degree).
+    pub fn path_of_last_nearest(
+        &self,
+        graph: &Graph,
+        start: Node,
+        goals: &[Node],
+        blocked: impl Fn(Pos) -> bool,
+        searches_before: u64,
+    ) -> Option<Path> {
+        let (serial, s, g, d) = self.last_nearest?;
+        if serial != self.searches || serial != searches_before + 1 || s != start || !goals.contains(&g) {
+            return None;
+        }
+        Some(self.walk_back(graph, start, g, d, &blocked))
+    }
+
+    /// Whether the nodes `from` are cut off from the cell `target`: a flood fill from `from` over
+    /// the cells `blocked` leaves open (and into `target`), stopped after `budget` nodes. Returns
+    /// `Some(true)` when the fill ends without reaching `target` (no path from `target` to `from`
+    /// avoiding `blocked` cells), `Some(false)` when it reaches it, `None` when the budget runs
+    /// out first. The graph is symmetric, so this answers the search from `target` too: a cheap
+    /// proof that a goal in a small pocket (a parking place between parked robots) is
+    /// unreachable, where a search from the robot would exhaust the whole warehouse.
+    ///
+    /// Complexity: O(budget). Does not disturb [`Planner::closed_in_last_search`].
+    pub fn cut_off(&mut self, graph: &Graph, from: &[Node], target: Pos, blocked: impl Fn(Pos) -> bool, budget: usize) -> Option<bool> {
+        self.searches += 1;
+        self.fill_gen = self.fill_gen.wrapping_add(1);
+        if self.fill_gen == 0 || self.fill.len() != graph.node_slots() {
+            self.fill = vec![0; graph.node_slots()];
+            self.fill_gen = 1;
+        }
+        let gen = self.fill_gen;
+        let mut stack = std::mem::take(&mut self.fill_stack);
+        stack.clear();
+        for &n in from {
+            if self.fill[n.0 as usize] != gen {
+                self.fill[n.0 as usize] = gen;
+                stack.push(n.0);
+            }
+        }
+        let mut seen = 0usize;
+        let mut answer = Some(true);
+        while let Some(n) = stack.pop() {
+            seen += 1;
+            self.settled += 1;
+            if graph.cell_of(Node(n)) == target {
+                answer = Some(false);
+                break;
+            }
+            if seen > budget {
+                answer = None;
+                break;
+            }
+            for e in graph.edges(Node(n)) {
+                let ti = e.to.0 as usize;
+                if self.fill[ti] == gen {
+                    continue;
+                }
+                let there = graph.cell_of(e.to);
+                if there != graph.cell_of(Node(n)) && there != target && blocked(there) {
+                    continue;
+                }
+                self.fill[ti] = gen;
+                stack.push(e.to.0);
+            }
+        }
+        self.fill_stack = stack;
+        answer
+    }
+
     /// A test of which nodes the last [`Planner::astar`] or [`Planner::nearest`] search closed (its
     /// exact distance known); after a search that found no goal, which nodes `start` reaches.
     pub fn closed_in_last_search(&self) -> impl Fn(Node) -> bool + '_ {
         let generation = self.generation;
-        move |n: Node| self.closed[n.0 as usize] == generation
+        move |n: Node| self.astate[n.0 as usize].closed == generation
     }
 
     fn build_geo(&mut self, graph: &Graph) {
@@ -485,7 +592,7 @@ impl Planner {
         let found = {
             let estimate = |n: Node| Planner::estimate_of(&geo, &targets, gf, gt, n);
             let is_goal = |n: Node| targets.iter().any(|t| t.node == n);
-            self.astar_core(graph, start, estimate, is_goal, blocked)
+            self.astar_core(graph, &geo, start, estimate, is_goal, blocked)
         };
         self.geo = geo;
         self.targets = targets;
@@ -499,6 +606,7 @@ impl Planner {
     fn astar_core(
         &mut self,
         graph: &Graph,
+        geo: &[Geo],
         start: Node,
         estimate: impl Fn(Node) -> u64,
         is_goal: impl Fn(Node) -> bool,
@@ -508,11 +616,9 @@ impl Planner {
         let mut heap = std::mem::take(&mut self.aheap);
         let w = graph.weights();
         let s = start.0 as usize;
-        self.stamp[s] = gen;
-        self.dist[s] = 0;
         // Clamped as every estimate is (the clamp keeps it consistent).
         let h = estimate(start).min(u32::MAX as u64);
-        self.estimate[s] = h as u32;
+        self.astate[s] = AState { stamp: gen, closed: 0, dist: 0, estimate: h as u32 };
         heap.reset(w.gt.max(w.gs).max(w.gf) as u64, h);
         heap.push(h, start.0);
         let mut found: Option<(Node, u32)> = None;
@@ -523,12 +629,12 @@ impl Planner {
                 }
             }
             let ni = n as usize;
-            if self.closed[ni] == gen {
+            if self.astate[ni].closed == gen {
                 continue;
             }
-            self.closed[ni] = gen;
+            self.astate[ni].closed = gen;
             self.settled += 1;
-            let d = self.dist[ni];
+            let d = self.astate[ni].dist;
             let node = Node(n);
             if is_goal(node) {
                 match found {
@@ -537,27 +643,28 @@ impl Planner {
                     _ => {}
                 }
             }
-            let here = graph.cell_of(node);
+            // A node's cell is its id / 4 (see `Graph::cell_of`); positions from the table.
+            let here = n >> 2;
             for e in graph.edges(node) {
                 let ti = e.to.0 as usize;
-                if self.closed[ti] == gen {
+                let st = self.astate[ti];
+                if st.closed == gen {
                     continue;
                 }
                 let nd = d + e.cost;
-                let seen = self.stamp[ti] == gen;
-                if seen && self.dist[ti] <= nd {
+                let seen = st.stamp == gen;
+                if seen && st.dist <= nd {
                     continue;
                 }
-                let there = graph.cell_of(e.to);
-                if there != here && blocked(there) {
-                    continue;
+                if e.to.0 >> 2 != here {
+                    let g = geo[ti];
+                    if blocked(Pos::new(g.x as u32, g.y as u32)) {
+                        continue;
+                    }
                 }
-                if !seen {
-                    self.stamp[ti] = gen;
-                    self.estimate[ti] = estimate(e.to).min(u32::MAX as u64) as u32;
-                }
-                self.dist[ti] = nd;
-                heap.push(nd as u64 + self.estimate[ti] as u64, e.to.0);
+                let est = if seen { st.estimate } else { estimate(e.to).min(u32::MAX as u64) as u32 };
+                self.astate[ti] = AState { stamp: gen, closed: st.closed, dist: nd, estimate: est };
+                heap.push(nd as u64 + est as u64, e.to.0);
             }
         }
         self.aheap = heap;
@@ -572,20 +679,21 @@ impl Planner {
         let mut nodes = vec![goal];
         let mut v = goal;
         while v != start {
-            let dv = self.dist[v.0 as usize];
+            let dv = self.astate[v.0 as usize].dist;
             let cv = graph.cell_of(v);
             let enter_ok = !blocked(cv);
             let mut best: Option<(u32, u32)> = None;
             for e in graph.edges(v) {
                 let u = e.to;
                 let ui = u.0 as usize;
-                if self.closed[ui] != gen || self.dist[ui].checked_add(e.cost) != Some(dv) {
+                let su = self.astate[ui];
+                if su.closed != gen || su.dist.checked_add(e.cost) != Some(dv) {
                     continue;
                 }
                 if graph.cell_of(u) != cv && !enter_ok {
                     continue;
                 }
-                let key = (self.dist[ui], u.0);
+                let key = (su.dist, u.0);
                 if best.is_none_or(|b| key < b) {
                     best = Some(key);
                 }
