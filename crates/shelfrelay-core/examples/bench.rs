@@ -8,8 +8,8 @@
 //! cargo run --release --example bench -- --json out.json
 //! ```
 //!
-//! Peak memory is the process's resident high-water mark (`VmHWM`) after the case, reset before
-//! it through `/proc/self/clear_refs` (Linux), minus the resident size before it.
+//! Peak memory is the process's resident high-water mark (`VmHWM`) during the case, reset before
+//! it through `/proc/self/clear_refs` (Linux); the harness itself takes about 2 MB.
 
 use shelfrelay_core::{
     config::Params,
@@ -202,7 +202,8 @@ fn main() {
             finished += r.finished as usize;
         }
         let wall = t0.elapsed().as_secs_f64();
-        let peak_mb = status_kb("VmHWM:").unwrap_or(0).saturating_sub(rss0) as f64 / 1024.0;
+        let peak_mb = status_kb("VmHWM:").unwrap_or(0) as f64 / 1024.0;
+        let delta_mb = status_kb("VmHWM:").unwrap_or(0).saturating_sub(rss0) as f64 / 1024.0;
         let mean_us = plan_ns as f64 / plans.max(1) as f64 / 1e3;
         println!(
             "{:<34} {:>5} {:>9.3} {:>11} {:>13} {:>11.2} {:>9} {:>10.2} {:>8.1} {:>4}/{:<3}",
@@ -224,7 +225,7 @@ fn main() {
             "robots": case.runs[0].0.len(),
             "wall_s": wall, "steps": steps, "robot_steps": rsteps, "robot_steps_per_s": rsteps as f64 / wall,
             "plans": plans, "plan_nodes": nodes, "mean_plan_us": mean_us, "plan_time_share": plan_ns as f64 / 1e9 / wall,
-            "peak_mb": peak_mb, "finished": finished,
+            "peak_mb": peak_mb, "peak_delta_mb": delta_mb, "finished": finished,
         }));
     }
     if let Some(path) = json_out {

@@ -193,6 +193,29 @@ fn simulate_many(py: Python<'_>, layout: &Layout, jobs: Vec<(Vec<String>, u64, V
     })
 }
 
+/// As `simulate_many`, with the time spent in path searches measured: returns one
+/// `(result_json, plan_nanoseconds)` per job. For `shelfrelay bench`.
+#[pyfunction]
+fn simulate_many_timed(
+    py: Python<'_>,
+    layout: &Layout,
+    jobs: Vec<(Vec<String>, u64, Vec<(String, String)>)>,
+) -> PyResult<Vec<(String, u64)>> {
+    let layout = layout.clone();
+    enter(py, move || {
+        jobs.into_iter()
+            .map(|(s, seed, params)| {
+                let cfg = config(&layout, s, seed, params)?;
+                let mut w = core::world::World::new(&cfg)?;
+                w.set_plan_timing(true);
+                w.run();
+                let r = core::result_of(&w, &cfg);
+                Ok((serde_json::to_string(&r).expect("result serializes"), w.plan_time_ns()))
+            })
+            .collect()
+    })
+}
+
 /// Checks parameters without running anything (raises on an unknown name or a bad value);
 /// returns every parameter's value after applying them.
 #[pyfunction]
@@ -246,6 +269,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Layout>()?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(simulate_many, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate_many_timed, m)?)?;
     m.add_function(wrap_pyfunction!(check_params, m)?)?;
     m.add_function(wrap_pyfunction!(layout_names, m)?)?;
     m.add_function(wrap_pyfunction!(strategy_names, m)?)?;

@@ -1,0 +1,374 @@
+"""``shelfrelay bench``: how fast shelfrelay runs and how its cost grows.
+
+For each case it prints (and with ``--json FILE`` writes) the wall time, the simulated steps, the
+robot-steps (steps x robots) per second, the plans made and their mean time, and the peak memory:
+
+* ``paper-grid``: the paper's grid of 200 runs (2 layouts x 2 strategies x 1-5 robots x 10 seeds);
+  with ``--jobs N`` also on N threads (``simulate_many`` releases the GIL), with the speed-up;
+* ``paper-1/<strategy>``: one run of 4 robots per strategy;
+* ``grow/<strategy>/...``: a base warehouse, then its cells, its robots and its cargo each doubled
+  in turn (cargo grows by stocking more of the same shelves), and a table of the growth factors;
+* ``large-*``: the large presets with fleets of 20 to 100 robots.
+
+``--quick`` runs a short version (seconds). Timings are of the native core through the binding;
+the same cases without Python: ``cargo run --release --example bench``. Peak memory is the
+process's resident high-water mark during the case (reset before it through
+``/proc/self/clear_refs`` on Linux; elsewhere the high-water mark of the whole process).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import resource
+import sys
+import threading
+import time
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any, TextIO
+
+from shelfrelay import _core
+from shelfrelay.exceptions import ShelfrelayError
+
+__all__ = ["Case", "cases", "measure", "register", "run_bench"]
+
+Job = tuple[list[str], int, list[tuple[str, str]]]
+
+
+@dataclass
+class Case:
+    """One benchmark case: runs, grouped by layout (one ``simulate_many`` call per layout)."""
+
+    name: str
+    group: str
+    work: list[tuple[Any, list[Job]]]
+    #: For the growth table: the series (strategy) and what this case doubles.
+    series: str = ""
+    doubles: str = ""
+    threads: int = 1
+
+
+@dataclass
+class Measure:
+    """What one case measured."""
+
+    case: str
+    group: str
+    runs: int
+    robots: int
+    cells: int
+    cargo: int
+    threads: int
+    wall_s: float
+    steps: int
+    robot_steps: int
+    robot_steps_per_s: float
+    plans: int
+    plan_nodes: int
+    mean_plan_us: float
+    plan_time_share: float
+    peak_rss_mb: float
+    peak_delta_mb: float
+    finished: int
+    outcomes: dict[str, int] = field(default_factory=dict)
+    series: str = ""
+    doubles: str = ""
+
+
+def fleet(strategy: str, n: int) -> list[str]:
+    """``n`` robots of one strategy, or ``mixed``: cooperative and individual in turn."""
+    if strategy == "mixed":
+        return ["cooperative" if i % 2 == 0 else "individual" for i in range(n)]
+    return [strategy] * n
+
+
+def family(name: str, tables: int, places: int, robots: int, every: int) -> Any:
+    """A family warehouse (cross-corridor every 10 places) with every ``every``-th shelf stocked."""
+    toml = (
+        f"tables = {tables}\nplaces = {places}\ncorridor_every = 10\n"
+        f"destinations = {min(places, 20)}\nparking = {max(2 * tables + 1, robots)}\n"
+    )
+    full = _core.Layout.from_text(toml, fmt="toml", name=name)
+    out, k = [], 0
+    for ch in full.to_map():
+        if ch == "S":
+            out.append("S" if k % every == 0 else "s")
+            k += 1
+        else:
+            out.append(ch)
+    return _core.Layout.from_text("".join(out), fmt="map", name=name)
+
+
+def cases(quick: bool = False, jobs: int = 1) -> list[Case]:
+    """The benchmark cases (see the module's doc)."""
+    seeds = range(1, 3) if quick else range(1, 11)
+    out: list[Case] = []
+    grid: list[tuple[Any, list[Job]]] = []
+    for name in ("paper-1", "paper-2"):
+        js: list[Job] = [
+            (fleet(s, n), seed, [])
+            for s in ("individual", "cooperative")
+            for n in range(1, 6)
+            for seed in seeds
+        ]
+        grid.append((_core.Layout.named(name), js))
+    out.append(Case("paper-grid", "paper", grid))
+    if jobs > 1:
+        out.append(Case(f"paper-grid/{jobs}-threads", "paper", grid, threads=jobs))
+    p1 = _core.Layout.named("paper-1")
+    for s in ("individual", "cooperative"):
+        out.append(Case(f"paper-1/{s}/4", "paper", [(p1, [(fleet(s, 4), 1, [])])]))
+    t, p, r = (10, 10, 5) if quick else (20, 20, 10)
+    for s in ("individual", "cooperative"):
+        for doubles, tables, robots, every in (
+            ("base", t, r, 2),
+            ("cells", 2 * t, r, 4),
+            ("robots", t, 2 * r, 2),
+            ("cargo", t, r, 1),
+        ):
+            name = f"grow/{s}/{doubles}"
+            lay = family(name, tables, p, robots, every)
+            out.append(
+                Case(name, "growth", [(lay, [(fleet(s, robots), 1, [])])], series=s, doubles=doubles)
+            )
+    large = [("large-20x20", 20)] if quick else [
+        ("large-20x20", 20),
+        ("large-50x50", 50),
+        ("large-100x50", 50),
+        ("large-100x50", 100),
+    ]
+    for name, robots in large:
+        lay = _core.Layout.named(name)
+        strategies = ["individual", "cooperative"] + (["mixed"] if robots == 100 or quick else [])
+        for s in strategies:
+            out.append(Case(f"{name}/{s}/{robots}", "large", [(lay, [(fleet(s, robots), 1, [])])]))
+    return out
+
+
+def _status_kb(key: str) -> int | None:
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith(key):
+                return int(line.split()[1])
+    except OSError:
+        return None
+    return None
+
+
+def _reset_peak() -> bool:
+    """Resets the resident high-water mark (Linux); whether it worked."""
+    try:
+        Path("/proc/self/clear_refs").write_text("5")
+        return True
+    except OSError:
+        return False
+
+
+def _maxrss_kb() -> int:
+    r = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return r // 1024 if sys.platform == "darwin" else r
+
+
+def _run_jobs(case: Case) -> list[tuple[str, int]]:
+    """Runs the case's jobs on ``case.threads`` threads; returns ``(result_json, plan_ns)``s."""
+    work = case.work
+    if case.threads <= 1:
+        return [r for lay, js in work for r in _core.simulate_many_timed(lay, js)]
+    # Interleave the jobs over the threads so each gets a share of every kind of run.
+    chunks: list[list[tuple[Any, list[Job]]]] = [[] for _ in range(case.threads)]
+    for lay, js in work:
+        for k in range(case.threads):
+            part = js[k :: case.threads]
+            if part:
+                chunks[k].append((lay, part))
+    results: list[list[tuple[str, int]]] = [[] for _ in range(case.threads)]
+    errors: list[Exception] = []
+
+    def worker(k: int) -> None:
+        try:
+            for lay, js in chunks[k]:
+                results[k].extend(_core.simulate_many_timed(lay, js))
+        except Exception as e:  # noqa: BLE001 (re-raised in the caller's thread)
+            errors.append(e)
+
+    threads = [threading.Thread(target=worker, args=(k,)) for k in range(case.threads)]
+    for th in threads:
+        th.start()
+    for th in threads:
+        th.join()
+    if errors:
+        raise errors[0]
+    return [r for part in results for r in part]
+
+
+def measure(case: Case) -> Measure:
+    """Runs one case and measures it."""
+    exact = _reset_peak()
+    rss0 = _status_kb("VmRSS:") or _maxrss_kb()
+    t0 = time.perf_counter()
+    out = _run_jobs(case)
+    wall = time.perf_counter() - t0
+    peak = (_status_kb("VmHWM:") if exact else None) or _maxrss_kb()
+    steps = robot_steps = plans = nodes = plan_ns = finished = 0
+    outcomes: dict[str, int] = {}
+    robots = cargo = 0
+    for text, ns in out:
+        r = json.loads(text)
+        steps += r["steps"]
+        robot_steps += r["steps"] * r["robots"]
+        plans += r["plans"]
+        nodes += r["plan_nodes"]
+        plan_ns += ns
+        finished += bool(r["finished"])
+        outcomes[r["outcome"]] = outcomes.get(r["outcome"], 0) + 1
+        robots = max(robots, r["robots"])
+        cargo = max(cargo, r["cargo"])
+    cells = max(lay.width * lay.height for lay, _ in case.work)
+    return Measure(
+        case=case.name,
+        group=case.group,
+        runs=len(out),
+        robots=robots,
+        cells=cells,
+        cargo=cargo,
+        threads=case.threads,
+        wall_s=wall,
+        steps=steps,
+        robot_steps=robot_steps,
+        robot_steps_per_s=robot_steps / wall if wall > 0 else 0.0,
+        plans=plans,
+        plan_nodes=nodes,
+        mean_plan_us=plan_ns / max(plans, 1) / 1e3,
+        plan_time_share=plan_ns / 1e9 / wall / max(case.threads, 1) if wall > 0 else 0.0,
+        peak_rss_mb=peak / 1024,
+        peak_delta_mb=max(peak - rss0, 0) / 1024,
+        finished=finished,
+        outcomes=outcomes,
+        series=case.series,
+        doubles=case.doubles,
+    )
+
+
+def growth(rows: Sequence[Measure]) -> list[dict[str, Any]]:
+    """For each growth series, each doubling against its base: how robot-steps, wall time, time
+    per robot-step and plans grew."""
+    out = []
+    for series in sorted({r.series for r in rows if r.series}):
+        base = next((r for r in rows if r.series == series and r.doubles == "base"), None)
+        if base is None:
+            continue
+        for r in rows:
+            if r.series != series or r.doubles == "base":
+                continue
+            per = (r.wall_s / r.robot_steps) / (base.wall_s / base.robot_steps)
+            out.append(
+                {
+                    "series": series,
+                    "doubled": r.doubles,
+                    "robot_steps_x": r.robot_steps / base.robot_steps,
+                    "wall_x": r.wall_s / base.wall_s,
+                    "time_per_robot_step_x": per,
+                    "plans_x": r.plans / max(base.plans, 1),
+                    "mean_plan_time_x": r.mean_plan_us / max(base.mean_plan_us, 1e-9),
+                }
+            )
+    return out
+
+
+HEADER = (
+    f"{'case':<34}{'runs':>5}{'wall s':>9}{'steps':>10}{'robot-steps':>13}{'M r-st/s':>10}"
+    f"{'plans':>9}{'plan us':>9}{'peak MB':>9}  finished"
+)
+
+
+def row(m: Measure) -> str:
+    """One line of the results table."""
+    return (
+        f"{m.case:<34}{m.runs:>5}{m.wall_s:>9.3f}{m.steps:>10}{m.robot_steps:>13}"
+        f"{m.robot_steps_per_s / 1e6:>10.2f}{m.plans:>9}{m.mean_plan_us:>9.2f}{m.peak_rss_mb:>9.1f}"
+        f"  {m.finished}/{m.runs}"
+        + ("" if m.finished == m.runs else f" ({', '.join(f'{k} {v}' for k, v in m.outcomes.items())})")
+    )
+
+
+def run_bench(quick: bool = False, jobs: int = 1, out: TextIO | None = None) -> dict[str, Any]:
+    """Runs every case, prints the tables to ``out`` (standard output by default) and returns the
+    JSON document."""
+    out = out or sys.stdout
+    rows: list[Measure] = []
+    print(HEADER, file=out, flush=True)
+    for c in cases(quick=quick, jobs=jobs):
+        m = measure(c)
+        rows.append(m)
+        print(row(m), file=out, flush=True)
+    doc: dict[str, Any] = {
+        "tool": "shelfrelay bench",
+        "version": _core.__version__,
+        "quick": quick,
+        "jobs": jobs,
+        "machine": {
+            "python": platform.python_version(),
+            "platform": platform.platform(),
+            "cpus": os.cpu_count(),
+        },
+        "cases": [asdict(m) for m in rows],
+        "growth": growth(rows),
+    }
+    single = next((m for m in rows if m.case == "paper-grid"), None)
+    multi = next((m for m in rows if m.case.startswith("paper-grid/")), None)
+    if single and multi:
+        doc["speedup"] = {"threads": multi.threads, "x": single.wall_s / multi.wall_s}
+        print(
+            f"\npaper grid: {single.wall_s:.3f} s on 1 thread, {multi.wall_s:.3f} s on "
+            f"{multi.threads} threads: speed-up x{single.wall_s / multi.wall_s:.2f}",
+            file=out,
+        )
+    print(
+        f"\n{'growth (vs base)':<28}{'robot-steps x':>14}{'wall x':>9}{'per r-step x':>14}"
+        f"{'plans x':>9}{'plan time x':>12}",
+        file=out,
+    )
+    for g in doc["growth"]:
+        print(
+            f"{g['series'] + ', ' + g['doubled'] + ' x2':<28}{g['robot_steps_x']:>14.2f}"
+            f"{g['wall_x']:>9.2f}{g['time_per_robot_step_x']:>14.2f}{g['plans_x']:>9.2f}"
+            f"{g['mean_plan_time_x']:>12.2f}",
+            file=out,
+        )
+    return doc
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    """``shelfrelay bench``."""
+    if args.jobs < 1:
+        raise ShelfrelayError(f"invalid --jobs {args.jobs}; allowed: 1 or more threads")
+    doc = run_bench(quick=args.quick, jobs=args.jobs)
+    if args.json:
+        try:
+            Path(args.json).write_text(json.dumps(doc, indent=2) + "\n", encoding="utf-8")
+        except OSError as e:
+            raise ShelfrelayError(f"cannot write {args.json}: {e.strerror}") from None
+        print(f"\nresults written to {args.json}")
+    return 0
+
+
+def register(subparsers: Any) -> None:
+    """Adds the ``bench`` subcommand."""
+    p = subparsers.add_parser(
+        "bench",
+        help="measure speed and memory, and how they grow with the warehouse",
+        description=__doc__.split("\n\n")[0].replace("``", ""),
+    )
+    p.add_argument("--quick", action="store_true", help="a short version (a few seconds)")
+    p.add_argument("--json", metavar="FILE", help="also write the results as JSON")
+    p.add_argument(
+        "--jobs",
+        type=int,
+        default=min(2, os.cpu_count() or 1),
+        help="threads for the parallel paper grid case (default: 2, or 1 on one CPU)",
+    )
+    p.set_defaults(func=cmd_bench)
