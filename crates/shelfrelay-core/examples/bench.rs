@@ -6,6 +6,7 @@
 //! cargo run --release --example bench               # every case
 //! cargo run --release --example bench -- --quick    # a short version
 //! cargo run --release --example bench -- --json out.json
+//! cargo run --release --example bench -- --only large-100x50   # the cases whose name has it
 //! ```
 //!
 //! Peak memory is the process's resident high-water mark (`VmHWM`) during the case, reset before
@@ -175,7 +176,13 @@ fn main() {
         "peak MB",
         "finished"
     );
-    for case in cases(quick) {
+    // `--only TEXT`: the cases whose name contains TEXT.
+    let only = args
+        .iter()
+        .position(|a| a == "--only")
+        .and_then(|i| args.get(i + 1).cloned());
+    let wanted = |c: &Case| only.as_ref().is_none_or(|o| c.name.contains(o.as_str()));
+    for case in cases(quick).into_iter().filter(wanted) {
         let _ = std::fs::write("/proc/self/clear_refs", "5");
         let rss0 = status_kb("VmRSS:").unwrap_or(0);
         let (mut steps, mut rsteps, mut plans, mut nodes, mut plan_ns, mut finished) =
