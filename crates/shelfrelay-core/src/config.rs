@@ -42,6 +42,19 @@ pub struct Params {
     /// Steps without progress (no pick, no drop, no robot parked) after which the run ends as
     /// jammed; 0 turns the check off. Not from the paper: a guard so every run ends.
     pub jam_steps: u64,
+    /// Cooperative alley holding: `true` ("alley") keeps the alley while cargo is left to pick
+    /// there and waits in it while cargo may still come; `false` ("task") chooses the alley again
+    /// after every drop, as a literal loop over Algorithm 2.
+    pub coop_hold_alley: bool,
+    /// Replanning after a blocked wait avoids every occupied track (`true`, "occupied") or only
+    /// the cell found blocked (`false`, "blocked").
+    pub replan_avoid_occupied: bool,
+    /// `adaptive`: tasks over which a robot counts its waits.
+    pub adapt_window: u32,
+    /// `adaptive`: waits in the window at which a robot turns cooperative.
+    pub adapt_up: u32,
+    /// `adaptive`: waits in the window at or below which it turns individual again.
+    pub adapt_down: u32,
     /// The step budget: a run that has not delivered every cargo and parked every robot by then
     /// ends as "did not finish".
     pub max_steps: u64,
@@ -61,6 +74,11 @@ impl Default for Params {
             after_wait: AfterWait::Retry,
             coop_pick_nearest: false,
             jam_steps: 50_000,
+            coop_hold_alley: false,
+            replan_avoid_occupied: false,
+            adapt_window: 5,
+            adapt_up: 5,
+            adapt_down: 1,
             max_steps: 1_000_000,
         }
     }
@@ -82,6 +100,11 @@ pub const PARAMS: &[(&str, &str)] = &[
     ("withdraw_after", "replans in one task before a robot blocked again withdraws (default 1)"),
     ("after_wait", "retry | replan: after a wait, retry the move first (text) or always replan (pseudocode)"),
     ("coop_pick", "first | nearest: which cargo of its left table a cooperative robot takes"),
+    ("replan_avoid", "occupied | blocked: a replan after a blocked wait keeps out of every occupied track, or only the blocked one"),
+    ("coop_hold", "alley | task: a cooperative robot keeps its alley while there is work for it, or chooses again after every drop"),
+    ("adapt_window", "adaptive: the last N tasks over which a robot counts its waits (default 5)"),
+    ("adapt_up", "adaptive: waits in the window at which a robot turns cooperative (default 5)"),
+    ("adapt_down", "adaptive: waits in the window at or below which it turns individual (default 1)"),
     ("jam_steps", "steps without progress after which a run ends as jammed, 0 = never (default 50000)"),
     ("max_steps", "step budget of a run (default 1000000)"),
 ];
@@ -99,10 +122,16 @@ impl Params {
         let value = value.trim();
         let int = |lo: u64, hi: u64| -> Result<u64> {
             let v: i128 = value.parse().map_err(|_| {
-                Error::param(name, format!("{value:?} is not a whole number; allowed: {lo} to {hi}"))
+                Error::param(
+                    name,
+                    format!("{value:?} is not a whole number; allowed: {lo} to {hi}"),
+                )
             })?;
             if v < lo as i128 || v > hi as i128 {
-                return Err(Error::param(name, format!("{v} is out of range; allowed: {lo} to {hi}")));
+                return Err(Error::param(
+                    name,
+                    format!("{v} is out of range; allowed: {lo} to {hi}"),
+                ));
             }
             Ok(v as u64)
         };
@@ -122,22 +151,63 @@ impl Params {
             "withdraw_after" => self.withdraw_after = int(0, 10_000)? as u32,
             "max_steps" => self.max_steps = int(1, 1_000_000_000)?,
             "jam_steps" => self.jam_steps = int(0, 1_000_000_000)?,
+            "adapt_window" => self.adapt_window = int(1, 10_000)? as u32,
+            "adapt_up" => self.adapt_up = int(0, 1_000_000)? as u32,
+            "adapt_down" => self.adapt_down = int(0, 1_000_000)? as u32,
+            "replan_avoid" => {
+                self.replan_avoid_occupied = match value {
+                    "occupied" => true,
+                    "blocked" => false,
+                    _ => {
+                        return Err(Error::param(
+                            name,
+                            format!("{value:?} is not allowed; allowed: occupied, blocked"),
+                        ))
+                    }
+                }
+            }
+            "coop_hold" => {
+                self.coop_hold_alley = match value {
+                    "alley" => true,
+                    "task" => false,
+                    _ => {
+                        return Err(Error::param(
+                            name,
+                            format!("{value:?} is not allowed; allowed: alley, task"),
+                        ))
+                    }
+                }
+            }
             "after_wait" => {
                 self.after_wait = match value {
                     "retry" => AfterWait::Retry,
                     "replan" => AfterWait::Replan,
-                    _ => return Err(Error::param(name, format!("{value:?} is not allowed; allowed: retry, replan"))),
+                    _ => {
+                        return Err(Error::param(
+                            name,
+                            format!("{value:?} is not allowed; allowed: retry, replan"),
+                        ))
+                    }
                 }
             }
             "coop_pick" => {
                 self.coop_pick_nearest = match value {
                     "first" => false,
                     "nearest" => true,
-                    _ => return Err(Error::param(name, format!("{value:?} is not allowed; allowed: first, nearest"))),
+                    _ => {
+                        return Err(Error::param(
+                            name,
+                            format!("{value:?} is not allowed; allowed: first, nearest"),
+                        ))
+                    }
                 }
             }
             _ => {
-                return Err(Error::UnknownName { kind: "parameter", name: name.to_string(), valid: param_names() })
+                return Err(Error::UnknownName {
+                    kind: "parameter",
+                    name: name.to_string(),
+                    valid: param_names(),
+                })
             }
         }
         Ok(())
@@ -160,11 +230,34 @@ impl Params {
             "withdraw_after" => self.withdraw_after.to_string(),
             "max_steps" => self.max_steps.to_string(),
             "jam_steps" => self.jam_steps.to_string(),
+            "adapt_window" => self.adapt_window.to_string(),
+            "adapt_up" => self.adapt_up.to_string(),
+            "adapt_down" => self.adapt_down.to_string(),
+            "replan_avoid" => {
+                if self.replan_avoid_occupied {
+                    "occupied".into()
+                } else {
+                    "blocked".into()
+                }
+            }
+            "coop_hold" => {
+                if self.coop_hold_alley {
+                    "alley".into()
+                } else {
+                    "task".into()
+                }
+            }
             "after_wait" => match self.after_wait {
                 AfterWait::Retry => "retry".into(),
                 AfterWait::Replan => "replan".into(),
             },
-            "coop_pick" => if self.coop_pick_nearest { "nearest".into() } else { "first".into() },
+            "coop_pick" => {
+                if self.coop_pick_nearest {
+                    "nearest".into()
+                } else {
+                    "first".into()
+                }
+            }
             _ => return None,
         })
     }
@@ -175,7 +268,10 @@ impl Params {
             .iter()
             .map(|(n, _)| {
                 let v = self.get(n).unwrap_or_default();
-                let json = v.parse::<u64>().map(serde_json::Value::from).unwrap_or(serde_json::Value::String(v));
+                let json = v
+                    .parse::<u64>()
+                    .map(serde_json::Value::from)
+                    .unwrap_or(serde_json::Value::String(v));
                 (n.to_string(), json)
             })
             .collect()
@@ -185,16 +281,43 @@ impl Params {
     pub fn check(&self) -> Result<()> {
         self.weights.check()?;
         for (lo, hi, a, b) in [
-            (self.wait_empty_min, self.wait_empty_max, "wait_empty_min", "wait_empty_max"),
-            (self.wait_loaded_min, self.wait_loaded_max, "wait_loaded_min", "wait_loaded_max"),
-            (self.withdraw_min, self.withdraw_max, "withdraw_min", "withdraw_max"),
+            (
+                self.wait_empty_min,
+                self.wait_empty_max,
+                "wait_empty_min",
+                "wait_empty_max",
+            ),
+            (
+                self.wait_loaded_min,
+                self.wait_loaded_max,
+                "wait_loaded_min",
+                "wait_loaded_max",
+            ),
+            (
+                self.withdraw_min,
+                self.withdraw_max,
+                "withdraw_min",
+                "withdraw_max",
+            ),
         ] {
             if lo > hi {
                 return Err(Error::param(a, format!("{lo} is above {b} = {hi}")));
             }
         }
+        if self.adapt_down >= self.adapt_up {
+            return Err(Error::param(
+                "adapt_down",
+                format!(
+                    "{} is not below adapt_up = {}; a robot would switch back and forth",
+                    self.adapt_down, self.adapt_up
+                ),
+            ));
+        }
         if self.max_steps == 0 {
-            return Err(Error::param("max_steps", "0 is out of range; allowed: 1 to 1000000000"));
+            return Err(Error::param(
+                "max_steps",
+                "0 is out of range; allowed: 1 to 1000000000",
+            ));
         }
         Ok(())
     }

@@ -81,7 +81,11 @@ impl Metrics {
             t_parked,
             tr: busy as f64 / n,
             tr_total: busy,
-            eu: if busy == 0 { 0.0 } else { 100.0 * empty as f64 / busy as f64 },
+            eu: if busy == 0 {
+                0.0
+            } else {
+                100.0 * empty as f64 / busy as f64
+            },
             tr_moves: sum(|r| r.moves) as f64 / n,
             moves: sum(|r| r.moves),
             waits: sum(|r| r.waits),

@@ -86,7 +86,12 @@ impl Env {
         }
         let mut alleys: Vec<Alley> = Vec::new();
         for x in 0..layout.width() {
-            let mut a = Alley { x, left: vec![], right: vec![], dests: vec![] };
+            let mut a = Alley {
+                x,
+                left: vec![],
+                right: vec![],
+                dests: vec![],
+            };
             for y in 0..layout.height() {
                 let here = Pos::new(x, y);
                 if !layout.cell(here).can_face_vertical() {
@@ -115,7 +120,8 @@ impl Env {
         for &p in layout.parking() {
             is_parking[layout.index(p)] = true;
         }
-        let (mut left_of, mut right_of) = (vec![u32::MAX; layout.len()], vec![u32::MAX; layout.len()]);
+        let (mut left_of, mut right_of) =
+            (vec![u32::MAX; layout.len()], vec![u32::MAX; layout.len()]);
         for (i, a) in alleys.iter().enumerate() {
             for &p in &a.left {
                 left_of[layout.index(p)] = i as u32;
@@ -124,7 +130,16 @@ impl Env {
                 right_of[layout.index(p)] = i as u32;
             }
         }
-        Env { layout, graph, params, alleys, pick_from, is_parking, left_of, right_of }
+        Env {
+            layout,
+            graph,
+            params,
+            alleys,
+            pick_from,
+            is_parking,
+            left_of,
+            right_of,
+        }
     }
 
     /// The nodes from which a robot picks the cargo of the shelf at `p` (the alley on its right).
@@ -135,7 +150,10 @@ impl Env {
             Some(_) => &[Port::N],
             None => &[],
         };
-        ports.iter().map(move |&s| self.graph.node(&self.layout, alley.expect("ports imply a cell"), s))
+        ports.iter().map(move |&s| {
+            self.graph
+                .node(&self.layout, alley.expect("ports imply a cell"), s)
+        })
     }
 
     /// The shelf a robot on node `n` picks from (the shelf on its left, facing along y).
@@ -183,6 +201,8 @@ struct Counts {
     /// The free cargo (on a shelf, not taken), in no particular order, and each one's index in it.
     free: Vec<CargoId>,
     free_at: Vec<u32>,
+    /// Per column x: cargo on the shelves of that column.
+    column: Vec<u32>,
 }
 
 impl State {
@@ -203,7 +223,8 @@ impl State {
 
     /// The cargo on the shelf at `p` if no robot has taken it.
     pub fn free_cargo_on(&self, env: &Env, p: Pos) -> Option<CargoId> {
-        self.on_shelf(env, p).filter(|c| self.cargo(*c).taken_by.is_none())
+        self.on_shelf(env, p)
+            .filter(|c| self.cargo(*c).taken_by.is_none())
     }
 
     /// `EMPTY(T)` negated: the robot on cell `p`, if any.
@@ -229,7 +250,11 @@ impl State {
     /// For alley `a`: the cargo on its left shelves (`Σ ON_SHELF(C*, S(xa-1, *))`), on its right
     /// shelves (`Σ ON_SHELF(C*, S(xa+1, *))`), and the free cargo (not taken) on its left. O(1).
     pub fn alley_counts(&self, a: usize) -> (u32, u32, u32) {
-        (self.counts.left[a], self.counts.right[a], self.counts.free_left[a])
+        (
+            self.counts.left[a],
+            self.counts.right[a],
+            self.counts.free_left[a],
+        )
     }
 
     /// How many alleys have a free cargo on their left shelves and no robot holding them. O(1).
@@ -243,6 +268,14 @@ impl State {
             u32::MAX => None,
             a => Some(a as usize),
         }
+    }
+
+    /// Whether a cargo lies on a shelf at a column before `x - 1`, from where it may be handed on
+    /// to the shelves left of column `x`. O(x).
+    pub fn cargo_upstream_of(&self, x: u32) -> bool {
+        self.counts.column[..(x as usize).saturating_sub(1)]
+            .iter()
+            .any(|&n| n > 0)
     }
 
     /// The free cargo (on a shelf, taken by no robot), in no particular order.
@@ -264,6 +297,8 @@ impl State {
             _ => 0,
         };
         self.shelf[pi] = c;
+        let x = p.x as usize;
+        self.counts.column[x] = (self.counts.column[x] as i64 + delta) as u32;
         let (l, r) = (env.left_of[pi], env.right_of[pi]);
         if l != u32::MAX {
             self.counts.left[l as usize] = (self.counts.left[l as usize] as i64 + delta) as u32;
@@ -379,6 +414,8 @@ pub struct Robot {
     blocked: Option<Pos>,
     /// Replans since the robot last finished a pick or a drop.
     conflicts: u32,
+    /// It stays where it is, holding its alley, until cargo comes (`WAIT_FOR_CARGO`).
+    staying: bool,
 }
 
 impl Robot {
@@ -400,8 +437,11 @@ impl Robot {
 
     /// The turntable side it is on (`None` on a plain track).
     pub fn port(&self, env: &Env) -> Option<Port> {
-        matches!(env.layout.cell(env.graph.cell_of(self.node)), Cell::Turntable)
-            .then(|| env.graph.port_of(self.node))
+        matches!(
+            env.layout.cell(env.graph.cell_of(self.node)),
+            Cell::Turntable
+        )
+        .then(|| env.graph.port_of(self.node))
     }
 
     /// Whether it is in a random wait.
@@ -471,13 +511,19 @@ impl World {
             return Err(Error::param("robots", "0 robots; a run needs at least 1"));
         }
         if n > MAX_ROBOTS {
-            return Err(Error::param("robots", format!("{n} robots; at most {MAX_ROBOTS}")));
+            return Err(Error::param(
+                "robots",
+                format!("{n} robots; at most {MAX_ROBOTS}"),
+            ));
         }
         let places = config.layout.parking().len();
         if n > places {
             return Err(Error::param(
                 "robots",
-                format!("{n} robots but layout {:?} has only {places} parking places", config.layout.name),
+                format!(
+                    "{n} robots but layout {:?} has only {places} parking places",
+                    config.layout.name
+                ),
             ));
         }
         let strategies = config
@@ -494,7 +540,12 @@ impl World {
         for &p in layout.shelves() {
             if layout.cell(p) == (Cell::Shelf { stocked: true }) {
                 let id = CargoId(cargo.len() as u32);
-                cargo.push(Cargo { id, to: rng.random_range(0..n_dest), place: Place::Shelf(p), taken_by: None });
+                cargo.push(Cargo {
+                    id,
+                    to: rng.random_range(0..n_dest),
+                    place: Place::Shelf(p),
+                    taken_by: None,
+                });
                 shelf[layout.index(p)] = Some(id);
             }
         }
@@ -512,7 +563,11 @@ impl World {
                 task: Task::Idle,
                 drop_target: None,
                 hold: None,
-                stats: RobotStats { id: i as u32, strategy: s.name().to_string(), ..Default::default() },
+                stats: RobotStats {
+                    id: i as u32,
+                    strategy: s.name().to_string(),
+                    ..Default::default()
+                },
                 moves: VecDeque::new(),
                 busy: 0,
                 current: None,
@@ -520,6 +575,7 @@ impl World {
                 waited: false,
                 blocked: None,
                 conflicts: 0,
+                staying: false,
             });
         }
         let n_cargo = cargo.len();
@@ -540,6 +596,7 @@ impl World {
                 held: vec![u32::MAX; n],
                 free: Vec::with_capacity(n_cargo),
                 free_at: vec![u32::MAX; n_cargo],
+                column: vec![0; layout.width() as usize],
             },
         };
         for (pi, c) in shelf.into_iter().enumerate() {
@@ -583,7 +640,10 @@ impl World {
         }
         if self.t_total.is_some()
             && self.t_parked.is_none()
-            && self.robots.iter().all(|r| r.is_parked(&self.env) || r.is_stranded(&self.env))
+            && self
+                .robots
+                .iter()
+                .all(|r| r.is_parked(&self.env) || r.is_stranded(&self.env))
         {
             self.t_parked = Some(self.state.t);
         }
@@ -695,7 +755,10 @@ impl World {
                 self.robots[i].task = Task::Idle;
             }
             if self.robots[i].moves.is_empty() {
-                if self.robots[i].task == Task::Idle && self.robots[i].is_parked(&self.env) && !self.has_work(i) {
+                if self.robots[i].task == Task::Idle
+                    && self.robots[i].is_parked(&self.env)
+                    && !self.has_work(i)
+                {
                     return;
                 }
                 self.plan(i, None);
@@ -715,7 +778,9 @@ impl World {
                             // "Withdrawal maneuvers are incorporated, for cases when robots are
                             // unable to resolve a conflict of movement": the new path chosen to
                             // resolve a conflict ran into one again.
-                            if r.conflicts >= self.env.params.withdraw_after && r.task != Task::Withdraw {
+                            if r.conflicts >= self.env.params.withdraw_after
+                                && r.task != Task::Withdraw
+                            {
                                 r.conflicts = 0;
                                 self.withdraw(i, Some(cell));
                                 if self.robots[i].moves.is_empty() {
@@ -740,7 +805,11 @@ impl World {
                             // The new plan may start with a free move; if not, wait again.
                             if let Some(Op::Forward(n)) = self.robots[i].moves.front() {
                                 let c = self.env.graph.cell_of(*n);
-                                if self.state.occupant(&self.env, c).is_some_and(|o| o != RobotId(i as u32)) {
+                                if self
+                                    .state
+                                    .occupant(&self.env, c)
+                                    .is_some_and(|o| o != RobotId(i as u32))
+                                {
                                     self.start_wait(i, c);
                                     return;
                                 }
@@ -786,6 +855,7 @@ impl World {
             robot: RobotId(i as u32),
             at: self.robots[i].node,
             avoid: None,
+            waits: self.robots[i].stats.waits,
         };
         self.strategies[i].has_work(&ctx)
     }
@@ -793,9 +863,15 @@ impl World {
     fn start_wait(&mut self, i: usize, cell: Pos) {
         let r = &mut self.robots[i];
         let (lo, hi) = if r.carrying.is_some() {
-            (self.env.params.wait_loaded_min, self.env.params.wait_loaded_max)
+            (
+                self.env.params.wait_loaded_min,
+                self.env.params.wait_loaded_max,
+            )
         } else {
-            (self.env.params.wait_empty_min, self.env.params.wait_empty_max)
+            (
+                self.env.params.wait_empty_min,
+                self.env.params.wait_empty_max,
+            )
         };
         let w = self.rng.random_range(lo..=hi);
         // A deadlock seen: the robots waiting ahead of this one wait, in a chain, for this one.
@@ -811,7 +887,9 @@ impl World {
             if other.wait == 0 || hops > self.robots.len() {
                 break;
             }
-            ahead = other.blocked.and_then(|c| self.state.occupant(&self.env, c));
+            ahead = other
+                .blocked
+                .and_then(|c| self.state.occupant(&self.env, c));
             hops += 1;
         }
         let r = &mut self.robots[i];
@@ -824,7 +902,13 @@ impl World {
         r.stats.waits += 1;
         let t = self.state.t;
         if let Some(tr) = &mut self.trace {
-            tr.push(Event::Wait { t, r: i as u32, d: w, x: cell.x, y: cell.y });
+            tr.push(Event::Wait {
+                t,
+                r: i as u32,
+                d: w,
+                x: cell.x,
+                y: cell.y,
+            });
         }
     }
 
@@ -835,22 +919,39 @@ impl World {
         let at = self.robots[i].node;
         self.robots[i].moves.clear();
         if let Some(c) = self.robots[i].carrying {
+            // "Go to: 17" keeps the drop, unless the blocked cell is where the robot would drop
+            // onto a shelf from: then TRY_DROP_RIGHT again.
+            if let (Some(DropTarget::Shelf(p)), Some(b)) = (self.robots[i].drop_target, avoid) {
+                if self.env.layout.handling_cell(p, -1) == Some(b) {
+                    self.robots[i].drop_target = None;
+                }
+            }
             let target = match self.robots[i].drop_target {
                 Some(t) => t,
                 None => {
                     let held = self.robots[i].hold;
-                    let mut ctx = Ctx { env: &self.env, state: &self.state, planner: &mut self.planner, robot: rid, at, avoid };
+                    let mut ctx = Ctx {
+                        env: &self.env,
+                        state: &self.state,
+                        planner: &mut self.planner,
+                        robot: rid,
+                        at,
+                        avoid,
+                        waits: self.robots[i].stats.waits,
+                    };
                     let t = self.strategies[i].choose_drop(&mut ctx, c, held);
                     self.robots[i].drop_target = Some(t);
                     t
                 }
             };
             let (cell, name) = match target {
-                DropTarget::Destination(d) => (self.env.layout.destinations()[d as usize], "GOTO_DROP"),
+                DropTarget::Destination(d) => {
+                    (self.env.layout.destinations()[d as usize], "GOTO_DROP")
+                }
                 DropTarget::Shelf(p) => (p, "DROP_RIGHT"),
             };
             let goals = self.env.graph.handling_nodes(&self.env.layout, cell, -1);
-            match self.path(at, &goals, avoid) {
+            match self.path(i, at, &goals, avoid) {
                 Some(path) => {
                     self.queue_path(i, &path);
                     self.robots[i].moves.push_back(Op::Drop(c));
@@ -871,8 +972,17 @@ impl World {
             robot: rid,
             at,
             avoid,
+            waits: self.robots[i].stats.waits,
         }) {
-            let mut ctx = Ctx { env: &self.env, state: &self.state, planner: &mut self.planner, robot: rid, at, avoid };
+            let mut ctx = Ctx {
+                env: &self.env,
+                state: &self.state,
+                planner: &mut self.planner,
+                robot: rid,
+                at,
+                avoid,
+                waits: self.robots[i].stats.waits,
+            };
             self.strategies[i].choose_pick(&mut ctx)
         } else {
             None
@@ -885,8 +995,15 @@ impl World {
             let goals = self.env.graph.handling_nodes(&self.env.layout, shelf, 1);
             // The strategy's search for the nearest cargo (same start, same avoided cell) has
             // found the path already when it was the only search since.
-            let reused = self.planner.path_of_last_nearest(&self.env.graph, at, &goals, |c| Some(c) == avoid, searches_before);
-            if let Some(path) = reused.or_else(|| self.path(at, &goals, avoid)) {
+            let blocked = strategy::avoids(&self.env, &self.state, rid, avoid);
+            let reused = self.planner.path_of_last_nearest(
+                &self.env.graph,
+                at,
+                &goals,
+                blocked,
+                searches_before,
+            );
+            if let Some(path) = reused.or_else(|| self.path(i, at, &goals, avoid)) {
                 self.state.cargo[choice.cargo.0 as usize].taken_by = Some(rid);
                 self.state.set_free(&self.env, choice.cargo, shelf, false);
                 if let Some(a) = choice.hold {
@@ -898,9 +1015,39 @@ impl World {
                 self.robots[i].task = Task::GotoPick(choice.cargo);
                 self.note_task(i, "GOTO_PICK", Some(shelf), avoid.is_some());
             } else {
+                if let (Some(a), true) = (choice.hold, self.env.params.coop_hold_alley) {
+                    self.state.set_holder(a, Some(rid));
+                    self.robots[i].hold = Some(a);
+                }
                 self.withdraw(i, avoid);
             }
             return;
+        }
+        // No work now, but the strategy keeps its alley reserved (a cooperative robot while cargo
+        // may still come to it): it holds the alley and waits on its parking place, out of the
+        // other robots' way, until cargo arrives on its left.
+        let stay = {
+            let ctx = Ctx {
+                env: &self.env,
+                state: &self.state,
+                planner: &mut self.planner,
+                robot: rid,
+                at,
+                avoid,
+                waits: self.robots[i].stats.waits,
+            };
+            self.strategies[i].stay(&ctx)
+        };
+        if let Some(a) = stay {
+            self.state.set_holder(a, Some(rid));
+            self.robots[i].hold = Some(a);
+            if !self.robots[i].staying {
+                self.robots[i].staying = true;
+                let here = self.env.graph.cell_of(at);
+                self.note_task(i, "WAIT_FOR_CARGO", Some(here), false);
+            }
+        } else {
+            self.robots[i].staying = false;
         }
         // No work for this robot: RETURN_TO_ORIGIN, to the first parking place (in the layout's
         // order, from the bottom-left) that no other robot is on and that it can reach without
@@ -910,7 +1057,8 @@ impl World {
         let mine = parking.iter().position(|&p| p == here);
         let (env, state) = (&self.env, &self.state);
         let parked_cell = |c: Pos| {
-            Some(c) == avoid || (env.is_parking(c) && state.occupant(env, c).is_some_and(|o| o != rid))
+            Some(c) == avoid
+                || (env.is_parking(c) && state.occupant(env, c).is_some_and(|o| o != rid))
         };
         // The free places in order, each tried with an A* search that also gives the path; the
         // first search that fails has closed everything the robot can reach, which answers the
@@ -931,10 +1079,20 @@ impl World {
                     first_free = Some((f, None));
                     break;
                 }
-            } else if self.planner.cut_off(&env.graph, &goals_of(p), here, parked_cell, CUT_OFF_BUDGET) == Some(true) {
+            } else if self.planner.cut_off(
+                &env.graph,
+                &goals_of(p),
+                here,
+                parked_cell,
+                CUT_OFF_BUDGET,
+            ) == Some(true)
+            {
                 // A pocket between parked robots: proved unreachable without a search from here.
                 continue;
-            } else if let Some(path) = self.planner.astar(&env.graph, at, &goals_of(p), parked_cell) {
+            } else if let Some(path) = self
+                .planner
+                .astar(&env.graph, at, &goals_of(p), parked_cell)
+            {
                 first_free = Some((f, Some(path)));
                 break;
             } else {
@@ -960,11 +1118,15 @@ impl World {
             }
             return;
         };
-        let goals: Vec<Node> = Port::ALL.iter().map(|&s| self.env.graph.node(&self.env.layout, target, s)).collect();
+        let goals: Vec<Node> = Port::ALL
+            .iter()
+            .map(|&s| self.env.graph.node(&self.env.layout, target, s))
+            .collect();
         let (env, state) = (&self.env, &self.state);
         let path = found_path.take().or_else(|| {
             self.planner.astar(&env.graph, at, &goals, |c| {
-                Some(c) == avoid || (env.is_parking(c) && state.occupant(env, c).is_some_and(|o| o != rid))
+                Some(c) == avoid
+                    || (env.is_parking(c) && state.occupant(env, c).is_some_and(|o| o != rid))
             })
         });
         match path {
@@ -977,8 +1139,9 @@ impl World {
         }
     }
 
-    fn path(&mut self, from: Node, goals: &[Node], avoid: Option<Pos>) -> Option<Path> {
-        self.planner.astar(&self.env.graph, from, goals, |c| Some(c) == avoid)
+    fn path(&mut self, i: usize, from: Node, goals: &[Node], avoid: Option<Pos>) -> Option<Path> {
+        let blocked = strategy::avoids(&self.env, &self.state, RobotId(i as u32), avoid);
+        self.planner.astar(&self.env.graph, from, goals, blocked)
     }
 
     fn release(&mut self, i: usize) {
@@ -988,6 +1151,12 @@ impl World {
                 self.state.set_holder(a, None);
             }
         }
+        self.release_cargo(i);
+    }
+
+    /// Gives back the order the robot had taken but not picked yet.
+    fn release_cargo(&mut self, i: usize) {
+        let rid = RobotId(i as u32);
         if let Task::GotoPick(c) = self.robots[i].task {
             let cargo = &mut self.state.cargo[c.0 as usize];
             if let (Some(r), Place::Shelf(p)) = (cargo.taken_by, cargo.place) {
@@ -1012,7 +1181,12 @@ impl World {
         // Keep the reservations of a robot that carries cargo; a robot going to pick plans again
         // from line 1 after the maneuver anyway.
         if self.robots[i].carrying.is_none() {
-            self.release(i);
+            // With `coop_hold = alley` the robot keeps its alley through the maneuver.
+            if self.env.params.coop_hold_alley {
+                self.release_cargo(i);
+            } else {
+                self.release(i);
+            }
         }
         let (lo, hi) = (self.env.params.withdraw_min, self.env.params.withdraw_max);
         let k = self.rng.random_range(lo..=hi);
@@ -1026,16 +1200,27 @@ impl World {
                 let c = g.cell_of(n);
                 c != prev && c != cur_cell && self.state.occupant(&self.env, c).is_none()
             };
-            let fwd = g.edges(cur).iter().find(|e| e.kind == EdgeKind::Forward && free(e.to)).map(|e| e.to);
+            let fwd = g
+                .edges(cur)
+                .iter()
+                .find(|e| e.kind == EdgeKind::Forward && free(e.to))
+                .map(|e| e.to);
             if let Some(n) = fwd {
                 ops.push(Op::Forward(n));
                 prev = cur_cell;
                 cur = n;
                 continue;
             }
-            let across = g.edges(cur).iter().find(|e| e.kind == EdgeKind::Straight).map(|e| e.to);
+            let across = g
+                .edges(cur)
+                .iter()
+                .find(|e| e.kind == EdgeKind::Straight)
+                .map(|e| e.to);
             let then = across.and_then(|o| {
-                g.edges(o).iter().find(|e| e.kind == EdgeKind::Forward && free(e.to)).map(|e| (o, e.to))
+                g.edges(o)
+                    .iter()
+                    .find(|e| e.kind == EdgeKind::Forward && free(e.to))
+                    .map(|e| (o, e.to))
             });
             match then {
                 Some((o, n)) => {
@@ -1043,6 +1228,30 @@ impl World {
                     ops.push(Op::Forward(n));
                     prev = cur_cell;
                     cur = n;
+                }
+                // On a turntable with nothing straight ahead or behind: turn to a free side
+                // (the cost of a turn, gt, as any turn) and drive away on it. Only as the first
+                // step, where the robot is stuck.
+                None if ops.is_empty() => {
+                    let side = g
+                        .edges(cur)
+                        .iter()
+                        .filter(|e| e.kind == EdgeKind::Turn)
+                        .find_map(|e| {
+                            g.edges(e.to)
+                                .iter()
+                                .find(|f| f.kind == EdgeKind::Forward && free(f.to))
+                                .map(|f| (e.to, f.to))
+                        });
+                    match side {
+                        Some((o, n)) => {
+                            ops.push(Op::Turn(o));
+                            ops.push(Op::Forward(n));
+                            prev = cur_cell;
+                            cur = n;
+                        }
+                        None => break,
+                    }
                 }
                 None => break,
             }
@@ -1079,7 +1288,14 @@ impl World {
     fn note_task(&mut self, i: usize, task: &'static str, cell: Option<Pos>, replan: bool) {
         let t = self.state.t;
         if let Some(tr) = &mut self.trace {
-            tr.push(Event::Task { t, r: i as u32, task, x: cell.map(|c| c.x), y: cell.map(|c| c.y), replan });
+            tr.push(Event::Task {
+                t,
+                r: i as u32,
+                task,
+                x: cell.map(|c| c.x),
+                y: cell.map(|c| c.y),
+                replan,
+            });
         }
     }
 
@@ -1107,9 +1323,17 @@ impl World {
                 self.state.occupant[fi] = None;
                 self.state.occupant[ti] = Some(RobotId(i as u32));
                 self.robots[i].node = to;
-                let port = matches!(self.env.layout.cell(cell), Cell::Turntable).then(|| port_name(to));
+                let port =
+                    matches!(self.env.layout.cell(cell), Cell::Turntable).then(|| port_name(to));
                 if let Some(tr) = &mut self.trace {
-                    tr.push(Event::Move { t, r: i as u32, x: cell.x, y: cell.y, port, d: w.gf });
+                    tr.push(Event::Move {
+                        t,
+                        r: i as u32,
+                        x: cell.x,
+                        y: cell.y,
+                        port,
+                        d: w.gf,
+                    });
                 }
                 w.gf
             }
@@ -1120,9 +1344,19 @@ impl World {
                 if let Some(tr) = &mut self.trace {
                     let port = port_name(to);
                     tr.push(if turn {
-                        Event::Turn { t, r: i as u32, port, d }
+                        Event::Turn {
+                            t,
+                            r: i as u32,
+                            port,
+                            d,
+                        }
                     } else {
-                        Event::Straight { t, r: i as u32, port, d }
+                        Event::Straight {
+                            t,
+                            r: i as u32,
+                            port,
+                            d,
+                        }
                     });
                 }
                 d
@@ -1130,7 +1364,14 @@ impl World {
             Op::Pick(c) => {
                 let d = w.handling();
                 if let (Some(tr), Place::Shelf(p)) = (&mut self.trace, self.state.cargo(c).place) {
-                    tr.push(Event::Pick { t, r: i as u32, c: c.0, x: p.x, y: p.y, d });
+                    tr.push(Event::Pick {
+                        t,
+                        r: i as u32,
+                        c: c.0,
+                        x: p.x,
+                        y: p.y,
+                        d,
+                    });
                 }
                 d
             }
@@ -1138,11 +1379,21 @@ impl World {
                 let d = w.handling();
                 let (cell, into) = match self.robots[i].drop_target {
                     Some(DropTarget::Shelf(p)) => (p, "shelf"),
-                    Some(DropTarget::Destination(k)) => (self.env.layout.destinations()[k as usize], "destination"),
+                    Some(DropTarget::Destination(k)) => {
+                        (self.env.layout.destinations()[k as usize], "destination")
+                    }
                     None => unreachable!("a drop is planned with its target"),
                 };
                 if let Some(tr) = &mut self.trace {
-                    tr.push(Event::Drop { t, r: i as u32, c: c.0, x: cell.x, y: cell.y, d, into });
+                    tr.push(Event::Drop {
+                        t,
+                        r: i as u32,
+                        c: c.0,
+                        x: cell.x,
+                        y: cell.y,
+                        d,
+                        into,
+                    });
                 }
                 d
             }
@@ -1281,7 +1532,9 @@ impl World {
         }
         let on_shelves = self.state.shelf.iter().filter(|s| s.is_some()).count();
         let carried = self.robots.iter().filter(|r| r.carrying.is_some()).count();
-        if on_shelves + carried + delivered != self.state.cargo.len() || delivered != self.state.delivered {
+        if on_shelves + carried + delivered != self.state.cargo.len()
+            || delivered != self.state.delivered
+        {
             return Err(format!(
                 "cargo not conserved: {on_shelves} on shelves + {carried} carried + {delivered} delivered != {}",
                 self.state.cargo.len()
@@ -1294,23 +1547,44 @@ impl World {
             .filter(|c| matches!(c.place, Place::Shelf(_)) && c.taken_by.is_none())
             .count();
         if free != self.state.free_on_shelves || free != self.state.counts.free.len() {
-            return Err(format!("free cargo count {} != {free}", self.state.free_on_shelves));
+            return Err(format!(
+                "free cargo count {} != {free}",
+                self.state.free_on_shelves
+            ));
         }
         let counts = &self.state.counts;
         for (a, alley) in self.env.alleys.iter().enumerate() {
-            let on = |ps: &[Pos]| ps.iter().filter(|&&p| self.state.on_shelf(&self.env, p).is_some()).count() as u32;
-            let free_left = alley.left.iter().filter(|&&p| self.state.free_cargo_on(&self.env, p).is_some()).count() as u32;
-            if (counts.left[a], counts.right[a], counts.free_left[a]) != (on(&alley.left), on(&alley.right), free_left) {
-                return Err(format!("alley {} counters do not match its shelves", alley.x));
+            let on = |ps: &[Pos]| {
+                ps.iter()
+                    .filter(|&&p| self.state.on_shelf(&self.env, p).is_some())
+                    .count() as u32
+            };
+            let free_left = alley
+                .left
+                .iter()
+                .filter(|&&p| self.state.free_cargo_on(&self.env, p).is_some())
+                .count() as u32;
+            if (counts.left[a], counts.right[a], counts.free_left[a])
+                != (on(&alley.left), on(&alley.right), free_left)
+            {
+                return Err(format!(
+                    "alley {} counters do not match its shelves",
+                    alley.x
+                ));
             }
         }
-        let open = (0..self.env.alleys.len()).filter(|&a| self.state.is_open(a)).count();
+        let open = (0..self.env.alleys.len())
+            .filter(|&a| self.state.is_open(a))
+            .count();
         if open != counts.open {
             return Err(format!("open alley count {} != {open}", counts.open));
         }
         for r in &self.robots {
             if self.state.held_by(r.id) != r.hold.filter(|&a| self.state.holders[a] == Some(r.id)) {
-                return Err(format!("robot {} holds an alley the counters do not show", r.id.0));
+                return Err(format!(
+                    "robot {} holds an alley the counters do not show",
+                    r.id.0
+                ));
             }
         }
         Ok(())

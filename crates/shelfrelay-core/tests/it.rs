@@ -29,7 +29,13 @@ const TINY: &str = "+-+D\n|S|.\nP-+.\n";
 #[test]
 fn one_robot_one_cargo_exact_steps() {
     let layout = map::parse_map("tiny", "<test>", TINY).unwrap();
-    let cfg = RunConfig { layout, strategies: vec!["individual".into()], seed: 7, params: Params::default(), trace: false };
+    let cfg = RunConfig {
+        layout,
+        strategies: vec!["individual".into()],
+        seed: 7,
+        params: Params::default(),
+        trace: false,
+    };
     let r = simulate(&cfg).unwrap();
     // The robot starts on the parking turntable (0,2) facing east. To the pick position (2,1):
     // forward to (1,2) = 1, forward onto turntable (2,2) = 1, turn west->north gt = 22, forward
@@ -49,7 +55,13 @@ fn one_robot_one_cargo_exact_steps() {
 #[test]
 fn cooperative_one_robot_on_tiny_delivers_too() {
     let layout = map::parse_map("tiny", "<test>", TINY).unwrap();
-    let cfg = RunConfig { layout, strategies: vec!["cooperative".into()], seed: 7, params: Params::default(), trace: false };
+    let cfg = RunConfig {
+        layout,
+        strategies: vec!["cooperative".into()],
+        seed: 7,
+        params: Params::default(),
+        trace: false,
+    };
     let r = simulate(&cfg).unwrap();
     // One alley right of the shelf, beside the destination: the same plan as individual.
     assert_eq!(r.metrics.t_total, Some(44));
@@ -82,12 +94,16 @@ fn paper_1_shortest_path_worked_by_hand() {
     // turn to north on (6,11): 22; up the alley from y=11 to y=5: 6. Total 8 + 22 + 6 = 36.
     let start = g.node(&l, Pos::new(0, 11), Port::E);
     let goal = g.node(&l, Pos::new(6, 5), Port::N);
-    let path = p.shortest_path(&g, start, |n| n == goal, |_| false).unwrap();
+    let path = p
+        .shortest_path(&g, start, |n| n == goal, |_| false)
+        .unwrap();
     assert_eq!(path.cost, 36);
     // Blocking (3,11) forces the top corridor: forward to (1,11) and onto (2,11) = 2, turn = 22,
     // up alley 2 to y=0 = 11, turn = 22, east to (6,0): (3,0), (4,0), across, (5,0), (6,0) = 5,
     // turn = 22, down to y=5 = 5. Total 2 + 22 + 11 + 22 + 5 + 22 + 5 = 89.
-    let around = p.shortest_path(&g, start, |n| n == goal, |c| c == Pos::new(3, 11)).unwrap();
+    let around = p
+        .shortest_path(&g, start, |n| n == goal, |c| c == Pos::new(3, 11))
+        .unwrap();
     assert_eq!(around.cost, 89);
 }
 
@@ -97,9 +113,22 @@ fn dijkstra_distances_agree_with_paths_everywhere() {
     // paper layouts, from several starts (the path search and the full table are two planners).
     for name in ["paper-1", "paper-2"] {
         let l = named::get(name).unwrap();
-        let g = Graph::new(&l, Weights { gt: 7, gs: 2, gf: 1, gp: 5, gm: 4 });
+        let g = Graph::new(
+            &l,
+            Weights {
+                gt: 7,
+                gs: 2,
+                gf: 1,
+                gp: 5,
+                gm: 4,
+            },
+        );
         let mut p = Planner::new(g.node_slots());
-        for start_cell in [Pos::new(0, 0), Pos::new(2, 3), Pos::new(l.width() - 2, l.height() - 1)] {
+        for start_cell in [
+            Pos::new(0, 0),
+            Pos::new(2, 3),
+            Pos::new(l.width() - 2, l.height() - 1),
+        ] {
             let start = g.node(&l, start_cell, Port::N);
             let table = p.distances(&g, start);
             for slot in (0..g.node_slots()).step_by(3) {
@@ -108,7 +137,11 @@ fn dijkstra_distances_agree_with_paths_everywhere() {
                     continue;
                 }
                 let path = p.shortest_path(&g, start, |m| m == n, |_| false);
-                assert_eq!(path.map(|p| p.cost).unwrap_or(u32::MAX), table[slot], "{name} {start_cell:?} -> {slot}");
+                assert_eq!(
+                    path.map(|p| p.cost).unwrap_or(u32::MAX),
+                    table[slot],
+                    "{name} {start_cell:?} -> {slot}"
+                );
             }
         }
     }
@@ -124,7 +157,7 @@ fn invariants_hold_at_every_step_of_many_runs() {
                     let mut cfg = config(layout, "individual", robots, seed * 7919 + robots as u64);
                     cfg.strategies = (0..robots)
                         .map(|i| match strategy {
-                            "mixed" => if i % 2 == 0 { "cooperative" } else { "individual" }.to_string(),
+                            "mixed" => ["cooperative", "individual", "adaptive"][i % 3].to_string(),
                             s => s.to_string(),
                         })
                         .collect();
@@ -132,12 +165,23 @@ fn invariants_hold_at_every_step_of_many_runs() {
                     while !w.is_done() && w.state.t < 200_000 {
                         w.step();
                         if let Err(e) = w.check_invariants() {
-                            panic!("{layout} {strategy} {robots} seed {seed} step {}: {e}", w.state.t);
+                            panic!(
+                                "{layout} {strategy} {robots} seed {seed} step {}: {e}",
+                                w.state.t
+                            );
                         }
                     }
-                    assert!(w.is_done(), "{layout} {strategy} {robots} seed {seed} did not finish");
+                    assert!(
+                        w.is_done(),
+                        "{layout} {strategy} {robots} seed {seed} did not finish"
+                    );
                     for c in w.state.cargo_list() {
-                        assert_eq!(c.place, Place::Delivered(c.to), "cargo {} at its own destination", c.id.0);
+                        assert_eq!(
+                            c.place,
+                            Place::Delivered(c.to),
+                            "cargo {} at its own destination",
+                            c.id.0
+                        );
                     }
                     for r in &w.robots {
                         assert!(r.is_parked(&w.env), "robot {} parked", r.id.0);
@@ -154,10 +198,17 @@ fn invariants_hold_at_every_step_of_many_runs() {
 fn same_seed_same_result_and_different_seeds_different_cargo() {
     let a = simulate(&config("paper-1", "cooperative", 4, 11)).unwrap();
     let b = simulate(&config("paper-1", "cooperative", 4, 11)).unwrap();
-    assert_eq!(serde_json::to_string(&a).unwrap(), serde_json::to_string(&b).unwrap());
+    assert_eq!(
+        serde_json::to_string(&a).unwrap(),
+        serde_json::to_string(&b).unwrap()
+    );
     let dests = |seed| {
         let w = World::new(&config("paper-1", "individual", 1, seed)).unwrap();
-        w.state.cargo_list().iter().map(|c| c.to).collect::<Vec<_>>()
+        w.state
+            .cargo_list()
+            .iter()
+            .map(|c| c.to)
+            .collect::<Vec<_>>()
     };
     assert_eq!(dests(11), dests(11));
     assert_ne!(dests(11), dests(12));
@@ -174,7 +225,12 @@ fn trace_is_deterministic_and_versioned() {
     let v: serde_json::Value = serde_json::from_str(&t1).unwrap();
     assert_eq!(v["format"], "shelfrelay-trace");
     assert_eq!(v["version"], 1);
-    let drops = v["events"].as_array().unwrap().iter().filter(|e| e["e"] == "drop" && e["into"] == "destination").count();
+    let drops = v["events"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|e| e["e"] == "drop" && e["into"] == "destination")
+        .count();
     assert_eq!(drops, r1.delivered);
 }
 
@@ -196,7 +252,10 @@ fn unknown_names_list_the_valid_ones() {
     let mut cfg = config("paper-1", "individual", 1, 1);
     cfg.strategies = vec!["greedy".into()];
     let e = World::new(&cfg).err().unwrap().to_string();
-    assert!(e.contains("valid strategies are: individual, cooperative"), "{e}");
+    assert!(
+        e.contains("valid strategies are: individual, cooperative"),
+        "{e}"
+    );
     let e = Params::default().set("gz", "1").unwrap_err();
     assert!(matches!(e, Error::UnknownName { .. }));
 }
@@ -205,35 +264,77 @@ fn unknown_names_list_the_valid_ones() {
 fn bad_robot_counts_and_weights() {
     let mut cfg = config("paper-1", "individual", 1, 1);
     cfg.strategies.clear();
-    assert!(World::new(&cfg).err().unwrap().to_string().contains("at least 1"));
+    assert!(World::new(&cfg)
+        .err()
+        .unwrap()
+        .to_string()
+        .contains("at least 1"));
     let cfg = config("paper-1", "individual", 7, 1);
     let e = World::new(&cfg).err().unwrap().to_string();
-    assert!(e.contains("7 robots but layout \"paper-1\" has only 6 parking places"), "{e}");
+    assert!(
+        e.contains("7 robots but layout \"paper-1\" has only 6 parking places"),
+        "{e}"
+    );
     let mut p = Params::default();
-    assert!(p.set("gt", "0").unwrap_err().to_string().contains("gt: 0 is out of range"));
-    assert!(p.set("gt", "-3").unwrap_err().to_string().contains("out of range"));
-    assert!(p.set("gs", "fast").unwrap_err().to_string().contains("not a whole number"));
+    assert!(p
+        .set("gt", "0")
+        .unwrap_err()
+        .to_string()
+        .contains("gt: 0 is out of range"));
+    assert!(p
+        .set("gt", "-3")
+        .unwrap_err()
+        .to_string()
+        .contains("out of range"));
+    assert!(p
+        .set("gs", "fast")
+        .unwrap_err()
+        .to_string()
+        .contains("not a whole number"));
     p.wait_empty_min = 9;
-    assert!(p.check().unwrap_err().to_string().contains("wait_empty_min"));
+    assert!(p
+        .check()
+        .unwrap_err()
+        .to_string()
+        .contains("wait_empty_min"));
 }
 
 #[test]
 fn malformed_and_unworkable_maps() {
-    let e = map::parse_map("m", "m.txt", "+-+D\n|S|.\nP-+?\n").unwrap_err().to_string();
+    let e = map::parse_map("m", "m.txt", "+-+D\n|S|.\nP-+?\n")
+        .unwrap_err()
+        .to_string();
     assert!(e.starts_with("m.txt:3:4: unknown map character '?'"), "{e}");
     // A destination with no track on its left.
-    let e = map::parse_map("m", "m.txt", "+-+.D\n|S|..\nP-+..\n").unwrap_err().to_string();
+    let e = map::parse_map("m", "m.txt", "+-+.D\n|S|..\nP-+..\n")
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("(x=4, y=0)") && e.contains("destination"), "{e}");
     // A track island: the right part is not joined to the parking places.
-    let e = map::parse_map("m", "m.txt", "+-+.+-+D\n|S|.|S|.\nP-+.+-+.\n").unwrap_err().to_string();
+    let e = map::parse_map("m", "m.txt", "+-+.+-+D\n|S|.|S|.\nP-+.+-+.\n")
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("track island"), "{e}");
     // No parking place.
-    let e = map::parse_map("m", "m.txt", "+-+D\n|S|.\n+-+.\n").unwrap_err().to_string();
+    let e = map::parse_map("m", "m.txt", "+-+D\n|S|.\n+-+.\n")
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("no parking place"), "{e}");
     // A turntable with a single track beside it.
-    let e = map::parse_map("m", "m.txt", "+-+D\n|S|.\nP-+.\n.+..\n").unwrap_err().to_string();
-    assert!(e.contains("turntable needs tracks on at least two sides"), "{e}");
-    let e = params::parse_toml("x", "x.toml", "tables = 5\nplaces = 10\ndestinations = 99\n").unwrap_err().to_string();
+    let e = map::parse_map("m", "m.txt", "+-+D\n|S|.\nP-+.\n.+..\n")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("turntable needs tracks on at least two sides"),
+        "{e}"
+    );
+    let e = params::parse_toml(
+        "x",
+        "x.toml",
+        "tables = 5\nplaces = 10\ndestinations = 99\n",
+    )
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("destinations: 99 is out of range"), "{e}");
 }
 
@@ -263,12 +364,22 @@ fn a_layout_built_to_jam_ends_as_jammed() {
     let layout = map::parse_map("jam", "<test>", ".|D\n.P.\n.P.\nS|.\n").unwrap();
     let mut params = Params::default();
     params.jam_steps = 2_000;
-    let cfg = RunConfig { layout, strategies: vec!["individual".into(); 2], seed: 1, params, trace: false };
+    let cfg = RunConfig {
+        layout,
+        strategies: vec!["individual".into(); 2],
+        seed: 1,
+        params,
+        trace: false,
+    };
     let r = simulate(&cfg).unwrap();
     assert!(!r.finished);
     assert_eq!(r.outcome, shelfrelay_core::world::Outcome::Jam);
     assert!(r.reason.contains("jam detected"), "{}", r.reason);
-    assert!(r.steps < 2_100, "ended by the jam check, not the budget: {}", r.steps);
+    assert!(
+        r.steps < 2_100,
+        "ended by the jam check, not the budget: {}",
+        r.steps
+    );
     assert!(r.metrics.withdrawals > 0);
 }
 
@@ -280,7 +391,10 @@ fn deadlocks_are_seen_and_resolved_in_crowded_runs() {
         assert!(r.finished);
         seen += r.metrics.deadlocks;
     }
-    assert!(seen > 0, "five robots on paper-2 meet head-on at least once in ten runs");
+    assert!(
+        seen > 0,
+        "five robots on paper-2 meet head-on at least once in ten runs"
+    );
 }
 
 /// A random member of the parametric family, sometimes with parking over the whole bottom row.
@@ -289,7 +403,13 @@ fn random_family(rng: &mut rand_chacha::ChaCha8Rng) -> shelfrelay_core::layout::
     let tables = rng.random_range(1..=6u32);
     let places = rng.random_range(1..=9u32);
     let every = rng.random_range(0..=4u32);
-    let p = params::Params { tables, places, destinations: 1, parking: 1, corridor_every: every };
+    let p = params::Params {
+        tables,
+        places,
+        destinations: 1,
+        parking: 1,
+        corridor_every: every,
+    };
     let dest = rng.random_range(1..=p.yw());
     let parking = rng.random_range(1..=2 * tables + 1);
     let text = format!("tables = {tables}\nplaces = {places}\ncorridor_every = {every}\ndestinations = {dest}\nparking = {parking}\n");
@@ -308,21 +428,44 @@ fn astar_and_nearest_agree_with_dijkstra_node_for_node() {
     for _ in 0..150 {
         let l = random_family(&mut rng);
         let pick = |rng: &mut rand_chacha::ChaCha8Rng| [1u32, 1, 2, 3, 22][rng.random_range(0..5)];
-        let w = Weights { gt: pick(&mut rng), gs: pick(&mut rng), gf: pick(&mut rng), gp: 5, gm: 4 };
+        let w = Weights {
+            gt: pick(&mut rng),
+            gs: pick(&mut rng),
+            gf: pick(&mut rng),
+            gp: 5,
+            gm: 4,
+        };
         let g = Graph::new(&l, w);
-        let nodes: Vec<_> = (0..g.node_slots() as u32).map(shelfrelay_core::graph::Node).filter(|&n| g.is_node(n)).collect();
+        let nodes: Vec<_> = (0..g.node_slots() as u32)
+            .map(shelfrelay_core::graph::Node)
+            .filter(|&n| g.is_node(n))
+            .collect();
         let mut p = Planner::new(g.node_slots());
         for _ in 0..30 {
             let start = nodes[rng.random_range(0..nodes.len())];
             let k = [1, 1, 2, 4, 30, 80][rng.random_range(0..6)];
-            let goals: Vec<_> = (0..k).map(|_| nodes[rng.random_range(0..nodes.len())]).collect();
-            let blocked: Vec<Pos> = (0..rng.random_range(0..4)).map(|_| g.cell_of(nodes[rng.random_range(0..nodes.len())])).collect();
+            let goals: Vec<_> = (0..k)
+                .map(|_| nodes[rng.random_range(0..nodes.len())])
+                .collect();
+            let blocked: Vec<Pos> = (0..rng.random_range(0..4))
+                .map(|_| g.cell_of(nodes[rng.random_range(0..nodes.len())]))
+                .collect();
             let is_blocked = |c: Pos| blocked.contains(&c);
             let reference = p.shortest_path(&g, start, |n| goals.contains(&n), is_blocked);
             let fast = p.astar(&g, start, &goals, is_blocked);
-            assert_eq!(fast, reference, "{} {w:?} from {start:?} to {goals:?} blocked {blocked:?}", l.to_map());
+            assert_eq!(
+                fast,
+                reference,
+                "{} {w:?} from {start:?} to {goals:?} blocked {blocked:?}",
+                l.to_map()
+            );
             let first = p.first_goal(&g, start, |n| goals.contains(&n), is_blocked);
-            assert_eq!(first, reference.as_ref().map(|r| (*r.nodes.last().unwrap(), r.cost)));
+            assert_eq!(
+                first,
+                reference
+                    .as_ref()
+                    .map(|r| (*r.nodes.last().unwrap(), r.cost))
+            );
             assert_eq!(p.nearest(&g, start, &goals, is_blocked), first);
             compared += 1;
         }
@@ -338,15 +481,30 @@ fn large_family_layouts_work_for_every_fleet() {
     let text = "tables = 30\nplaces = 20\ncorridor_every = 10\ndestinations = 15\nparking = 61\n";
     let layout = params::parse_toml("large-30x20", "<test>", text).unwrap();
     assert_eq!(layout.shelves().len(), 600);
-    assert_eq!(layout.height(), 20 + 2 + 1, "one cross-corridor between the two blocks of 10");
+    assert_eq!(
+        layout.height(),
+        20 + 2 + 1,
+        "one cross-corridor between the two blocks of 10"
+    );
     for fleet in ["individual", "cooperative", "mixed"] {
         let strategies = (0..20)
             .map(|i| match fleet {
-                "mixed" => if i % 2 == 0 { "cooperative" } else { "individual" }.to_string(),
+                "mixed" => if i % 2 == 0 {
+                    "cooperative"
+                } else {
+                    "individual"
+                }
+                .to_string(),
                 s => s.to_string(),
             })
             .collect();
-        let cfg = RunConfig { layout: layout.clone(), strategies, seed: 1, params: Params::default(), trace: false };
+        let cfg = RunConfig {
+            layout: layout.clone(),
+            strategies,
+            seed: 1,
+            params: Params::default(),
+            trace: false,
+        };
         let mut w = World::new(&cfg).unwrap();
         w.run();
         w.check_invariants().unwrap();
@@ -360,13 +518,33 @@ fn large_family_layouts_work_for_every_fleet() {
 fn large_presets_are_listed_after_the_paper_and_sized_as_named() {
     let names = named::names();
     assert_eq!(&names[..3], ["paper-1", "paper-2", "figure-4"]);
-    for (name, tables, places) in [("large-20x20", 20, 20), ("large-50x50", 50, 50), ("large-100x50", 100, 50)] {
+    for (name, tables, places) in [
+        ("large-20x20", 20, 20),
+        ("large-50x50", 50, 50),
+        ("large-100x50", 100, 50),
+    ] {
         let l = named::get(name).unwrap();
         assert_eq!(l.shelves().len(), tables * places, "{name}");
-        assert_eq!(l.width() as usize, 2 * tables + 2, "{name}: alleys, tables and the destination column");
-        assert_eq!(l.height() as usize, places + 2 + (places - 1) / 10, "{name}: a cross-corridor every 10 places");
-        assert_eq!(l.parking().len(), 2 * tables + 1, "{name}: the whole bottom corridor");
-        assert_eq!(l.destinations().len(), places.min(l.height() as usize), "{name}");
+        assert_eq!(
+            l.width() as usize,
+            2 * tables + 2,
+            "{name}: alleys, tables and the destination column"
+        );
+        assert_eq!(
+            l.height() as usize,
+            places + 2 + (places - 1) / 10,
+            "{name}: a cross-corridor every 10 places"
+        );
+        assert_eq!(
+            l.parking().len(),
+            2 * tables + 1,
+            "{name}: the whole bottom corridor"
+        );
+        assert_eq!(
+            l.destinations().len(),
+            places.min(l.height() as usize),
+            "{name}"
+        );
     }
 }
 
@@ -380,14 +558,31 @@ fn nearest_in_columns_agrees_with_dijkstra_on_pick_positions() {
     for _ in 0..120 {
         let l = random_family(&mut rng);
         let pick = |rng: &mut rand_chacha::ChaCha8Rng| [1u32, 1, 2, 3, 22][rng.random_range(0..5)];
-        let w = Weights { gt: pick(&mut rng), gs: pick(&mut rng), gf: pick(&mut rng), gp: 5, gm: 4 };
+        let w = Weights {
+            gt: pick(&mut rng),
+            gs: pick(&mut rng),
+            gf: pick(&mut rng),
+            gp: 5,
+            gm: 4,
+        };
         let g = Graph::new(&l, w);
-        let nodes: Vec<_> = (0..g.node_slots() as u32).map(shelfrelay_core::graph::Node).filter(|&n| g.is_node(n)).collect();
+        let nodes: Vec<_> = (0..g.node_slots() as u32)
+            .map(shelfrelay_core::graph::Node)
+            .filter(|&n| g.is_node(n))
+            .collect();
         let mut p = Planner::new(g.node_slots());
         for _ in 0..25 {
             let share = rng.random_range(1..=10);
-            let shelves: Vec<Pos> = l.shelves().iter().copied().filter(|_| rng.random_range(0..10) < share).collect();
-            let goals: Vec<_> = shelves.iter().flat_map(|&s| g.handling_nodes(&l, s, 1)).collect();
+            let shelves: Vec<Pos> = l
+                .shelves()
+                .iter()
+                .copied()
+                .filter(|_| rng.random_range(0..10) < share)
+                .collect();
+            let goals: Vec<_> = shelves
+                .iter()
+                .flat_map(|&s| g.handling_nodes(&l, s, 1))
+                .collect();
             let mut columns = vec![false; l.width() as usize];
             for &n in &goals {
                 columns[g.cell_of(n).x as usize] = true;
@@ -396,7 +591,8 @@ fn nearest_in_columns_agrees_with_dijkstra_on_pick_positions() {
             let blocked = [g.cell_of(nodes[rng.random_range(0..nodes.len())])];
             let is_blocked = |c: Pos| blocked.contains(&c);
             let reference = p.first_goal(&g, start, |n| goals.contains(&n), is_blocked);
-            let fast = p.nearest_in_columns(&g, start, &columns, |n| goals.contains(&n), is_blocked);
+            let fast =
+                p.nearest_in_columns(&g, start, &columns, |n| goals.contains(&n), is_blocked);
             assert_eq!(fast, reference, "{} {w:?} from {start:?}", l.to_map());
         }
     }
@@ -412,7 +608,10 @@ fn cut_off_never_contradicts_a_search() {
     for _ in 0..150 {
         let l = random_family(&mut rng);
         let g = Graph::new(&l, Weights::default());
-        let nodes: Vec<_> = (0..g.node_slots() as u32).map(shelfrelay_core::graph::Node).filter(|&n| g.is_node(n)).collect();
+        let nodes: Vec<_> = (0..g.node_slots() as u32)
+            .map(shelfrelay_core::graph::Node)
+            .filter(|&n| g.is_node(n))
+            .collect();
         let mut p = Planner::new(g.node_slots());
         for _ in 0..20 {
             let start = nodes[rng.random_range(0..nodes.len())];
@@ -434,4 +633,66 @@ fn cut_off_never_contradicts_a_search() {
         }
     }
     assert!(proofs > 0, "some goals were walled in");
+}
+
+#[test]
+fn adaptive_robots_switch_on_the_collisions_they_see() {
+    // One robot never waits: it stays individual and never hands cargo over.
+    let r = simulate(&config("paper-2", "adaptive", 1, 3)).unwrap();
+    assert!(r.finished);
+    assert_eq!((r.metrics.waits, r.metrics.handovers), (0, 0));
+    // Five robots on paper-1 meet often: some turn cooperative and hand cargo over.
+    let r = simulate(&config("paper-1", "adaptive", 5, 3)).unwrap();
+    assert!(r.finished);
+    assert!(r.metrics.waits >= 5);
+    assert!(r.metrics.handovers > 0, "{:?}", r.metrics);
+    // With the threshold out of reach they behave as individual robots, cargo for cargo.
+    let mut cfg = config("paper-1", "adaptive", 5, 3);
+    cfg.params.adapt_up = 1_000_000;
+    let mut ind = config("paper-1", "individual", 5, 3);
+    ind.params.adapt_up = 1_000_000;
+    let (a, b) = (simulate(&cfg).unwrap(), simulate(&ind).unwrap());
+    assert_eq!(a.metrics, b.metrics);
+}
+
+#[test]
+fn holding_the_alley_leaves_the_sixth_robot_inactive() {
+    // `coop_hold = alley`: five alleys with shelves on their left in Configuration 1, so with six
+    // cooperative robots one never picks ("a permanent inactivity of the 'sixth' robot"). A robot
+    // that waits for cargo on its parking place can be boxed in by parked robots: such a run ends
+    // as a jam (2 of 20 seeds), which the check allows for but counts.
+    let (mut finished, mut idle) = (0, 0);
+    for seed in 1..=20 {
+        let mut cfg = config("paper-1", "cooperative", 6, seed);
+        cfg.params.set("coop_hold", "alley").unwrap();
+        let r = simulate(&cfg).unwrap();
+        if r.finished {
+            finished += 1;
+            idle += r.robot_stats.iter().any(|s| s.picks == 0) as u32;
+        } else {
+            assert!(r.reason.contains("jam detected"), "{}", r.reason);
+        }
+    }
+    assert!(finished >= 16, "{finished} of 20 finished");
+    assert_eq!(
+        idle, finished,
+        "the sixth robot stays inactive in every finished run"
+    );
+}
+
+#[test]
+fn the_run_parameters_round_trip_through_their_text() {
+    let mut p = Params::default();
+    for (name, _) in shelfrelay_core::config::PARAMS {
+        let v = p.get(name).unwrap();
+        p.set(name, &v).unwrap();
+    }
+    assert_eq!(p, Params::default());
+    assert!(p
+        .set("coop_hold", "forever")
+        .unwrap_err()
+        .to_string()
+        .contains("allowed: alley, task"));
+    p.adapt_down = 9;
+    assert!(p.check().unwrap_err().to_string().contains("adapt_down"));
 }

@@ -30,7 +30,13 @@ pub struct Weights {
 impl Default for Weights {
     /// The paper's values: `gt = 22`, `gs = 1`, `gf = 1`, `gp = 5`, `gm = 4`.
     fn default() -> Self {
-        Weights { gt: 22, gs: 1, gf: 1, gp: 5, gm: 4 }
+        Weights {
+            gt: 22,
+            gs: 1,
+            gf: 1,
+            gp: 5,
+            gm: 4,
+        }
     }
 }
 
@@ -42,7 +48,13 @@ impl Weights {
 
     /// Checks that every weight is at least 1 and at most 1,000,000.
     pub fn check(&self) -> Result<()> {
-        for (name, v) in [("gt", self.gt), ("gs", self.gs), ("gf", self.gf), ("gp", self.gp), ("gm", self.gm)] {
+        for (name, v) in [
+            ("gt", self.gt),
+            ("gs", self.gs),
+            ("gf", self.gf),
+            ("gp", self.gp),
+            ("gm", self.gm),
+        ] {
             if !(1..=1_000_000).contains(&v) {
                 return Err(Error::param(name, format!("{v} is out of range; a weight is a whole number of steps from 1 to 1000000")));
             }
@@ -150,7 +162,11 @@ impl Graph {
                     };
                     for side in sides {
                         if let Some(to) = Graph::entry(layout, p, side) {
-                            adj[from.0 as usize].push(Edge { to, cost: weights.gf, kind: EdgeKind::Forward });
+                            adj[from.0 as usize].push(Edge {
+                                to,
+                                cost: weights.gf,
+                                kind: EdgeKind::Forward,
+                            });
                         }
                     }
                 }
@@ -167,10 +183,18 @@ impl Graph {
                             } else {
                                 (weights.gt, EdgeKind::Turn)
                             };
-                            adj[from.0 as usize].push(Edge { to: Graph::node_at(layout.width(), p, other), cost, kind });
+                            adj[from.0 as usize].push(Edge {
+                                to: Graph::node_at(layout.width(), p, other),
+                                cost,
+                                kind,
+                            });
                         }
                         if let Some(to) = Graph::entry(layout, p, side) {
-                            adj[from.0 as usize].push(Edge { to, cost: weights.gf, kind: EdgeKind::Forward });
+                            adj[from.0 as usize].push(Edge {
+                                to,
+                                cost: weights.gf,
+                                kind: EdgeKind::Forward,
+                            });
                         }
                     }
                 }
@@ -184,7 +208,13 @@ impl Graph {
             edges.extend(list);
             offsets.push(edges.len() as u32);
         }
-        Graph { width: layout.width(), offsets, edges, valid, weights }
+        Graph {
+            width: layout.width(),
+            offsets,
+            edges,
+            valid,
+            weights,
+        }
     }
 
     /// The node a robot reaches when it leaves cell `p` by `side`, if a track continues there.
@@ -251,7 +281,9 @@ impl Graph {
         match layout.handling_cell(p, side) {
             None => Vec::new(),
             Some(q) => match layout.cell(q) {
-                Cell::Turntable => vec![self.node(layout, q, Port::N), self.node(layout, q, Port::S)],
+                Cell::Turntable => {
+                    vec![self.node(layout, q, Port::N), self.node(layout, q, Port::S)]
+                }
                 _ => vec![self.node(layout, q, Port::N)],
             },
         }

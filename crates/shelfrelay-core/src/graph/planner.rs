@@ -73,7 +73,10 @@ impl MonotoneQueue {
             self.heap.push(Reverse((key, n)));
             return;
         }
-        debug_assert!(key >= self.cur && key < self.cur + self.buckets.len() as u64, "A* keys stay in the ring");
+        debug_assert!(
+            key >= self.cur && key < self.cur + self.buckets.len() as u64,
+            "A* keys stay in the ring"
+        );
         let r = self.buckets.len() as u64;
         self.buckets[(key % r) as usize].push(n);
         self.len += 1;
@@ -226,7 +229,9 @@ impl Planner {
         blocked: impl Fn(Pos) -> bool,
     ) -> Option<Path> {
         let t0 = self.timing.then(std::time::Instant::now);
-        let found = self.dijkstra(graph, start, is_goal, blocked).map(|(g, d)| self.path_to(g, d));
+        let found = self
+            .dijkstra(graph, start, is_goal, blocked)
+            .map(|(g, d)| self.path_to(g, d));
         if let Some(t0) = t0 {
             self.time_ns += t0.elapsed().as_nanos() as u64;
         }
@@ -330,9 +335,17 @@ impl Planner {
     /// let reference = planner.shortest_path(&g, a, |n| n == b, |_| false).unwrap();
     /// assert_eq!(fast, reference);
     /// ```
-    pub fn astar(&mut self, graph: &Graph, start: Node, goals: &[Node], blocked: impl Fn(Pos) -> bool) -> Option<Path> {
+    pub fn astar(
+        &mut self,
+        graph: &Graph,
+        start: Node,
+        goals: &[Node],
+        blocked: impl Fn(Pos) -> bool,
+    ) -> Option<Path> {
         let t0 = self.timing.then(std::time::Instant::now);
-        let found = self.astar_search(graph, start, goals, &blocked).map(|(g, d)| self.walk_back(graph, start, g, d, &blocked));
+        let found = self
+            .astar_search(graph, start, goals, &blocked)
+            .map(|(g, d)| self.walk_back(graph, start, g, d, &blocked));
         if let Some(t0) = t0 {
             self.time_ns += t0.elapsed().as_nanos() as u64;
         }
@@ -346,7 +359,13 @@ impl Planner {
     /// Arguments: as [`Planner::astar`]. Returns: the goal and its distance, or `None`.
     /// Complexity: that of [`Planner::astar`] (its heuristic costs O(|goals|) per node) or of
     /// [`Planner::first_goal`].
-    pub fn nearest(&mut self, graph: &Graph, start: Node, goals: &[Node], blocked: impl Fn(Pos) -> bool) -> Option<(Node, u32)> {
+    pub fn nearest(
+        &mut self,
+        graph: &Graph,
+        start: Node,
+        goals: &[Node],
+        blocked: impl Fn(Pos) -> bool,
+    ) -> Option<(Node, u32)> {
         let t0 = self.timing.then(std::time::Instant::now);
         let found = if goals.len() <= NEAREST_ASTAR_MAX_GOALS {
             let found = self.astar_search(graph, start, goals, &blocked);
@@ -471,7 +490,11 @@ impl Planner {
         searches_before: u64,
     ) -> Option<Path> {
         let (serial, s, g, d) = self.last_nearest?;
-        if serial != self.searches || serial != searches_before + 1 || s != start || !goals.contains(&g) {
+        if serial != self.searches
+            || serial != searches_before + 1
+            || s != start
+            || !goals.contains(&g)
+        {
             return None;
         }
         Some(self.walk_back(graph, start, g, d, &blocked))
@@ -486,7 +509,14 @@ impl Planner {
     /// unreachable, where a search from the robot would exhaust the whole warehouse.
     ///
     /// Complexity: O(budget). Does not disturb [`Planner::closed_in_last_search`].
-    pub fn cut_off(&mut self, graph: &Graph, from: &[Node], target: Pos, blocked: impl Fn(Pos) -> bool, budget: usize) -> Option<bool> {
+    pub fn cut_off(
+        &mut self,
+        graph: &Graph,
+        from: &[Node],
+        target: Pos,
+        blocked: impl Fn(Pos) -> bool,
+        budget: usize,
+    ) -> Option<bool> {
         self.searches += 1;
         self.fill_gen = self.fill_gen.wrapping_add(1);
         if self.fill_gen == 0 || self.fill.len() != graph.node_slots() {
@@ -545,13 +575,18 @@ impl Planner {
             .map(|i| {
                 let n = Node(i as u32);
                 let c = graph.cell_of(n);
-                let turntable = graph.is_node(n) && (i % 4 != 0 || (i + 1 < slots && graph.is_node(Node(i as u32 + 1))));
+                let turntable = graph.is_node(n)
+                    && (i % 4 != 0 || (i + 1 < slots && graph.is_node(Node(i as u32 + 1))));
                 let vertical = if turntable {
                     graph.port_of(n).is_vertical()
                 } else {
                     graph.edges(n).iter().any(|e| graph.cell_of(e.to).y != c.y)
                 };
-                Geo { x: c.x as i32, y: c.y as i32, vertical }
+                Geo {
+                    x: c.x as i32,
+                    y: c.y as i32,
+                    vertical,
+                }
             })
             .collect();
     }
@@ -562,7 +597,10 @@ impl Planner {
         let v = geo[n.0 as usize];
         let mut best = u64::MAX;
         for t in targets {
-            let (dx, dy) = ((v.x - t.geo.x).unsigned_abs(), (v.y - t.geo.y).unsigned_abs());
+            let (dx, dy) = (
+                (v.x - t.geo.x).unsigned_abs(),
+                (v.y - t.geo.y).unsigned_abs(),
+            );
             let turns = if v.vertical != t.geo.vertical {
                 1
             } else if (v.vertical && dx != 0) || (!v.vertical && dy != 0) {
@@ -576,7 +614,13 @@ impl Planner {
     }
 
     /// A* towards the current `targets` (see [`Planner::astar`]).
-    fn astar_search(&mut self, graph: &Graph, start: Node, goals: &[Node], blocked: &impl Fn(Pos) -> bool) -> Option<(Node, u32)> {
+    fn astar_search(
+        &mut self,
+        graph: &Graph,
+        start: Node,
+        goals: &[Node],
+        blocked: &impl Fn(Pos) -> bool,
+    ) -> Option<(Node, u32)> {
         self.searches += 1;
         if self.geo.len() != graph.node_slots() {
             self.build_geo(graph);
@@ -586,7 +630,10 @@ impl Planner {
         let mut targets = std::mem::take(&mut self.targets);
         targets.clear();
         for &g in goals {
-            targets.push(Target { node: g, geo: self.geo[g.0 as usize] });
+            targets.push(Target {
+                node: g,
+                geo: self.geo[g.0 as usize],
+            });
         }
         let geo = std::mem::take(&mut self.geo);
         let found = {
@@ -618,7 +665,12 @@ impl Planner {
         let s = start.0 as usize;
         // Clamped as every estimate is (the clamp keeps it consistent).
         let h = estimate(start).min(u32::MAX as u64);
-        self.astate[s] = AState { stamp: gen, closed: 0, dist: 0, estimate: h as u32 };
+        self.astate[s] = AState {
+            stamp: gen,
+            closed: 0,
+            dist: 0,
+            estimate: h as u32,
+        };
         heap.reset(w.gt.max(w.gs).max(w.gf) as u64, h);
         heap.push(h, start.0);
         let mut found: Option<(Node, u32)> = None;
@@ -662,8 +714,17 @@ impl Planner {
                         continue;
                     }
                 }
-                let est = if seen { st.estimate } else { estimate(e.to).min(u32::MAX as u64) as u32 };
-                self.astate[ti] = AState { stamp: gen, closed: st.closed, dist: nd, estimate: est };
+                let est = if seen {
+                    st.estimate
+                } else {
+                    estimate(e.to).min(u32::MAX as u64) as u32
+                };
+                self.astate[ti] = AState {
+                    stamp: gen,
+                    closed: st.closed,
+                    dist: nd,
+                    estimate: est,
+                };
                 heap.push(nd as u64 + est as u64, e.to.0);
             }
         }
@@ -674,7 +735,14 @@ impl Planner {
     /// The path Dijkstra would return to `goal`, from the exact distances of the closed nodes:
     /// from the goal back to `start`, each node's predecessor is its tight neighbour with the
     /// smallest `(distance, id)`, as Dijkstra's first relaxation at the final distance.
-    fn walk_back(&self, graph: &Graph, start: Node, goal: Node, cost: u32, blocked: &impl Fn(Pos) -> bool) -> Path {
+    fn walk_back(
+        &self,
+        graph: &Graph,
+        start: Node,
+        goal: Node,
+        cost: u32,
+        blocked: &impl Fn(Pos) -> bool,
+    ) -> Path {
         let gen = self.generation;
         let mut nodes = vec![goal];
         let mut v = goal;
@@ -698,7 +766,8 @@ impl Planner {
                     best = Some(key);
                 }
             }
-            let (_, u) = best.expect("a closed node other than the start has a tight closed predecessor");
+            let (_, u) =
+                best.expect("a closed node other than the start has a tight closed predecessor");
             v = Node(u);
             nodes.push(v);
         }
@@ -721,7 +790,12 @@ impl Planner {
     /// which nodes it reached. The test borrows the planner's buffers until dropped.
     ///
     /// Complexity: O((V + E) log V).
-    pub fn reachable(&mut self, graph: &Graph, start: Node, blocked: impl Fn(Pos) -> bool) -> impl Fn(Node) -> bool + '_ {
+    pub fn reachable(
+        &mut self,
+        graph: &Graph,
+        start: Node,
+        blocked: impl Fn(Pos) -> bool,
+    ) -> impl Fn(Node) -> bool + '_ {
         let _ = self.dijkstra(graph, start, |_| false, blocked);
         let generation = self.generation;
         move |n: Node| self.stamp[n.0 as usize] == generation
@@ -734,7 +808,13 @@ impl Planner {
     pub fn distances(&mut self, graph: &Graph, start: Node) -> Vec<u32> {
         let _ = self.dijkstra(graph, start, |_| false, |_| false);
         (0..graph.node_slots())
-            .map(|i| if self.stamp[i] == self.generation { self.dist[i] } else { u32::MAX })
+            .map(|i| {
+                if self.stamp[i] == self.generation {
+                    self.dist[i]
+                } else {
+                    u32::MAX
+                }
+            })
             .collect()
     }
 }
@@ -754,7 +834,13 @@ mod tests {
         let w = g.node(&l, Pos::new(2, 0), Port::W);
         let e = g.node(&l, Pos::new(2, 0), Port::E);
         let s = g.node(&l, Pos::new(2, 0), Port::S);
-        assert_eq!(p.shortest_path(&g, w, |n| n == e, |_| false).unwrap().cost, 1);
-        assert_eq!(p.shortest_path(&g, w, |n| n == s, |_| false).unwrap().cost, 22);
+        assert_eq!(
+            p.shortest_path(&g, w, |n| n == e, |_| false).unwrap().cost,
+            1
+        );
+        assert_eq!(
+            p.shortest_path(&g, w, |n| n == s, |_| false).unwrap().cost,
+            22
+        );
     }
 }

@@ -139,14 +139,7 @@ pub fn parse_map(name: &str, source: &str, text: &str) -> Result<Layout> {
     }
     // Robots use parking places from the bottom-left: left to right, bottom to top.
     parking_cells.sort_by_key(|p| (p.x, std::cmp::Reverse(p.y)));
-    Layout::from_cells(
-        name,
-        "",
-        width as u32,
-        height as u32,
-        cells,
-        parking_cells,
-    )
+    Layout::from_cells(name, "", width as u32, height as u32, cells, parking_cells)
 }
 
 #[cfg(test)]
@@ -158,7 +151,10 @@ mod tests {
         let err = parse_map("m", "m.txt", "+-+D\n| X.\nP-+.\n").unwrap_err();
         assert_eq!(err.kind(), "parse");
         let msg = err.to_string();
-        assert!(msg.starts_with("m.txt:2:3: unknown map character 'X'"), "{msg}");
+        assert!(
+            msg.starts_with("m.txt:2:3: unknown map character 'X'"),
+            "{msg}"
+        );
     }
 
     #[test]

@@ -108,10 +108,7 @@ impl Layout {
         }
         if cells.len() != (width as usize) * (height as usize) {
             return Err(Error::layout(
-                format!(
-                    "{} cells given for a {width} x {height} grid",
-                    cells.len()
-                ),
+                format!("{} cells given for a {width} x {height} grid", cells.len()),
                 None,
             ));
         }
@@ -330,7 +327,10 @@ impl Layout {
 
     /// The position of row-major index `i`.
     pub fn pos(&self, i: usize) -> Pos {
-        Pos::new((i % self.width as usize) as u32, (i / self.width as usize) as u32)
+        Pos::new(
+            (i % self.width as usize) as u32,
+            (i / self.width as usize) as u32,
+        )
     }
 
     /// Number of cells.

@@ -7,11 +7,23 @@ use crate::error::{Error, Result};
 pub const NAMED: &[(&str, &str)] = &[
     ("paper-1", include_str!("../../../../layouts/paper-1.toml")),
     ("paper-2", include_str!("../../../../layouts/paper-2.toml")),
-    ("figure-4", include_str!("../../../../layouts/figure-4.toml")),
+    (
+        "figure-4",
+        include_str!("../../../../layouts/figure-4.toml"),
+    ),
     // Large warehouses of the same family (tables x places), for scaling runs and the benchmark.
-    ("large-20x20", include_str!("../../../../layouts/large-20x20.toml")),
-    ("large-50x50", include_str!("../../../../layouts/large-50x50.toml")),
-    ("large-100x50", include_str!("../../../../layouts/large-100x50.toml")),
+    (
+        "large-20x20",
+        include_str!("../../../../layouts/large-20x20.toml"),
+    ),
+    (
+        "large-50x50",
+        include_str!("../../../../layouts/large-50x50.toml"),
+    ),
+    (
+        "large-100x50",
+        include_str!("../../../../layouts/large-100x50.toml"),
+    ),
 ];
 
 /// The names of the shipped layouts.

@@ -109,7 +109,12 @@ impl Params {
 fn count(name: &str, v: Option<i64>, default: Option<i64>, min: i64, max: i64) -> Result<u32> {
     let v = match v.or(default) {
         Some(v) => v,
-        None => return Err(Error::param(name, "is missing (a whole number is required)")),
+        None => {
+            return Err(Error::param(
+                name,
+                "is missing (a whole number is required)",
+            ))
+        }
     };
     if v < min || v > max {
         return Err(Error::param(
@@ -139,24 +144,28 @@ pub fn parse_toml(default_name: &str, source: &str, text: &str) -> Result<Layout
                 + "; allowed keys: name, description, tables, places, destinations, parking, corridor_every, map",
         }
     })?;
-    let name = file.name.clone().unwrap_or_else(|| default_name.to_string());
+    let name = file
+        .name
+        .clone()
+        .unwrap_or_else(|| default_name.to_string());
     let description = file.description.clone().unwrap_or_default();
     let family_keys = file.tables.is_some() || file.places.is_some() || file.destinations.is_some();
-    let mut layout = match (&file.map, family_keys) {
-        (Some(_), true) => {
-            return Err(Error::Parse {
+    let mut layout =
+        match (&file.map, family_keys) {
+            (Some(_), true) => return Err(Error::Parse {
                 file: source.to_string(),
                 line: 1,
                 column: 1,
-                message: "give either `map` or the family keys (tables, places, destinations), not both".into(),
-            })
-        }
-        (Some(m), false) => map::parse_map(&name, source, m)?,
-        (None, _) => {
-            let params = family(&file)?;
-            map::parse_map(&name, source, &params.to_map())?
-        }
-    };
+                message:
+                    "give either `map` or the family keys (tables, places, destinations), not both"
+                        .into(),
+            }),
+            (Some(m), false) => map::parse_map(&name, source, m)?,
+            (None, _) => {
+                let params = family(&file)?;
+                map::parse_map(&name, source, &params.to_map())?
+            }
+        };
     layout.name = name;
     layout.description = description;
     Ok(layout)
@@ -178,12 +187,21 @@ pub fn family(file: &LayoutFile) -> Result<Params> {
     p.destinations = count("destinations", file.destinations, None, 1, p.yw() as i64)?;
     // Default: one place per alley, from the bottom-left (the most robots the cooperative
     // strategy can give an alley each, plus the one it sends back to parking).
-    p.parking = count("parking", file.parking, Some(tables as i64 + 1), 1, p.xw() as i64)?;
+    p.parking = count(
+        "parking",
+        file.parking,
+        Some(tables as i64 + 1),
+        1,
+        p.xw() as i64,
+    )?;
     let cells = (p.xw() as usize + 1) * p.yw() as usize;
     if cells > map::MAX_CELLS {
         return Err(Error::param(
             "tables",
-            format!("a {tables} x {places} warehouse has {cells} cells, more than the limit of {}", map::MAX_CELLS),
+            format!(
+                "a {tables} x {places} warehouse has {cells} cells, more than the limit of {}",
+                map::MAX_CELLS
+            ),
         ));
     }
     Ok(p)
@@ -192,7 +210,12 @@ pub fn family(file: &LayoutFile) -> Result<Params> {
 fn line_col(text: &str, offset: usize) -> (usize, usize) {
     let before = &text[..offset.min(text.len())];
     let line = before.matches('\n').count() + 1;
-    let column = before.rsplit('\n').next().map(|s| s.chars().count()).unwrap_or(0) + 1;
+    let column = before
+        .rsplit('\n')
+        .next()
+        .map(|s| s.chars().count())
+        .unwrap_or(0)
+        + 1;
     (line, column)
 }
 
@@ -214,7 +237,9 @@ mod tests {
 
     #[test]
     fn bad_keys_and_values() {
-        let e = parse_toml("x", "f.toml", "tables = 5\nplace = 10\n").unwrap_err().to_string();
+        let e = parse_toml("x", "f.toml", "tables = 5\nplace = 10\n")
+            .unwrap_err()
+            .to_string();
         assert!(e.starts_with("f.toml:2:1"), "{e}");
         let e = parse_toml("x", "f.toml", "tables = 0\nplaces = 10\ndestinations = 1\n")
             .unwrap_err()
@@ -224,7 +249,13 @@ mod tests {
 
     #[test]
     fn cross_corridors() {
-        let p = Params { tables: 2, places: 6, destinations: 2, parking: 2, corridor_every: 3 };
+        let p = Params {
+            tables: 2,
+            places: 6,
+            destinations: 2,
+            parking: 2,
+            corridor_every: 3,
+        };
         assert_eq!(p.yw(), 9);
         let l = map::parse_map("c", "<s>", &p.to_map()).unwrap();
         assert_eq!(l.shelves().len(), 12);

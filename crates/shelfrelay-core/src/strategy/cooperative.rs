@@ -5,9 +5,11 @@
 use super::{Ctx, DropTarget, PickChoice, Strategy};
 use crate::world::CargoId;
 
-/// Algorithm 2.
+/// Algorithm 2. Its state is the alley the robot last held (`coop_hold = "alley"` keeps it).
 #[derive(Debug, Clone, Copy, Default)]
-pub struct Cooperative;
+pub struct Cooperative {
+    alley: Option<usize>,
+}
 
 impl Cooperative {
     /// "Find alley xa with max(Σ ON_SHELF(C*, S(xa-1, *)) - Σ ON_SHELF(C*, S(xa+1, *)))" among the
@@ -53,18 +55,48 @@ impl Strategy for Cooperative {
         if ctx.state.free_on_shelves() == 0 {
             return None;
         }
-        let a = Cooperative::best_alley(ctx)?;
+        // `coop_hold = "alley"`: "a robot with cooperative strategy heads to one alley and shift
+        // cargo from left to right": it keeps its alley while cargo is left to pick there.
+        let keep = self.alley.filter(|&a| {
+            ctx.env.params.coop_hold_alley
+                && ctx.state.alley_holder(a).is_none_or(|r| r == ctx.robot)
+                && ctx.state.alley_counts(a).2 > 0
+        });
+        let a = match keep {
+            Some(a) => a,
+            None => Cooperative::best_alley(ctx)?,
+        };
+        self.alley = Some(a);
         let alley = &ctx.env.alleys[a];
         // "Find m that indicates first Cm with xCm = xa - 1": shelves are listed top to bottom,
         // or the nearest one to the robot when `coop_pick = "nearest"`.
         let y = ctx.env.graph.cell_of(ctx.at).y as i64;
-        let free = alley.left.iter().filter_map(|&p| ctx.state.free_cargo_on(ctx.env, p).map(|c| (p, c)));
+        let free = alley
+            .left
+            .iter()
+            .filter_map(|&p| ctx.state.free_cargo_on(ctx.env, p).map(|c| (p, c)));
         let cargo = if ctx.env.params.coop_pick_nearest {
-            free.min_by_key(|(p, _)| ((p.y as i64 - y).abs(), p.y)).map(|(_, c)| c)
+            free.min_by_key(|(p, _)| ((p.y as i64 - y).abs(), p.y))
+                .map(|(_, c)| c)
         } else {
             free.map(|(_, c)| c).next()
         }?;
-        Some(PickChoice { cargo, hold: Some(a) })
+        Some(PickChoice {
+            cargo,
+            hold: Some(a),
+        })
+    }
+
+    fn stay(&self, ctx: &Ctx) -> Option<usize> {
+        // The bucket brigade waits for the bucket: with `coop_hold = "alley"`, a robot whose
+        // alley has nothing to pick keeps it while cargo on shelves further left may still be
+        // handed on to its left shelves. (Cargo on robots does not count: a robot carrying the
+        // last cargo may need the waiting robot's cell to pass.)
+        let a = self.alley?;
+        (ctx.env.params.coop_hold_alley
+            && ctx.state.alley_holder(a).is_none_or(|r| r == ctx.robot)
+            && ctx.state.cargo_upstream_of(ctx.env.alleys[a].x))
+        .then_some(a)
     }
 
     fn choose_drop(&mut self, ctx: &mut Ctx, cargo: CargoId, held: Option<usize>) -> DropTarget {
@@ -84,7 +116,10 @@ impl Strategy for Cooperative {
             let empty = alley
                 .right
                 .iter()
-                .filter(|&&p| ctx.state.on_shelf(ctx.env, p).is_none() && Some(p) != ctx.avoid)
+                .filter(|&&p| {
+                    ctx.state.on_shelf(ctx.env, p).is_none()
+                        && ctx.env.layout.handling_cell(p, -1) != ctx.avoid
+                })
                 .min_by_key(|p| ((p.y as i64 - y).abs(), p.y));
             if let Some(&p) = empty {
                 return DropTarget::Shelf(p);

@@ -29,7 +29,7 @@ impl Strategy for Individual {
         // id, as Dijkstra's search settles them). With few free cargo left, A* towards each of
         // them; with many, A* towards their columns.
         let (env, state) = (ctx.env, ctx.state);
-        let avoid = ctx.avoid;
+        let blocked = super::avoids(env, state, ctx.robot, ctx.avoid);
         let (goal, _) = if state.free_on_shelves() * 2 <= NEAREST_ASTAR_MAX_GOALS {
             let goals: Vec<Node> = state
                 .free_cargo()
@@ -40,7 +40,7 @@ impl Strategy for Individual {
                 })
                 .flat_map(|p| env.pick_nodes(p))
                 .collect();
-            ctx.planner.nearest(&env.graph, ctx.at, &goals, |c| Some(c) == avoid)?
+            ctx.planner.nearest(&env.graph, ctx.at, &goals, blocked)?
         } else {
             // Many: A* that knows which alley columns still have a free cargo on their left (the
             // pick positions of those cargo are there, facing along y).
@@ -52,8 +52,11 @@ impl Strategy for Individual {
                 &env.graph,
                 ctx.at,
                 &columns,
-                |n| env.pick_shelf(n).is_some_and(|p| state.free_cargo_on(env, p).is_some()),
-                |c| Some(c) == avoid,
+                |n| {
+                    env.pick_shelf(n)
+                        .is_some_and(|p| state.free_cargo_on(env, p).is_some())
+                },
+                blocked,
             )?
         };
         let shelf = env.pick_shelf(goal)?;

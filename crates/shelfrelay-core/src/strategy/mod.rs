@@ -1,13 +1,14 @@
 //! Planning strategies: what a robot decides when it needs work. One trait, one file per strategy,
 //! picked by a string tag.
 
+pub mod adaptive;
 pub mod cooperative;
 pub mod individual;
 
 use crate::error::{Error, Result};
 use crate::graph::planner::Planner;
-use crate::world::{CargoId, Env, RobotId, State};
 use crate::layout::Pos;
+use crate::world::{CargoId, Env, RobotId, State};
 
 /// Where a robot will drop the cargo it carries.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -38,6 +39,22 @@ pub struct Ctx<'a> {
     pub at: crate::graph::Node,
     /// A cell the robot just found blocked and avoids in this plan.
     pub avoid: Option<Pos>,
+    /// How many times so far the robot found its next track occupied and waited: what it has
+    /// observed of collisions.
+    pub waits: u64,
+}
+
+/// The cells a replanning robot keeps out of: the cell it found blocked after its wait, and with
+/// `replan_avoid = "occupied"` every track another robot is on now (`EMPTY(T)` is a predicate of
+/// the world every robot reads). Without a blocked cell (a fresh plan) nothing is avoided.
+pub fn avoids<'a>(
+    env: &'a Env,
+    state: &'a State,
+    robot: RobotId,
+    avoid: Option<Pos>,
+) -> impl Fn(Pos) -> bool + 'a {
+    let all = avoid.is_some() && env.params.replan_avoid_occupied;
+    move |c: Pos| Some(c) == avoid || (all && state.occupant(env, c).is_some_and(|o| o != robot))
 }
 
 /// A planning strategy (`ALGORITHM(R, B)`). A strategy holds no world state: it reads the global
@@ -53,12 +70,18 @@ pub trait Strategy: Send {
     /// returns to its parking place). The robot's previous reservations are already released.
     fn choose_pick(&mut self, ctx: &mut Ctx) -> Option<PickChoice>;
 
+    /// When [`Strategy::choose_pick`] found no work: the alley to keep holding while the robot
+    /// stays where it is, or `None` to return to parking (the default).
+    fn stay(&self, _ctx: &Ctx) -> Option<usize> {
+        None
+    }
+
     /// Chooses where to drop the cargo the robot carries. `held` is the alley this robot holds.
     fn choose_drop(&mut self, ctx: &mut Ctx, cargo: CargoId, held: Option<usize>) -> DropTarget;
 }
 
 /// The strategy tags shelfrelay knows.
-pub const NAMES: &[&str] = &["individual", "cooperative"];
+pub const NAMES: &[&str] = &["individual", "cooperative", "adaptive"];
 
 /// A strategy by its tag.
 ///
@@ -66,7 +89,8 @@ pub const NAMES: &[&str] = &["individual", "cooperative"];
 pub fn by_name(name: &str) -> Result<Box<dyn Strategy>> {
     match name {
         "individual" => Ok(Box::new(individual::Individual)),
-        "cooperative" => Ok(Box::new(cooperative::Cooperative)),
+        "cooperative" => Ok(Box::new(cooperative::Cooperative::default())),
+        "adaptive" => Ok(Box::new(adaptive::Adaptive::default())),
         _ => Err(Error::UnknownName {
             kind: "strategy",
             name: name.to_string(),
