@@ -7,11 +7,36 @@ use pyo3::prelude::*;
 use shelfrelay_core as core;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
-create_exception!(_core, ShelfrelayError, PyException, "Base class of every shelfrelay error.");
-create_exception!(_core, LayoutError, ShelfrelayError, "A layout that cannot be parsed or cannot work.");
-create_exception!(_core, UnknownNameError, ShelfrelayError, "An unknown layout, strategy or parameter name.");
-create_exception!(_core, ParameterError, ShelfrelayError, "A parameter value out of its allowed range.");
-create_exception!(_core, InternalError, ShelfrelayError, "A bug in shelfrelay (a Rust panic), with its message.");
+create_exception!(
+    _core,
+    ShelfrelayError,
+    PyException,
+    "Base class of every shelfrelay error."
+);
+create_exception!(
+    _core,
+    LayoutError,
+    ShelfrelayError,
+    "A layout that cannot be parsed or cannot work."
+);
+create_exception!(
+    _core,
+    UnknownNameError,
+    ShelfrelayError,
+    "An unknown layout, strategy or parameter name."
+);
+create_exception!(
+    _core,
+    ParameterError,
+    ShelfrelayError,
+    "A parameter value out of its allowed range."
+);
+create_exception!(
+    _core,
+    InternalError,
+    ShelfrelayError,
+    "A bug in shelfrelay (a Rust panic), with its message."
+);
 
 fn to_py(e: core::Error) -> PyErr {
     let msg = e.to_string();
@@ -36,7 +61,9 @@ fn enter<T: Send>(py: Python<'_>, f: impl FnOnce() -> core::Result<T> + Send) ->
                 .cloned()
                 .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
                 .unwrap_or_else(|| "unknown panic".into());
-            Err(InternalError::new_err(format!("internal error in shelfrelay (please report it): {what}")))
+            Err(InternalError::new_err(format!(
+                "internal error in shelfrelay (please report it): {what}"
+            )))
         }
     }
 }
@@ -59,9 +86,14 @@ impl Layout {
     fn from_file(py: Python<'_>, path: std::path::PathBuf) -> PyResult<Layout> {
         enter(py, || {
             let shown = path.display().to_string();
-            let text = std::fs::read_to_string(&path)
-                .map_err(|e| core::Error::Io { path: shown.clone(), message: e.to_string() })?;
-            let stem = path.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
+            let text = std::fs::read_to_string(&path).map_err(|e| core::Error::Io {
+                path: shown.clone(),
+                message: e.to_string(),
+            })?;
+            let stem = path
+                .file_stem()
+                .map(|s| s.to_string_lossy().to_string())
+                .unwrap_or_default();
             if path.extension().is_some_and(|e| e == "toml") {
                 core::layout::params::parse_toml(&stem, &shown, &text)
             } else {
@@ -80,7 +112,11 @@ impl Layout {
         enter(py, move || match fmt.as_str() {
             "map" => core::layout::map::parse_map(&name, "<string>", &text),
             "toml" => core::layout::params::parse_toml(&name, "<string>", &text),
-            other => Err(core::Error::UnknownName { kind: "layout format", name: other.into(), valid: vec!["map".into(), "toml".into()] }),
+            other => Err(core::Error::UnknownName {
+                kind: "layout format",
+                name: other.into(),
+                valid: vec!["map".into(), "toml".into()],
+            }),
         })
         .map(Layout)
     }
@@ -130,7 +166,11 @@ impl Layout {
     /// Number of cargo at the start (one per stocked shelf).
     #[getter]
     fn cargo(&self) -> usize {
-        self.0.shelves().iter().filter(|&&p| self.0.cell(p) == (core::layout::Cell::Shelf { stocked: true })).count()
+        self.0
+            .shelves()
+            .iter()
+            .filter(|&&p| self.0.cell(p) == (core::layout::Cell::Shelf { stocked: true }))
+            .count()
     }
 
     /// The layout as a text map.
@@ -139,17 +179,33 @@ impl Layout {
     }
 
     fn __repr__(&self) -> String {
-        format!("Layout(name={:?}, width={}, height={})", self.0.name, self.0.width(), self.0.height())
+        format!(
+            "Layout(name={:?}, width={}, height={})",
+            self.0.name,
+            self.0.width(),
+            self.0.height()
+        )
     }
 }
 
-fn config(layout: &Layout, strategies: Vec<String>, seed: u64, params: Vec<(String, String)>) -> core::Result<core::world::RunConfig> {
+fn config(
+    layout: &Layout,
+    strategies: Vec<String>,
+    seed: u64,
+    params: Vec<(String, String)>,
+) -> core::Result<core::world::RunConfig> {
     let mut p = core::config::Params::default();
     for (k, v) in &params {
         p.set(k, v)?;
     }
     p.check()?;
-    Ok(core::world::RunConfig { layout: layout.0.clone(), strategies, seed, params: p, trace: false })
+    Ok(core::world::RunConfig {
+        layout: layout.0.clone(),
+        strategies,
+        seed,
+        params: p,
+        trace: false,
+    })
 }
 
 /// Runs one simulation; returns `(result_json, trace_json_or_None)`.
@@ -170,7 +226,10 @@ fn simulate(
         let cfg = config(&layout, strategies, seed, params)?;
         if trace {
             let (r, t) = core::simulate_traced(&cfg)?;
-            Ok((serde_json::to_string(&r).expect("result serializes"), Some(t)))
+            Ok((
+                serde_json::to_string(&r).expect("result serializes"),
+                Some(t),
+            ))
         } else {
             let r = core::simulate(&cfg)?;
             Ok((serde_json::to_string(&r).expect("result serializes"), None))
@@ -181,7 +240,11 @@ fn simulate(
 /// Runs many simulations of one layout in this thread with the GIL released; returns one result
 /// JSON per `(strategies, seed, params)` job, in order.
 #[pyfunction]
-fn simulate_many(py: Python<'_>, layout: &Layout, jobs: Vec<(Vec<String>, u64, Vec<(String, String)>)>) -> PyResult<Vec<String>> {
+fn simulate_many(
+    py: Python<'_>,
+    layout: &Layout,
+    jobs: Vec<(Vec<String>, u64, Vec<(String, String)>)>,
+) -> PyResult<Vec<String>> {
     let layout = layout.clone();
     enter(py, move || {
         jobs.into_iter()
@@ -210,7 +273,10 @@ fn simulate_many_timed(
                 w.set_plan_timing(true);
                 w.run();
                 let r = core::result_of(&w, &cfg);
-                Ok((serde_json::to_string(&r).expect("result serializes"), w.plan_time_ns()))
+                Ok((
+                    serde_json::to_string(&r).expect("result serializes"),
+                    w.plan_time_ns(),
+                ))
             })
             .collect()
     })
@@ -226,7 +292,10 @@ fn check_params(py: Python<'_>, params: Vec<(String, String)>) -> PyResult<Vec<(
             p.set(k, v)?;
         }
         p.check()?;
-        Ok(core::config::PARAMS.iter().map(|(n, _)| (n.to_string(), p.get(n).unwrap_or_default())).collect())
+        Ok(core::config::PARAMS
+            .iter()
+            .map(|(n, _)| (n.to_string(), p.get(n).unwrap_or_default()))
+            .collect())
     })
 }
 
@@ -239,14 +308,20 @@ fn layout_names() -> Vec<String> {
 /// The strategy tags.
 #[pyfunction]
 fn strategy_names() -> Vec<String> {
-    core::strategy::NAMES.iter().map(|s| s.to_string()).collect()
+    core::strategy::NAMES
+        .iter()
+        .map(|s| s.to_string())
+        .collect()
 }
 
 /// Every parameter: `(name, default value, what it is for)`.
 #[pyfunction]
 fn param_info() -> Vec<(String, String, String)> {
     let d = core::config::Params::default();
-    core::config::PARAMS.iter().map(|(n, h)| (n.to_string(), d.get(n).unwrap_or_default(), h.to_string())).collect()
+    core::config::PARAMS
+        .iter()
+        .map(|(n, h)| (n.to_string(), d.get(n).unwrap_or_default(), h.to_string()))
+        .collect()
 }
 
 /// The trace format name and the version this build writes.
