@@ -19,11 +19,19 @@ const LEGEND: &[u8] = b"-|+SsDP. \n#";
 
 fn corpus() -> Vec<(String, Vec<u8>)> {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/corpus");
-    let mut files: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().path()).collect();
+    let mut files: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
     files.sort();
     files
         .into_iter()
-        .map(|p| (p.file_name().unwrap().to_string_lossy().to_string(), std::fs::read(&p).unwrap()))
+        .map(|p| {
+            (
+                p.file_name().unwrap().to_string_lossy().to_string(),
+                std::fs::read(&p).unwrap(),
+            )
+        })
         .collect()
 }
 
@@ -80,7 +88,8 @@ fn mutate(rng: &mut ChaCha8Rng, input: &[u8]) -> Vec<u8> {
             // Change a number (TOML files): digits grow or vanish.
             _ => {
                 if let Some(i) = v.iter().position(|b| b.is_ascii_digit()) {
-                    let digits: &[u8] = [&b"0"[..], b"1", b"99999", b"-3", b"4000", b"x"][rng.random_range(0..6)];
+                    let digits: &[u8] =
+                        [&b"0"[..], b"1", b"99999", b"-3", b"4000", b"x"][rng.random_range(0..6)];
                     v.splice(i..i + 1, digits.iter().copied());
                 }
             }
@@ -103,24 +112,46 @@ fn parse_both(name: &str, bytes: &[u8]) -> Vec<Layout> {
 
 fn simulate_checked(layout: &Layout, seed: u64) -> Result<(), String> {
     let robots = layout.parking().len().min(1 + (seed % 3) as usize);
-    let strategies = (0..robots).map(|i| if (seed as usize + i) % 2 == 0 { "individual" } else { "cooperative" }.to_string()).collect();
+    let strategies = (0..robots)
+        .map(|i| {
+            if (seed as usize + i) % 2 == 0 {
+                "individual"
+            } else {
+                "cooperative"
+            }
+            .to_string()
+        })
+        .collect();
     let mut params = Params::default();
     params.max_steps = 30_000;
     params.jam_steps = 3_000;
-    let cfg = RunConfig { layout: layout.clone(), strategies, seed, params, trace: false };
+    let cfg = RunConfig {
+        layout: layout.clone(),
+        strategies,
+        seed,
+        params,
+        trace: false,
+    };
     let mut w = World::new(&cfg).map_err(|e| format!("set-up refused a checked layout: {e}"))?;
     let limit = params.max_steps;
     while !w.is_done() && !w.is_jammed() && w.state.t < limit {
         w.step();
-        w.check_invariants().map_err(|e| format!("step {}: {e}", w.state.t))?;
+        w.check_invariants()
+            .map_err(|e| format!("step {}: {e}", w.state.t))?;
     }
     Ok(())
 }
 
 #[test]
 fn layouts_never_panic_and_accepted_ones_simulate() {
-    let iters: usize = std::env::var("SHELFRELAY_FUZZ_ITERS").ok().and_then(|s| s.parse().ok()).unwrap_or(2000);
-    let seed: u64 = std::env::var("SHELFRELAY_FUZZ_SEED").ok().and_then(|s| s.parse().ok()).unwrap_or(20261212);
+    let iters: usize = std::env::var("SHELFRELAY_FUZZ_ITERS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(2000);
+    let seed: u64 = std::env::var("SHELFRELAY_FUZZ_SEED")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(20261212);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let corpus = corpus();
     assert!(corpus.len() >= 8, "the committed corpus is there");
@@ -128,7 +159,9 @@ fn layouts_never_panic_and_accepted_ones_simulate() {
     for i in 0..iters {
         let input = if i % 10 == 9 {
             // Arbitrary bytes now and then.
-            (0..rng.random_range(0..200)).map(|_| rng.random::<u8>()).collect()
+            (0..rng.random_range(0..200))
+                .map(|_| rng.random::<u8>())
+                .collect()
         } else {
             let (_, base) = &corpus[rng.random_range(0..corpus.len())];
             mutate(&mut rng, base)
@@ -163,16 +196,27 @@ fn layouts_never_panic_and_accepted_ones_simulate() {
         }
     }
     eprintln!("fuzz: {iters} inputs, {accepted} layouts accepted, {simulated} simulated");
-    assert!(accepted > iters / 20, "mutations stay near-valid often enough to reach the simulator: {accepted}");
+    assert!(
+        accepted > iters / 20,
+        "mutations stay near-valid often enough to reach the simulator: {accepted}"
+    );
 }
 
 #[test]
 fn huge_maps_are_refused_before_allocating() {
-    let e = params::parse_toml("big", "big.toml", "tables = 2000\nplaces = 2000\ndestinations = 1\n").unwrap_err().to_string();
+    let e = params::parse_toml(
+        "big",
+        "big.toml",
+        "tables = 2000\nplaces = 2000\ndestinations = 1\n",
+    )
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("more than the limit"), "{e}");
     let line = "-".repeat(5_000);
     let text = format!("{line}\n").repeat(1_000);
-    let e = map::parse_map("big", "big.txt", &text).unwrap_err().to_string();
+    let e = map::parse_map("big", "big.txt", &text)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("more than the limit of 4000000 cells"), "{e}");
 }
 
@@ -181,13 +225,20 @@ fn random_family_layouts_deliver_everything_or_end_honestly() {
     // Property over random members of the parametric family and random fleets (both strategies,
     // mixed): every run delivers every cargo, or ends by the step budget or the jam check; the
     // invariants hold at every step.
-    let count: usize = std::env::var("SHELFRELAY_FAMILY_LAYOUTS").ok().and_then(|s| s.parse().ok()).unwrap_or(1000);
+    let count: usize = std::env::var("SHELFRELAY_FAMILY_LAYOUTS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1000);
     let mut rng = ChaCha8Rng::seed_from_u64(99);
     let (mut finished, mut unfinished) = (0, 0);
     for i in 0..count {
         let tables = rng.random_range(1..=6u32);
         let places = rng.random_range(1..=8u32);
-        let every = if rng.random_bool(0.3) { rng.random_range(1..=3u32) } else { 0 };
+        let every = if rng.random_bool(0.3) {
+            rng.random_range(1..=3u32)
+        } else {
+            0
+        };
         let file = params::LayoutFile {
             tables: Some(tables as i64),
             places: Some(places as i64),
@@ -201,15 +252,29 @@ fn random_family_layouts_deliver_everything_or_end_honestly() {
             rng.random_range(1..=fam.yw()),
             rng.random_range(1..=fam.xw()),
         );
-        let layout = params::parse_toml("family", "<random>", &text).unwrap_or_else(|e| panic!("{text}: {e}"));
+        let layout = params::parse_toml("family", "<random>", &text)
+            .unwrap_or_else(|e| panic!("{text}: {e}"));
         let robots = rng.random_range(1..=layout.parking().len().min(6));
         let strategies = (0..robots)
-            .map(|_| if rng.random_bool(0.5) { "individual" } else { "cooperative" }.to_string())
+            .map(|_| {
+                if rng.random_bool(0.5) {
+                    "individual"
+                } else {
+                    "cooperative"
+                }
+                .to_string()
+            })
             .collect();
         let mut params = Params::default();
         params.max_steps = 200_000;
         params.jam_steps = 20_000;
-        let cfg = RunConfig { layout, strategies, seed: rng.random(), params, trace: false };
+        let cfg = RunConfig {
+            layout,
+            strategies,
+            seed: rng.random(),
+            params,
+            trace: false,
+        };
         let mut w = World::new(&cfg).unwrap();
         while !w.is_done() && !w.is_jammed() && w.state.t < params.max_steps {
             w.step();
@@ -224,6 +289,11 @@ fn random_family_layouts_deliver_everything_or_end_honestly() {
             unfinished += 1;
         }
     }
-    eprintln!("family: {count} random layouts, {finished} finished, {unfinished} ended by budget or jam");
-    assert!(finished * 10 >= count * 9, "nearly every random family run finishes: {finished} of {count}");
+    eprintln!(
+        "family: {count} random layouts, {finished} finished, {unfinished} ended by budget or jam"
+    );
+    assert!(
+        finished * 10 >= count * 9,
+        "nearly every random family run finishes: {finished} of {count}"
+    );
 }
