@@ -13,6 +13,22 @@ use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 use std::collections::VecDeque;
 
+/// The [`Ctx`] robot `i` decides in (a macro, not a method: the strategy of robot `i` is borrowed
+/// mutably beside it).
+macro_rules! robot_ctx {
+    ($w:expr, $i:expr, $at:expr, $avoid:expr) => {
+        Ctx {
+            env: &$w.env,
+            state: &$w.state,
+            planner: &mut $w.planner,
+            robot: RobotId($i as u32),
+            at: $at,
+            avoid: $avoid,
+            waits: $w.robots[$i].stats.waits,
+        }
+    };
+}
+
 /// A robot `R`, by index (0-based).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
 pub struct RobotId(pub u32);
@@ -848,15 +864,7 @@ impl World {
     }
 
     fn has_work(&mut self, i: usize) -> bool {
-        let ctx = Ctx {
-            env: &self.env,
-            state: &self.state,
-            planner: &mut self.planner,
-            robot: RobotId(i as u32),
-            at: self.robots[i].node,
-            avoid: None,
-            waits: self.robots[i].stats.waits,
-        };
+        let ctx = robot_ctx!(self, i, self.robots[i].node, None);
         self.strategies[i].has_work(&ctx)
     }
 
@@ -930,15 +938,7 @@ impl World {
                 Some(t) => t,
                 None => {
                     let held = self.robots[i].hold;
-                    let mut ctx = Ctx {
-                        env: &self.env,
-                        state: &self.state,
-                        planner: &mut self.planner,
-                        robot: rid,
-                        at,
-                        avoid,
-                        waits: self.robots[i].stats.waits,
-                    };
+                    let mut ctx = robot_ctx!(self, i, at, avoid);
                     let t = self.strategies[i].choose_drop(&mut ctx, c, held);
                     self.robots[i].drop_target = Some(t);
                     t
@@ -965,24 +965,8 @@ impl World {
         // Not carrying: back to line 1 of the algorithm. Release what this robot had taken.
         self.release(i);
         let searches_before = self.planner.searches;
-        let choice = if self.strategies[i].has_work(&Ctx {
-            env: &self.env,
-            state: &self.state,
-            planner: &mut self.planner,
-            robot: rid,
-            at,
-            avoid,
-            waits: self.robots[i].stats.waits,
-        }) {
-            let mut ctx = Ctx {
-                env: &self.env,
-                state: &self.state,
-                planner: &mut self.planner,
-                robot: rid,
-                at,
-                avoid,
-                waits: self.robots[i].stats.waits,
-            };
+        let choice = if self.strategies[i].has_work(&robot_ctx!(self, i, at, avoid)) {
+            let mut ctx = robot_ctx!(self, i, at, avoid);
             self.strategies[i].choose_pick(&mut ctx)
         } else {
             None
@@ -1027,15 +1011,7 @@ impl World {
         // may still come to it): it holds the alley and waits on its parking place, out of the
         // other robots' way, until cargo arrives on its left.
         let stay = {
-            let ctx = Ctx {
-                env: &self.env,
-                state: &self.state,
-                planner: &mut self.planner,
-                robot: rid,
-                at,
-                avoid,
-                waits: self.robots[i].stats.waits,
-            };
+            let ctx = robot_ctx!(self, i, at, avoid);
             self.strategies[i].stay(&ctx)
         };
         if let Some(a) = stay {
