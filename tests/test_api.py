@@ -5,11 +5,16 @@ from __future__ import annotations
 import json
 
 import pytest
+import shelfrelay
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-
-import shelfrelay
-from shelfrelay import Layout, LayoutError, ParameterError, ShelfrelayError, UnknownNameError
+from shelfrelay import (
+    Layout,
+    LayoutError,
+    ParameterError,
+    ShelfrelayError,
+    UnknownNameError,
+)
 
 TINY = "+-+D\n|S|.\nP-+.\n"
 

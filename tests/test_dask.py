@@ -6,12 +6,11 @@ import sys
 from pathlib import Path
 
 import pytest
-
 import shelfrelay
-from shelfrelay import ShelfrelayError, cli
 
 # dask[distributed] is a test dependency (pyproject's `test` extra); CI installs it, so no skip.
-from distributed import LocalCluster  # noqa: E402
+from distributed import LocalCluster
+from shelfrelay import ShelfrelayError, cli
 
 GRID = dict(
     layouts=["paper-1", "paper-2"],

@@ -10,7 +10,6 @@ import struct
 from pathlib import Path
 
 import pytest
-
 from shelfrelay import cli
 from shelfrelay.experiments.runner import METRIC_COLUMNS
 from shelfrelay.report.findings import check_findings

@@ -11,11 +11,21 @@ import time
 from pathlib import Path
 
 import pytest
-
 import shelfrelay
-from shelfrelay import LayoutError, ParameterError, ShelfrelayError, UnknownNameError, cli
+from shelfrelay import (
+    LayoutError,
+    ParameterError,
+    ShelfrelayError,
+    UnknownNameError,
+    cli,
+)
 from shelfrelay.experiments import load_sweep_file, make_grid
-from shelfrelay.experiments.runner import METRIC_COLUMNS, ResultsFile, columns_for, run_grid
+from shelfrelay.experiments.runner import (
+    METRIC_COLUMNS,
+    ResultsFile,
+    columns_for,
+    run_grid,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 

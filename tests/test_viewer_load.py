@@ -11,7 +11,6 @@ import threading
 from concurrent.futures import ThreadPoolExecutor
 
 import pytest
-
 from shelfrelay.viewer import server as srv
 
 REQUESTS = 300

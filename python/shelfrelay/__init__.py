@@ -20,8 +20,8 @@ from shelfrelay.exceptions import (
     ShelfrelayError,
     UnknownNameError,
 )
-from shelfrelay.simulation import RunResult, simulate
 from shelfrelay.experiments import sweep
+from shelfrelay.simulation import RunResult, simulate
 
 __version__: str = _core.__version__
 

@@ -13,7 +13,7 @@ from shelfrelay import _core
 from shelfrelay._core import Layout
 from shelfrelay.exceptions import ParameterError
 
-__all__ = ["RunResult", "simulate", "resolve_layout", "resolve_strategies", "param_pairs"]
+__all__ = ["RunResult", "param_pairs", "resolve_layout", "resolve_strategies", "simulate"]
 
 MAX_SEED = 2**64 - 1
 

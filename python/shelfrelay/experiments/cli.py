@@ -126,7 +126,13 @@ def _command(args: argparse.Namespace, grid: Grid) -> str:
 
 def _execute(args: argparse.Namespace, grid: Grid, paper: bool) -> int:
     from rich.console import Console
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+    )
 
     from shelfrelay.experiments import run_experiment
     from shelfrelay.report import to_rich

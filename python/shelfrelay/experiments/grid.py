@@ -31,7 +31,13 @@ from typing import Any
 
 from shelfrelay import _core
 from shelfrelay._core import Layout
-from shelfrelay.exceptions import InternalError, LayoutError, ParameterError, ShelfrelayError, UnknownNameError
+from shelfrelay.exceptions import (
+    InternalError,
+    LayoutError,
+    ParameterError,
+    ShelfrelayError,
+    UnknownNameError,
+)
 from shelfrelay.simulation import MAX_SEED
 
 __all__ = [

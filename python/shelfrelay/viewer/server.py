@@ -33,10 +33,10 @@ from shelfrelay.viewer import STATIC_DIR
 
 __all__ = [
     "MAX_BODY",
-    "MAX_CONCURRENT",
-    "MAX_ROBOT_STEPS",
     "MAX_CELLS",
+    "MAX_CONCURRENT",
     "MAX_ROBOTS",
+    "MAX_ROBOT_STEPS",
     "MAX_STEPS",
     "RequestError",
     "ViewerServer",
