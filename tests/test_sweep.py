@@ -274,3 +274,14 @@ def test_sweep_help(capsys: pytest.CaptureFixture[str]) -> None:
         cli.main(["sweep", "--help"])
     text = capsys.readouterr().out
     assert "FILE.toml" in text and "docs/sweeps.md" in text and "--resume" in text and "[params]" in text
+
+
+def test_huge_grids_are_refused_before_any_work():
+    from shelfrelay.exceptions import ParameterError
+
+    with pytest.raises(ParameterError, match=r"range '1-1000000000' has 1000000000 values; the limit is 1000000"):
+        shelfrelay.sweep(layouts=["paper-1"], strategies=["individual"], robots=[1], seeds="1-1000000000")
+    with pytest.raises(ParameterError, match=r"the grid has 2000000 runs; the limit is 1000000"):
+        shelfrelay.sweep(layouts=["paper-1", "paper-2"], strategies=["individual"], robots=[1], seeds="1-1000000")
+    with pytest.raises(ParameterError, match=r"3 is given twice"):
+        shelfrelay.sweep(layouts=["paper-1"], strategies=["individual"], robots=[1], seeds=[1, 3, 3])

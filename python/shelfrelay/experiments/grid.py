@@ -163,8 +163,14 @@ def _check_whole(value: Any, what: str, low: int, high: int) -> int:
     return value
 
 
+#: Most values one list of a grid may hold (robots, seeds), and most runs one grid may have.
+MAX_VALUES = 1_000_000
+MAX_RUNS = 1_000_000
+
+
 def _parse_int_list(spec: Any, what: str, low: int, high: int) -> list[int]:
-    """``3`` | ``"1-5"`` | ``"1,2,5"`` | ``[1, 2, 5]`` -> a list of distinct whole numbers."""
+    """``3`` | ``"1-5"`` | ``"1,2,5"`` | ``[1, 2, 5]`` -> a list of distinct whole numbers
+    (at most :data:`MAX_VALUES`)."""
     values: list[int]
     if isinstance(spec, str):
         values = []
@@ -178,6 +184,10 @@ def _parse_int_list(spec: Any, what: str, low: int, high: int) -> list[int]:
                     a, b = int(lo), int(hi)
                     if a > b:
                         raise ParameterError(f"{what}: range {part!r} is empty (start after end)")
+                    if b - a + 1 + len(values) > MAX_VALUES:
+                        raise ParameterError(
+                            f"{what}: range {part!r} has {b - a + 1} values; the limit is {MAX_VALUES}"
+                        )
                     values.extend(range(a, b + 1))
                 else:
                     values.append(int(part))
@@ -193,11 +203,14 @@ def _parse_int_list(spec: Any, what: str, low: int, high: int) -> list[int]:
         raise ParameterError(f"{what}: {spec!r} is a {type(spec).__name__}; allowed: a number, a range or a list")
     if not values:
         raise ParameterError(f"{what}: the list is empty")
+    if len(values) > MAX_VALUES:
+        raise ParameterError(f"{what}: {len(values)} values; the limit is {MAX_VALUES}")
+    seen: set[int] = set()
     for v in values:
         _check_whole(v, what, low, high)
-    dup = sorted({v for v in values if values.count(v) > 1})
-    if dup:
-        raise ParameterError(f"{what}: {dup[0]} is given twice")
+        if v in seen:
+            raise ParameterError(f"{what}: {v} is given twice")
+        seen.add(v)
     return values
 
 
@@ -416,7 +429,12 @@ def make_grid(
             )
     seed_list = parse_seeds(seeds, f"{pre}invalid seeds")
     norm = _normalize_params(params or {}, f"{pre}params")
-    return Grid(specs, tags, robot_counts, seed_list, norm, title=title)
+    grid = Grid(specs, tags, robot_counts, seed_list, norm, title=title)
+    if len(grid) > MAX_RUNS:
+        raise ParameterError(
+            f"{pre}the grid has {len(grid)} runs; the limit is {MAX_RUNS} (split it into several sweeps)"
+        )
+    return grid
 
 
 def load_sweep_file(path: str | os.PathLike[str]) -> Grid:
