@@ -191,3 +191,15 @@ def test_a_rust_panic_arrives_as_an_exception_not_an_abort():
         _core._debug_panic("boom 42")
     # The interpreter is still fine afterwards.
     assert shelfrelay.simulate("figure-4", "individual", 1, seed=1).finished
+
+
+def test_the_typed_stub_names_everything_the_native_module_has():
+    import re
+    from pathlib import Path
+
+    from shelfrelay import _core
+
+    stub = (Path(shelfrelay.__file__).parent / "_core.pyi").read_text()
+    missing = [n for n in dir(_core) if not n.startswith("__") and not re.search(rf"\b{n}\b", stub)]
+    assert missing == []
+    assert (Path(shelfrelay.__file__).parent / "py.typed").exists()
