@@ -73,7 +73,7 @@ pub fn result_of(w: &world::World, config: &world::RunConfig) -> RunResult {
     let m = w.metrics();
     let delivered = w.state.delivered();
     let cargo = w.state.cargo_list().len();
-    let stranded = w.robots.iter().filter(|r| r.is_stranded(&w.env)).count();
+    let stranded = w.robots.iter().filter(|r| r.is_stranded()).count();
     let reason = match outcome {
         world::Outcome::Finished if stranded > 0 => format!(
             "all {cargo} cargo delivered; {stranded} robot(s) stranded: parked robots cut off every free parking place"

@@ -446,8 +446,7 @@ impl Robot {
 
     /// Whether it has nothing to do but cannot reach a free parking place (parked robots cut
     /// every free place off).
-    pub fn is_stranded(&self, env: &Env) -> bool {
-        let _ = env;
+    pub fn is_stranded(&self) -> bool {
         self.task == Task::Stranded && self.moves.is_empty() && self.busy == 0 && self.wait == 0
     }
 
@@ -659,7 +658,7 @@ impl World {
             && self
                 .robots
                 .iter()
-                .all(|r| r.is_parked(&self.env) || r.is_stranded(&self.env))
+                .all(|r| r.is_parked(&self.env) || r.is_stranded())
         {
             self.t_parked = Some(self.state.t);
         }
@@ -839,11 +838,10 @@ impl World {
                     self.start(i, op);
                     return;
                 }
-                Op::Drop(c) => {
+                Op::Drop(_) => {
                     // TRY_DROP_RIGHT checks the shelf once more: another robot may have filled it.
                     if let Some(DropTarget::Shelf(p)) = self.robots[i].drop_target {
                         if self.state.on_shelf(&self.env, p).is_some() {
-                            let _ = c;
                             self.robots[i].drop_target = None;
                             self.robots[i].moves.clear();
                             self.plan(i, None);

@@ -51,11 +51,8 @@ impl Params {
 
     /// Height `YW`: the places, the top and bottom corridors and the extra cross-corridors.
     pub fn yw(&self) -> u32 {
-        let extra = if self.corridor_every == 0 {
-            0
-        } else {
-            (self.places - 1) / self.corridor_every
-        };
+        // `corridor_every = 0`: no cross-corridor but the top and bottom ones.
+        let extra = (self.places - 1).checked_div(self.corridor_every).unwrap_or(0);
         self.places + 2 + extra
     }
 
