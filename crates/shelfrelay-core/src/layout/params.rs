@@ -52,7 +52,9 @@ impl Params {
     /// Height `YW`: the places, the top and bottom corridors and the extra cross-corridors.
     pub fn yw(&self) -> u32 {
         // `corridor_every = 0`: no cross-corridor but the top and bottom ones.
-        let extra = (self.places - 1).checked_div(self.corridor_every).unwrap_or(0);
+        let extra = (self.places - 1)
+            .checked_div(self.corridor_every)
+            .unwrap_or(0);
         self.places + 2 + extra
     }
 
