@@ -197,6 +197,8 @@ class ViewerServer(ThreadingHTTPServer):
     """The HTTP server, holding the trace given on the command line (if any)."""
 
     daemon_threads = True
+    # The listen backlog: socketserver's default of 5 resets connections under a burst of clients.
+    request_queue_size = 128
 
     def __init__(
         self,
