@@ -11,7 +11,8 @@
 //! each pick decision it counts the waits of its last `adapt_window` tasks: at `adapt_up` or more
 //! it turns cooperative ("if the increasing number of robots causes congestion and collisions, it
 //! is better to use the cooperative strategy"), at `adapt_down` or fewer it turns individual
-//! again. A cooperative robot that finds no alley free takes the nearest cargo instead of parking.
+//! again. In cooperative mode a robot that finds no alley free returns to parking, as a
+//! cooperative robot does (taking the nearest cargo instead crowded large fleets: README).
 
 use super::cooperative::Cooperative;
 use super::individual::Individual;
@@ -96,9 +97,10 @@ impl Strategy for Adaptive {
                 .map(|c| (c, Mode::Cooperative)),
             Mode::Individual => None,
         };
-        let (choice, mode) = match choice {
-            Some(c) => c,
-            None => (self.individual.choose_pick(ctx)?, Mode::Individual),
+        let (choice, mode) = match (choice, self.mode) {
+            (Some(c), _) => c,
+            (None, Mode::Cooperative) => return None,
+            (None, Mode::Individual) => (self.individual.choose_pick(ctx)?, Mode::Individual),
         };
         self.picked_as = mode;
         Some(choice)
