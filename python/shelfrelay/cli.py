@@ -115,7 +115,7 @@ def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every subcommand."""
     p = argparse.ArgumentParser(
         prog="shelfrelay",
-        description="Simulate non-communicating warehouse robots (individual and cooperative strategies).",
+        description="Simulate non-communicating warehouse robots (individual, cooperative and adaptive strategies).",
     )
     p.add_argument("--version", action="version", version=f"shelfrelay {_core.__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
@@ -132,7 +132,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument(
         "--strategy",
         default="cooperative",
-        help="individual | cooperative, or one per robot separated by commas (default cooperative)",
+        help="individual | cooperative | adaptive, or one per robot separated by commas (default cooperative)",
     )
     run.add_argument("--robots", type=int, default=4, help="number of robots (default 4)")
     run.add_argument("--seed", type=int, default=1, help="seed of the run (default 1)")
