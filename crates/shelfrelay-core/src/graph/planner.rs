@@ -228,10 +228,16 @@ impl Planner {
         is_goal: impl Fn(Node) -> bool,
         blocked: impl Fn(Pos) -> bool,
     ) -> Option<Path> {
+        self.timed(|p| {
+            p.dijkstra(graph, start, is_goal, blocked)
+                .map(|(g, d)| p.path_to(g, d))
+        })
+    }
+
+    /// Runs one search, adding its time to [`Planner::time_ns`] when timing is on.
+    fn timed<T>(&mut self, search: impl FnOnce(&mut Self) -> T) -> T {
         let t0 = self.timing.then(std::time::Instant::now);
-        let found = self
-            .dijkstra(graph, start, is_goal, blocked)
-            .map(|(g, d)| self.path_to(g, d));
+        let found = search(self);
         if let Some(t0) = t0 {
             self.time_ns += t0.elapsed().as_nanos() as u64;
         }
@@ -296,12 +302,7 @@ impl Planner {
         is_goal: impl Fn(Node) -> bool,
         blocked: impl Fn(Pos) -> bool,
     ) -> Option<(Node, u32)> {
-        let t0 = self.timing.then(std::time::Instant::now);
-        let found = self.dijkstra(graph, start, is_goal, blocked);
-        if let Some(t0) = t0 {
-            self.time_ns += t0.elapsed().as_nanos() as u64;
-        }
-        found
+        self.timed(|p| p.dijkstra(graph, start, is_goal, blocked))
     }
 
     /// A* from `start` to the nearest of `goals`: the same path as
@@ -342,14 +343,10 @@ impl Planner {
         goals: &[Node],
         blocked: impl Fn(Pos) -> bool,
     ) -> Option<Path> {
-        let t0 = self.timing.then(std::time::Instant::now);
-        let found = self
-            .astar_search(graph, start, goals, &blocked)
-            .map(|(g, d)| self.walk_back(graph, start, g, d, &blocked));
-        if let Some(t0) = t0 {
-            self.time_ns += t0.elapsed().as_nanos() as u64;
-        }
-        found
+        self.timed(|p| {
+            p.astar_search(graph, start, goals, &blocked)
+                .map(|(g, d)| p.walk_back(graph, start, g, d, &blocked))
+        })
     }
 
     /// The goal [`Planner::first_goal`] would find among `goals` (the nearest, ties to the smallest
@@ -366,26 +363,23 @@ impl Planner {
         goals: &[Node],
         blocked: impl Fn(Pos) -> bool,
     ) -> Option<(Node, u32)> {
-        let t0 = self.timing.then(std::time::Instant::now);
-        let found = if goals.len() <= NEAREST_ASTAR_MAX_GOALS {
-            let found = self.astar_search(graph, start, goals, &blocked);
-            self.last_nearest = found.map(|(g, d)| (self.searches, start, g, d));
-            found
-        } else {
-            // The goal test of a many-goal search: a mark per goal node, so it costs O(1).
-            let mark = self.next_generation();
-            for g in goals {
-                self.marks[g.0 as usize] = mark;
+        self.timed(|p| {
+            if goals.len() <= NEAREST_ASTAR_MAX_GOALS {
+                let found = p.astar_search(graph, start, goals, &blocked);
+                p.last_nearest = found.map(|(g, d)| (p.searches, start, g, d));
+                found
+            } else {
+                // The goal test of a many-goal search: a mark per goal node, so it costs O(1).
+                let mark = p.next_generation();
+                for g in goals {
+                    p.marks[g.0 as usize] = mark;
+                }
+                let marks = std::mem::take(&mut p.marks);
+                let found = p.dijkstra(graph, start, |n| marks[n.0 as usize] == mark, &blocked);
+                p.marks = marks;
+                found
             }
-            let marks = std::mem::take(&mut self.marks);
-            let found = self.dijkstra(graph, start, |n| marks[n.0 as usize] == mark, &blocked);
-            self.marks = marks;
-            found
-        };
-        if let Some(t0) = t0 {
-            self.time_ns += t0.elapsed().as_nanos() as u64;
-        }
-        found
+        })
     }
 
     /// The goal [`Planner::first_goal`] would find (the nearest node for which `is_goal` holds,
@@ -412,7 +406,17 @@ impl Planner {
         is_goal: impl Fn(Node) -> bool,
         blocked: impl Fn(Pos) -> bool,
     ) -> Option<(Node, u32)> {
-        let t0 = self.timing.then(std::time::Instant::now);
+        self.timed(|p| p.nearest_in_columns_search(graph, start, columns, is_goal, blocked))
+    }
+
+    fn nearest_in_columns_search(
+        &mut self,
+        graph: &Graph,
+        start: Node,
+        columns: &[bool],
+        is_goal: impl Fn(Node) -> bool,
+        blocked: impl Fn(Pos) -> bool,
+    ) -> Option<(Node, u32)> {
         self.searches += 1;
         if self.geo.len() != graph.node_slots() {
             self.build_geo(graph);
@@ -465,9 +469,6 @@ impl Planner {
         self.geo = geo_owned;
         self.col_near = near;
         self.col_other = other;
-        if let Some(t0) = t0 {
-            self.time_ns += t0.elapsed().as_nanos() as u64;
-        }
         found
     }
 
