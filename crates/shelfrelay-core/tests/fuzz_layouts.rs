@@ -132,14 +132,18 @@ fn simulate_checked(layout: &Layout, seed: u64) -> Result<(), String> {
         params,
         trace: false,
     };
-    let mut w = World::new(&cfg).map_err(|e| format!("set-up refused a checked layout: {e}"))?;
-    let limit = params.max_steps;
-    while !w.is_done() && !w.is_jammed() && w.state.t < limit {
+    run_checked(&cfg).map(|_| ())
+}
+
+/// Runs `cfg` to its end (done, jam or budget), checking the world's invariants after every step.
+fn run_checked(cfg: &RunConfig) -> Result<World, String> {
+    let mut w = World::new(cfg).map_err(|e| format!("set-up refused a checked layout: {e}"))?;
+    while !w.is_done() && !w.is_jammed() && w.state.t < cfg.params.max_steps {
         w.step();
         w.check_invariants()
             .map_err(|e| format!("step {}: {e}", w.state.t))?;
     }
-    Ok(())
+    Ok(w)
 }
 
 #[test]
@@ -275,13 +279,7 @@ fn random_family_layouts_deliver_everything_or_end_honestly() {
             params,
             trace: false,
         };
-        let mut w = World::new(&cfg).unwrap();
-        while !w.is_done() && !w.is_jammed() && w.state.t < params.max_steps {
-            w.step();
-            if let Err(e) = w.check_invariants() {
-                panic!("layout {i} ({text}), step {}: {e}", w.state.t);
-            }
-        }
+        let w = run_checked(&cfg).unwrap_or_else(|e| panic!("layout {i} ({text}), {e}"));
         if w.is_done() {
             assert_eq!(w.state.delivered(), w.state.cargo_list().len());
             finished += 1;
