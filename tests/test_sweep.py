@@ -203,7 +203,7 @@ def test_python_api_bad_input() -> None:
         shelfrelay.sweep(robots=[True])
 
 
-SMALL = dict(layouts=["paper-1", "paper-2"], strategies=["individual", "cooperative"], robots=[1, 2], seeds=3)
+SMALL = {"layouts": ["paper-1", "paper-2"], "strategies": ["individual", "cooperative"], "robots": [1, 2], "seeds": 3}
 
 
 def test_resume_after_truncation_gives_the_same_csv(tmp_path: Path) -> None:

@@ -813,10 +813,6 @@ impl World {
                             } else {
                                 self.plan(i, Some(cell));
                             }
-                            // A withdrawal with nowhere to go has started a wait already.
-                            if self.robots[i].wait > 0 {
-                                return;
-                            }
                             // The new plan may start with a free move; if not, wait again.
                             if let Some(Op::Forward(n)) = self.robots[i].moves.front() {
                                 let c = self.env.graph.cell_of(*n);
