@@ -16,6 +16,33 @@ pub enum AfterWait {
     Replan,
 }
 
+/// What `TR` counts: "the average number of moves (cycles) performed in the warehouse by each
+/// robot" (see docs/model.md for the evidence behind the default).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TrCount {
+    /// Steps spent executing operations, each operation weighted by its cycles.
+    Busy,
+    /// Every primary operation once (MOVE, straight, turn, pick, drop).
+    Ops,
+    /// `MOVE(RA, TB, TC)` only: moves from one track cell to the next.
+    Move,
+    /// `MOVE`s plus the handling edge traversed twice per pick or drop (out to the shelf node and
+    /// back, each edge `(gp + gm)/2`).
+    MoveHandling,
+}
+
+/// Where robots park: "Robots are parked at the bottom-left side".
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Parking {
+    /// On the parking places of the track itself (they occupy their cells).
+    Corridor,
+    /// In a depot beside the track, entered and left through the first parking place: a parked
+    /// robot occupies no track.
+    Depot,
+}
+
 /// All parameters of a run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Params {
@@ -49,6 +76,14 @@ pub struct Params {
     /// Replanning after a blocked wait avoids every occupied track (`true`, "occupied") or only
     /// the cell found blocked (`false`, "blocked").
     pub replan_avoid_occupied: bool,
+    /// What `TR`, `TRtotal` and `%EU` count (see [`TrCount`]).
+    pub tr_count: TrCount,
+    /// `true` ("any"): on a turntable a robot handles cargo beside it from any side, as the path
+    /// to "(xDm - 1, yDm)" is a track coordinate; `false` ("facing"): it must first turn to face
+    /// along y.
+    pub turntable_handling_any: bool,
+    /// See [`Parking`].
+    pub parking: Parking,
     /// `adaptive`: tasks over which a robot counts its waits.
     pub adapt_window: u32,
     /// `adaptive`: waits in the window at which a robot turns cooperative.
@@ -75,6 +110,9 @@ impl Default for Params {
             coop_pick_nearest: false,
             jam_steps: 50_000,
             coop_hold_alley: false,
+            tr_count: TrCount::Busy,
+            turntable_handling_any: false,
+            parking: Parking::Corridor,
             replan_avoid_occupied: false,
             adapt_window: 5,
             adapt_up: 5,
@@ -102,12 +140,43 @@ pub const PARAMS: &[(&str, &str)] = &[
     ("coop_pick", "first | nearest: which cargo of its left table a cooperative robot takes"),
     ("replan_avoid", "occupied | blocked: a replan after a blocked wait keeps out of every occupied track, or only the blocked one"),
     ("coop_hold", "alley | task: a cooperative robot keeps its alley while there is work for it, or chooses again after every drop"),
+    ("tr_count", "busy | ops | move | move_handling: what TR, TRtotal and %EU count (busy steps, operations, MOVEs, MOVEs + 2 per pick or drop)"),
+    ("turntable_handling", "facing | any: on a turntable a robot handles cargo only facing along y (turn first), or from any side"),
+    ("parking", "corridor | depot: robots park on the track's parking places, or in a depot beside the first one"),
     ("adapt_window", "adaptive: the last N tasks over which a robot counts its waits (default 5)"),
     ("adapt_up", "adaptive: waits in the window at which a robot turns cooperative (default 5)"),
     ("adapt_down", "adaptive: waits in the window at or below which it turns individual (default 1)"),
     ("jam_steps", "steps without progress after which a run ends as jammed, 0 = never (default 50000)"),
     ("max_steps", "step budget of a run (default 1000000)"),
 ];
+
+/// The words `tr_count` takes.
+const TR_COUNTS: &[(&str, TrCount)] = &[
+    ("busy", TrCount::Busy),
+    ("ops", TrCount::Ops),
+    ("move", TrCount::Move),
+    ("move_handling", TrCount::MoveHandling),
+];
+
+/// The value of a word parameter: `value` must be one of the `choices`' words.
+fn word<T: Copy>(name: &str, value: &str, choices: &[(&str, T)]) -> Result<T> {
+    choices
+        .iter()
+        .find(|(w, _)| *w == value)
+        .map(|(_, v)| *v)
+        .ok_or_else(|| {
+            let allowed: Vec<&str> = choices.iter().map(|(w, _)| *w).collect();
+            Error::param(
+                name,
+                format!("{value:?} is not allowed; allowed: {}", allowed.join(", ")),
+            )
+        })
+}
+
+/// The text of a two-word parameter.
+fn pick(on: bool, yes: &str, no: &str) -> String {
+    if on { yes } else { no }.to_string()
+}
 
 /// The valid parameter names.
 pub fn param_names() -> Vec<String> {
@@ -155,52 +224,33 @@ impl Params {
             "adapt_up" => self.adapt_up = int(0, 1_000_000)? as u32,
             "adapt_down" => self.adapt_down = int(0, 1_000_000)? as u32,
             "replan_avoid" => {
-                self.replan_avoid_occupied = match value {
-                    "occupied" => true,
-                    "blocked" => false,
-                    _ => {
-                        return Err(Error::param(
-                            name,
-                            format!("{value:?} is not allowed; allowed: occupied, blocked"),
-                        ))
-                    }
-                }
+                self.replan_avoid_occupied =
+                    word(name, value, &[("occupied", true), ("blocked", false)])?
             }
             "coop_hold" => {
-                self.coop_hold_alley = match value {
-                    "alley" => true,
-                    "task" => false,
-                    _ => {
-                        return Err(Error::param(
-                            name,
-                            format!("{value:?} is not allowed; allowed: alley, task"),
-                        ))
-                    }
-                }
+                self.coop_hold_alley = word(name, value, &[("alley", true), ("task", false)])?
             }
             "after_wait" => {
-                self.after_wait = match value {
-                    "retry" => AfterWait::Retry,
-                    "replan" => AfterWait::Replan,
-                    _ => {
-                        return Err(Error::param(
-                            name,
-                            format!("{value:?} is not allowed; allowed: retry, replan"),
-                        ))
-                    }
-                }
+                self.after_wait = word(
+                    name,
+                    value,
+                    &[("retry", AfterWait::Retry), ("replan", AfterWait::Replan)],
+                )?
             }
             "coop_pick" => {
-                self.coop_pick_nearest = match value {
-                    "first" => false,
-                    "nearest" => true,
-                    _ => {
-                        return Err(Error::param(
-                            name,
-                            format!("{value:?} is not allowed; allowed: first, nearest"),
-                        ))
-                    }
-                }
+                self.coop_pick_nearest = word(name, value, &[("first", false), ("nearest", true)])?
+            }
+            "tr_count" => self.tr_count = word(name, value, TR_COUNTS)?,
+            "turntable_handling" => {
+                self.turntable_handling_any =
+                    word(name, value, &[("facing", false), ("any", true)])?
+            }
+            "parking" => {
+                self.parking = word(
+                    name,
+                    value,
+                    &[("corridor", Parking::Corridor), ("depot", Parking::Depot)],
+                )?
             }
             _ => {
                 return Err(Error::UnknownName {
@@ -233,31 +283,16 @@ impl Params {
             "adapt_window" => self.adapt_window.to_string(),
             "adapt_up" => self.adapt_up.to_string(),
             "adapt_down" => self.adapt_down.to_string(),
-            "replan_avoid" => {
-                if self.replan_avoid_occupied {
-                    "occupied".into()
-                } else {
-                    "blocked".into()
-                }
-            }
-            "coop_hold" => {
-                if self.coop_hold_alley {
-                    "alley".into()
-                } else {
-                    "task".into()
-                }
-            }
-            "after_wait" => match self.after_wait {
-                AfterWait::Retry => "retry".into(),
-                AfterWait::Replan => "replan".into(),
-            },
-            "coop_pick" => {
-                if self.coop_pick_nearest {
-                    "nearest".into()
-                } else {
-                    "first".into()
-                }
-            }
+            "replan_avoid" => pick(self.replan_avoid_occupied, "occupied", "blocked"),
+            "coop_hold" => pick(self.coop_hold_alley, "alley", "task"),
+            "after_wait" => pick(self.after_wait == AfterWait::Replan, "replan", "retry"),
+            "coop_pick" => pick(self.coop_pick_nearest, "nearest", "first"),
+            "tr_count" => TR_COUNTS
+                .iter()
+                .find(|(_, v)| *v == self.tr_count)
+                .map(|(n, _)| n.to_string())?,
+            "turntable_handling" => pick(self.turntable_handling_any, "any", "facing"),
+            "parking" => pick(self.parking == Parking::Depot, "depot", "corridor"),
             _ => return None,
         })
     }

@@ -1,6 +1,7 @@
 //! Plain-data counters of a run: per robot, and the paper's metrics `T_total`, `TR`, `TRtotal`
 //! and `%EU` derived from them.
 
+use crate::config::TrCount;
 use serde::Serialize;
 
 /// What one robot did during a run. A "step" is one simulation step (cycle); a "move" is one
@@ -17,6 +18,14 @@ pub struct RobotStats {
     pub moves_loaded: u64,
     /// Moves made without cargo.
     pub moves_empty: u64,
+    /// `MOVE`s started: from one track cell to the next (not turns or straight across a turntable).
+    pub forwards: u64,
+    /// `MOVE`s started with a cargo on board.
+    pub forwards_loaded: u64,
+    /// Picks started.
+    pub pick_ops: u64,
+    /// Drops started (onto a shelf or into a destination).
+    pub drop_ops: u64,
     /// Steps spent executing moves: the robot's execution time.
     pub busy_steps: u64,
     /// Busy steps with a cargo on board.
@@ -43,6 +52,22 @@ pub struct RobotStats {
     pub deliveries: u64,
 }
 
+impl RobotStats {
+    /// What the `count` reading counts for this robot: (all, without cargo on board). A pick
+    /// counts as without cargo (the cargo is on board when it ends), a drop as with.
+    pub fn count(&self, count: TrCount) -> (u64, u64) {
+        match count {
+            TrCount::Busy => (self.busy_steps, self.busy_empty),
+            TrCount::Ops => (self.moves, self.moves_empty),
+            TrCount::Move => (self.forwards, self.forwards - self.forwards_loaded),
+            TrCount::MoveHandling => (
+                self.forwards + 2 * (self.pick_ops + self.drop_ops),
+                self.forwards - self.forwards_loaded + 2 * self.pick_ops,
+            ),
+        }
+    }
+}
+
 /// The run's outcome and the paper's metrics.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Metrics {
@@ -50,12 +75,14 @@ pub struct Metrics {
     pub t_total: Option<u64>,
     /// Steps until every cargo was delivered and every robot was back on a parking place.
     pub t_parked: Option<u64>,
-    /// `TR`: mean over robots of the busy steps (moves weighted by their cycles).
+    /// `TR`: the mean over robots of what the `tr_count` reading counts.
     pub tr: f64,
-    /// `TRtotal`: the busy steps of all robots together.
+    /// `TRtotal`: the same count for all robots together.
     pub tr_total: u64,
-    /// `%EU`: percentage of busy steps performed without cargo on board.
+    /// `%EU`: the percentage of that count performed without cargo on board.
     pub eu: f64,
+    /// Mean busy steps per robot (`tr_count = busy`), whatever the reading.
+    pub tr_busy: f64,
     /// Mean primary operations per robot (the other reading of `TR`: moves counted, not cycles).
     pub tr_moves: f64,
     /// Sums over robots.
@@ -70,31 +97,38 @@ pub struct Metrics {
 }
 
 impl Metrics {
-    /// Derives the metrics from per-robot counters and the two completion times.
-    pub fn new(robots: &[RobotStats], t_total: Option<u64>, t_parked: Option<u64>) -> Metrics {
+    /// Derives the metrics from per-robot counters and the two completion times; `count` says
+    /// what `TR`, `TRtotal` and `%EU` count.
+    pub fn new(
+        robots: &[RobotStats],
+        t_total: Option<u64>,
+        t_parked: Option<u64>,
+        count: TrCount,
+    ) -> Metrics {
         let n = robots.len().max(1) as f64;
-        let sum = |f: fn(&RobotStats) -> u64| robots.iter().map(f).sum::<u64>();
-        let busy = sum(|r| r.busy_steps);
-        let empty = sum(|r| r.busy_empty);
+        let sum = |f: &dyn Fn(&RobotStats) -> u64| robots.iter().map(f).sum::<u64>();
+        let total = sum(&|r| r.count(count).0);
+        let empty = sum(&|r| r.count(count).1);
         Metrics {
             t_total,
             t_parked,
-            tr: busy as f64 / n,
-            tr_total: busy,
-            eu: if busy == 0 {
+            tr: total as f64 / n,
+            tr_total: total,
+            eu: if total == 0 {
                 0.0
             } else {
-                100.0 * empty as f64 / busy as f64
+                100.0 * empty as f64 / total as f64
             },
-            tr_moves: sum(|r| r.moves) as f64 / n,
-            moves: sum(|r| r.moves),
-            waits: sum(|r| r.waits),
-            wait_steps: sum(|r| r.wait_steps),
-            replans: sum(|r| r.replans),
-            withdrawals: sum(|r| r.withdrawals),
-            deadlocks: sum(|r| r.deadlocks),
-            handovers: sum(|r| r.handovers),
-            deliveries: sum(|r| r.deliveries),
+            tr_busy: sum(&|r| r.busy_steps) as f64 / n,
+            tr_moves: sum(&|r| r.moves) as f64 / n,
+            moves: sum(&|r| r.moves),
+            waits: sum(&|r| r.waits),
+            wait_steps: sum(&|r| r.wait_steps),
+            replans: sum(&|r| r.replans),
+            withdrawals: sum(&|r| r.withdrawals),
+            deadlocks: sum(&|r| r.deadlocks),
+            handovers: sum(&|r| r.handovers),
+            deliveries: sum(&|r| r.deliveries),
         }
     }
 }

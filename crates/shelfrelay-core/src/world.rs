@@ -96,7 +96,7 @@ impl Env {
         let graph = Graph::new(&layout, params.weights);
         let mut pick_from = vec![0u32; graph.node_slots()];
         for &s in layout.shelves() {
-            for n in graph.handling_nodes(&layout, s, 1) {
+            for n in graph.handling_nodes(&layout, s, 1, params.turntable_handling_any) {
                 pick_from[n.0 as usize] = layout.index(s) as u32 + 1;
             }
         }
@@ -159,17 +159,15 @@ impl Env {
     }
 
     /// The nodes from which a robot picks the cargo of the shelf at `p` (the alley on its right).
-    pub fn pick_nodes(&self, p: Pos) -> impl Iterator<Item = Node> + '_ {
-        let alley = self.layout.handling_cell(p, 1);
-        let ports: &[Port] = match alley.map(|q| self.layout.cell(q)) {
-            Some(Cell::Turntable) => &[Port::N, Port::S],
-            Some(_) => &[Port::N],
-            None => &[],
-        };
-        ports.iter().map(move |&s| {
-            self.graph
-                .node(&self.layout, alley.expect("ports imply a cell"), s)
-        })
+    pub fn pick_nodes(&self, p: Pos) -> Vec<Node> {
+        self.handling_nodes(p, 1)
+    }
+
+    /// The nodes from which a robot handles the shelf or destination at `p` standing at
+    /// x + `side`, under this run's `turntable_handling` reading.
+    pub fn handling_nodes(&self, p: Pos, side: i64) -> Vec<Node> {
+        self.graph
+            .handling_nodes(&self.layout, p, side, self.params.turntable_handling_any)
     }
 
     /// The shelf a robot on node `n` picks from (the shelf on its left, facing along y).
@@ -944,7 +942,7 @@ impl World {
                 }
                 DropTarget::Shelf(p) => (p, "DROP_RIGHT"),
             };
-            let goals = self.env.graph.handling_nodes(&self.env.layout, cell, -1);
+            let goals = self.env.handling_nodes(cell, -1);
             match self.path(i, at, &goals, avoid) {
                 Some(path) => {
                     self.queue_path(i, &path);
@@ -970,7 +968,7 @@ impl World {
                 Place::Shelf(p) => p,
                 _ => unreachable!("strategies choose cargo on shelves"),
             };
-            let goals = self.env.graph.handling_nodes(&self.env.layout, shelf, 1);
+            let goals = self.env.handling_nodes(shelf, 1);
             // The strategy's search for the nearest cargo (same start, same avoided cell) has
             // found the path already when it was the only search since.
             let blocked = strategy::avoids(&self.env, &self.state, rid, avoid);
@@ -1375,6 +1373,15 @@ impl World {
             Op::Drop(_) => true,
             _ => r.carrying.is_some(),
         };
+        match op {
+            Op::Forward(_) => {
+                r.stats.forwards += 1;
+                r.stats.forwards_loaded += loaded as u64;
+            }
+            Op::Pick(_) => r.stats.pick_ops += 1,
+            Op::Drop(_) => r.stats.drop_ops += 1,
+            _ => {}
+        }
         if loaded {
             r.stats.moves_loaded += 1;
         } else {
@@ -1438,7 +1445,12 @@ impl World {
     /// The metrics so far.
     pub fn metrics(&self) -> Metrics {
         let stats: Vec<RobotStats> = self.robots.iter().map(|r| r.stats.clone()).collect();
-        Metrics::new(&stats, self.t_total, self.t_parked)
+        Metrics::new(
+            &stats,
+            self.t_total,
+            self.t_parked,
+            self.env.params.tr_count,
+        )
     }
 
     /// The recorded events (empty when the trace was not asked for).

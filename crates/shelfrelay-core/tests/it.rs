@@ -581,7 +581,7 @@ fn nearest_in_columns_agrees_with_dijkstra_on_pick_positions() {
                 .collect();
             let goals: Vec<_> = shelves
                 .iter()
-                .flat_map(|&s| g.handling_nodes(&l, s, 1))
+                .flat_map(|&s| g.handling_nodes(&l, s, 1, false))
                 .collect();
             let mut columns = vec![false; l.width() as usize];
             for &n in &goals {

@@ -276,13 +276,25 @@ impl Graph {
     }
 
     /// The nodes from which a robot handles the shelf or destination at `p` from side `side`
-    /// (`1`: standing at x+1, `-1`: standing at x-1), facing along y.
-    pub fn handling_nodes(&self, layout: &Layout, p: Pos, side: i64) -> Vec<Node> {
+    /// (`1`: standing at x+1, `-1`: standing at x-1): facing along y, or on a turntable from any
+    /// side when `turntable_any` (the `turntable_handling = any` reading).
+    pub fn handling_nodes(
+        &self,
+        layout: &Layout,
+        p: Pos,
+        side: i64,
+        turntable_any: bool,
+    ) -> Vec<Node> {
         match layout.handling_cell(p, side) {
             None => Vec::new(),
             Some(q) => match layout.cell(q) {
                 Cell::Turntable => {
-                    vec![self.node(layout, q, Port::N), self.node(layout, q, Port::S)]
+                    let ports: &[Port] = if turntable_any {
+                        &Port::ALL
+                    } else {
+                        &[Port::N, Port::S]
+                    };
+                    ports.iter().map(|&s| self.node(layout, q, s)).collect()
                 }
                 _ => vec![self.node(layout, q, Port::N)],
             },
