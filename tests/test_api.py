@@ -24,19 +24,29 @@ def test_default_run_finishes_with_consistent_metrics():
     assert r.finished and r.outcome == "finished"
     assert r.delivered == r.cargo == 50
     m = r.metrics
-    busy = sum(s["busy_steps"] for s in r.robot_stats)
-    empty = sum(s["busy_empty"] for s in r.robot_stats)
-    assert m["tr_total"] == busy
-    assert m["tr"] == pytest.approx(busy / 4)
-    assert m["eu"] == pytest.approx(100 * empty / busy)
+    # TR counts MOVEs and 2 per pick or drop (`tr_count = move_handling`, docs/model.md).
+    def count(s):
+        return s["forwards"] + 2 * (s["pick_ops"] + s["drop_ops"])
+
+    def empty(s):
+        return s["forwards"] - s["forwards_loaded"] + 2 * s["pick_ops"]
+
+    total = sum(count(s) for s in r.robot_stats)
+    assert m["tr_total"] == total
+    assert m["tr"] == pytest.approx(total / 4)
+    assert m["eu"] == pytest.approx(100 * sum(empty(s) for s in r.robot_stats) / total)
+    assert m["tr_busy"] == pytest.approx(sum(s["busy_steps"] for s in r.robot_stats) / 4)
     assert m["t_total"] <= m["t_parked"] == r.steps
     assert sum(s["deliveries"] for s in r.robot_stats) == 50
     assert r.params["gt"] == 22 and r.params["after_wait"] == "retry"
 
 
 def test_tiny_run_matches_the_hand_count():
-    # Worked out in crates/shelfrelay-core/tests/it.rs: 44 steps to deliver, 70 to park.
+    # Worked out in crates/shelfrelay-core/tests/it.rs: out of the depot, 45 steps to deliver,
+    # 71 to be back in the depot; 44 and 70 parked on the corridor.
     r = shelfrelay.simulate(Layout.from_text(TINY), "individual", 1, seed=3)
+    assert (r.t_total, r.metrics["t_parked"]) == (45, 71)
+    r = shelfrelay.simulate(Layout.from_text(TINY), "individual", 1, seed=3, parking="corridor")
     assert (r.t_total, r.metrics["t_parked"]) == (44, 70)
 
 

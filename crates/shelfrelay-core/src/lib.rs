@@ -136,6 +136,7 @@ pub fn simulate_traced(config: &world::RunConfig) -> Result<(RunResult, String)>
             serde_json::json!({
                 "id": r.id.0, "strategy": r.stats.strategy, "x": p.x, "y": p.y,
                 "port": r.port(&w.env).map(|p| format!("{p:?}")),
+                "depot": r.in_depot,
             })
         })
         .collect();

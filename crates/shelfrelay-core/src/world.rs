@@ -1,6 +1,6 @@
 //! The world `W = {R, T, S, C, D}` and its one `step()`: the only code that changes a simulation.
 
-use crate::config::{AfterWait, Params};
+use crate::config::{AfterWait, Params, Parking};
 use crate::error::{Error, Result};
 use crate::graph::planner::{Path, Planner};
 use crate::graph::{EdgeKind, Graph, Node, Port};
@@ -430,6 +430,8 @@ pub struct Robot {
     conflicts: u32,
     /// It stays where it is, holding its alley, until cargo comes (`WAIT_FOR_CARGO`).
     staying: bool,
+    /// With `parking = depot`: it is in the depot beside the first parking place, on no track.
+    pub in_depot: bool,
 }
 
 impl Robot {
@@ -439,7 +441,10 @@ impl Robot {
             && self.moves.is_empty()
             && self.busy == 0
             && self.carrying.is_none()
-            && env.is_parking(env.graph.cell_of(self.node))
+            && match env.params.parking {
+                Parking::Corridor => env.is_parking(env.graph.cell_of(self.node)),
+                Parking::Depot => self.in_depot,
+            }
     }
 
     /// Whether it has nothing to do but cannot reach a free parking place (parked robots cut
@@ -564,9 +569,13 @@ impl World {
         }
         let mut occupant = vec![None; layout.len()];
         let mut robots = Vec::new();
+        let depot = env.params.parking == Parking::Depot;
         for (i, s) in strategies.iter().enumerate() {
-            let p = layout.parking()[i];
-            occupant[layout.index(p)] = Some(RobotId(i as u32));
+            // In the depot every robot waits beside its entrance, the first parking place.
+            let p = layout.parking()[if depot { 0 } else { i }];
+            if !depot {
+                occupant[layout.index(p)] = Some(RobotId(i as u32));
+            }
             // Robots start facing along x (the bottom corridor they park on).
             let node = env.graph.node(layout, p, Port::E);
             robots.push(Robot {
@@ -589,6 +598,7 @@ impl World {
                 blocked: None,
                 conflicts: 0,
                 staying: false,
+                in_depot: depot,
             });
         }
         let n_cargo = cargo.len();
@@ -724,10 +734,7 @@ impl World {
                 }
                 let r = &mut self.robots[i];
                 if r.task == Task::ReturnToOrigin && r.moves.is_empty() {
-                    r.task = Task::Idle;
-                    self.last_progress = self.state.t;
-                    let here = self.env.graph.cell_of(r.node);
-                    self.note_task(i, "PARKED", Some(here), false);
+                    self.park(i);
                 }
             }
         } else if r.wait > 0 {
@@ -1017,6 +1024,10 @@ impl World {
         } else {
             self.robots[i].staying = false;
         }
+        if self.env.params.parking == Parking::Depot {
+            self.return_to_depot(i, avoid);
+            return;
+        }
         // No work for this robot: RETURN_TO_ORIGIN, to the first parking place (in the layout's
         // order, from the bottom-left) that no other robot is on and that it can reach without
         // driving through a parked robot. Filling places in order keeps free places reachable.
@@ -1107,6 +1118,48 @@ impl World {
         }
     }
 
+    /// `RETURN_TO_ORIGIN` with `parking = depot`: drive to the depot's entrance, the first parking
+    /// place, and enter the depot there (see [`World::park`]).
+    fn return_to_depot(&mut self, i: usize, avoid: Option<Pos>) {
+        let at = self.robots[i].node;
+        if self.robots[i].in_depot {
+            if self.robots[i].task != Task::Idle {
+                self.robots[i].task = Task::Idle;
+                let here = self.env.graph.cell_of(at);
+                self.note_task(i, "PARKED", Some(here), false);
+            }
+            return;
+        }
+        let entrance = self.env.layout.parking()[0];
+        if self.env.graph.cell_of(at) == entrance {
+            self.park(i);
+            return;
+        }
+        let goals = Port::ALL.map(|s| self.env.graph.node(&self.env.layout, entrance, s));
+        match self.path(i, at, &goals, avoid) {
+            Some(path) => {
+                self.queue_path(i, &path);
+                self.robots[i].task = Task::ReturnToOrigin;
+                self.note_task(i, "RETURN_TO_ORIGIN", Some(entrance), avoid.is_some());
+            }
+            None => self.withdraw(i, avoid),
+        }
+    }
+
+    /// The robot has reached its parking place: it is parked (with `parking = depot` it leaves
+    /// the track for the depot and frees the entrance cell).
+    fn park(&mut self, i: usize) {
+        let here = self.env.graph.cell_of(self.robots[i].node);
+        if self.env.params.parking == Parking::Depot {
+            let hi = self.env.layout.index(here);
+            self.state.occupant[hi] = None;
+            self.robots[i].in_depot = true;
+        }
+        self.robots[i].task = Task::Idle;
+        self.last_progress = self.state.t;
+        self.note_task(i, "PARKED", Some(here), false);
+    }
+
     fn path(&mut self, i: usize, from: Node, goals: &[Node], avoid: Option<Pos>) -> Option<Path> {
         let blocked = strategy::avoids(&self.env, &self.state, RobotId(i as u32), avoid);
         self.planner.astar(&self.env.graph, from, goals, blocked)
@@ -1141,6 +1194,18 @@ impl World {
     /// target no path reaches) the robot just waits and tries again.
     fn withdraw(&mut self, i: usize, blocked: Option<Pos>) {
         let here = self.env.graph.cell_of(self.robots[i].node);
+        if self.robots[i].in_depot {
+            // Still in the depot, its entrance taken: give back the order, wait, plan again.
+            if self.env.params.coop_hold_alley {
+                self.release_cargo(i);
+            } else {
+                self.release(i);
+            }
+            self.robots[i].moves.clear();
+            self.robots[i].task = Task::Idle;
+            self.start_wait(i, here);
+            return;
+        }
         let Some(blocked) = blocked else {
             self.robots[i].task = Task::Idle;
             self.start_wait(i, here);
@@ -1240,6 +1305,10 @@ impl World {
     fn queue_path(&mut self, i: usize, path: &Path) {
         let g = &self.env.graph;
         let r = &mut self.robots[i];
+        if r.in_depot {
+            // Out of the depot onto its entrance cell first: a MOVE like any other.
+            r.moves.push_back(Op::Forward(path.nodes[0]));
+        }
         for w in path.nodes.windows(2) {
             let (a, b) = (w[0], w[1]);
             let op = if g.cell_of(a) != g.cell_of(b) {
@@ -1288,9 +1357,12 @@ impl World {
                 let cell = g.cell_of(to);
                 let fi = self.env.layout.index(from);
                 let ti = self.env.layout.index(cell);
-                self.state.occupant[fi] = None;
+                if !self.robots[i].in_depot {
+                    self.state.occupant[fi] = None;
+                }
                 self.state.occupant[ti] = Some(RobotId(i as u32));
                 self.robots[i].node = to;
+                self.robots[i].in_depot = false;
                 let port =
                     matches!(self.env.layout.cell(cell), Cell::Turntable).then(|| port_name(to));
                 if let Some(tr) = &mut self.trace {
@@ -1479,7 +1551,7 @@ impl World {
     pub fn check_invariants(&self) -> std::result::Result<(), String> {
         let layout = &self.env.layout;
         let mut seen = vec![false; layout.len()];
-        for r in &self.robots {
+        for r in self.robots.iter().filter(|r| !r.in_depot) {
             let c = self.env.graph.cell_of(r.node);
             let ci = layout.index(c);
             if !layout.cell(c).is_track() {
@@ -1493,7 +1565,8 @@ impl World {
                 return Err(format!("occupancy of {c} does not name robot {}", r.id.0));
             }
         }
-        if self.state.occupant.iter().filter(|o| o.is_some()).count() != self.robots.len() {
+        let on_track = self.robots.iter().filter(|r| !r.in_depot).count();
+        if self.state.occupant.iter().filter(|o| o.is_some()).count() != on_track {
             return Err("occupancy counts a robot that is not there".into());
         }
         let mut delivered = 0;

@@ -26,17 +26,30 @@ fn config(layout: &str, strategy: &str, robots: usize, seed: u64) -> RunConfig {
 /// ```
 const TINY: &str = "+-+D\n|S|.\nP-+.\n";
 
-#[test]
-fn one_robot_one_cargo_exact_steps() {
-    let layout = map::parse_map("tiny", "<test>", TINY).unwrap();
+/// The readings before the fidelity work: parking on the corridor, handling only facing along y,
+/// `TR` as busy steps.
+fn corridor_params() -> Params {
+    let mut p = Params::default();
+    p.set("parking", "corridor").unwrap();
+    p.set("turntable_handling", "facing").unwrap();
+    p.set("tr_count", "busy").unwrap();
+    p
+}
+
+fn one_run(map_text: &str, strategy: &str, params: Params) -> shelfrelay_core::RunResult {
     let cfg = RunConfig {
-        layout,
-        strategies: vec!["individual".into()],
+        layout: map::parse_map("tiny", "<test>", map_text).unwrap(),
+        strategies: vec![strategy.into()],
         seed: 7,
-        params: Params::default(),
+        params,
         trace: false,
     };
-    let r = simulate(&cfg).unwrap();
+    simulate(&cfg).unwrap()
+}
+
+#[test]
+fn one_robot_one_cargo_exact_steps() {
+    let r = one_run(TINY, "individual", corridor_params());
     // The robot starts on the parking turntable (0,2) facing east. To the pick position (2,1):
     // forward to (1,2) = 1, forward onto turntable (2,2) = 1, turn west->north gt = 22, forward
     // to (2,1) = 1; pick = gp + gm = 9 (25 + 9 = 34). To the destination (3,0), dropped from the
@@ -53,17 +66,65 @@ fn one_robot_one_cargo_exact_steps() {
 }
 
 #[test]
+fn one_robot_from_the_depot_exact_steps() {
+    // The defaults: the robot waits in the depot beside (0,2). Out onto (0,2) = 1, then the
+    // same plan as on the corridor (25 + pick 9 = 35, forward + drop 10 = 45).
+    let r = one_run(TINY, "individual", Params::default());
+    assert_eq!(r.metrics.t_total, Some(45));
+    // Back: (2,1), (2,2), turn 22, (1,2), (0,2) = 26; it enters the depot on arriving (71).
+    assert_eq!(r.metrics.t_parked, Some(71));
+    // TR counts MOVEs (out of the depot + 3 to the pick + 1 to the drop + 4 back = 9) and
+    // 2 per pick or drop: 13. Without cargo: 4 + 4 MOVEs and the pick's 2 = 10 of 13.
+    assert_eq!(r.metrics.tr_total, 13);
+    assert!((r.metrics.eu - 100.0 * 10.0 / 13.0).abs() < 1e-9);
+    assert_eq!(r.metrics.tr_busy, 71.0);
+    assert!(r.finished);
+}
+
+#[test]
+fn tr_counts_of_one_run() {
+    // The run of `one_robot_from_the_depot_exact_steps` under each `tr_count` reading:
+    // 71 busy steps; 13 operations (9 MOVEs, 2 turns, a pick, a drop); 9 MOVEs; 9 + 2 x 2.
+    for (count, tr) in [
+        ("busy", 71),
+        ("ops", 13),
+        ("move", 9),
+        ("move_handling", 13),
+    ] {
+        let mut p = Params::default();
+        p.set("tr_count", count).unwrap();
+        let r = one_run(TINY, "individual", p);
+        assert_eq!(r.metrics.tr_total, tr, "{count}");
+        assert_eq!(
+            r.metrics.t_total,
+            Some(45),
+            "{count} counts, it does not change the run"
+        );
+    }
+}
+
+#[test]
+fn corner_drop_with_and_without_a_turn() {
+    // The destination (5,0) is dropped into from the corner turntable (4,0), reached along the
+    // top corridor. From the depot: out onto (0,2) = 1, (1,2), (2,2), turn, (2,1) = 25, pick 9
+    // (35); up to (2,0) = 1, turn north -> east 22, (3,0), (4,0) = 2 (60).
+    let map = "+-+-+D\n|S|.|.\nP-+-+.\n";
+    // `turntable_handling = any`: drop at once from the west side (69).
+    let r = one_run(map, "individual", Params::default());
+    assert_eq!(r.metrics.t_total, Some(69));
+    // `facing`: turn to face along y first (22 more: 91).
+    let mut p = Params::default();
+    p.set("turntable_handling", "facing").unwrap();
+    let r = one_run(map, "individual", p);
+    assert_eq!(r.metrics.t_total, Some(91));
+}
+
+#[test]
 fn cooperative_one_robot_on_tiny_delivers_too() {
-    let layout = map::parse_map("tiny", "<test>", TINY).unwrap();
-    let cfg = RunConfig {
-        layout,
-        strategies: vec!["cooperative".into()],
-        seed: 7,
-        params: Params::default(),
-        trace: false,
-    };
-    let r = simulate(&cfg).unwrap();
     // One alley right of the shelf, beside the destination: the same plan as individual.
+    let r = one_run(TINY, "cooperative", Params::default());
+    assert_eq!(r.metrics.t_total, Some(45));
+    let r = one_run(TINY, "cooperative", corridor_params());
     assert_eq!(r.metrics.t_total, Some(44));
 }
 
@@ -362,7 +423,8 @@ fn a_layout_built_to_jam_ends_as_jammed() {
     // y2  . P .
     // y3  S | .
     let layout = map::parse_map("jam", "<test>", ".|D\n.P.\n.P.\nS|.\n").unwrap();
-    let mut params = Params::default();
+    // Parked on the track itself (in a depot nobody blocks anybody).
+    let mut params = corridor_params();
     params.jam_steps = 2_000;
     let cfg = RunConfig {
         layout,
@@ -498,11 +560,15 @@ fn large_family_layouts_work_for_every_fleet() {
                 s => s.to_string(),
             })
             .collect();
+        // A crowd of 20 individual robots livelocks under `replan_avoid = occupied` (the default,
+        // chosen on the paper's grid: docs/model.md); `blocked` is the reading for crowds.
+        let mut params = Params::default();
+        params.set("replan_avoid", "blocked").unwrap();
         let cfg = RunConfig {
             layout: layout.clone(),
             strategies,
             seed: 1,
-            params: Params::default(),
+            params,
             trace: false,
         };
         let mut w = World::new(&cfg).unwrap();

@@ -47,6 +47,14 @@
 
   const isInt = (v) => typeof v === "number" && Number.isInteger(v);
   const PORTS = { N: 0, E: 1, S: 2, W: 3 };
+  /** The `tr_count` readings and what one operation of kind `e` adds to TR under each. */
+  const TR_COUNTS = ["busy", "ops", "move", "move_handling"];
+  function opCount(mode, e) {
+    if (mode === "ops") return 1;
+    if (mode === "move") return e === "move" ? 1 : 0;
+    if (mode === "move_handling") return e === "move" ? 1 : (e === "pick" || e === "drop") ? 2 : 0;
+    return 0;
+  }
   const PORT_NAMES = ["N", "E", "S", "W"];
   // The fields every event kind needs (besides e, t, r).
   const EVENT_FIELDS = {
@@ -181,6 +189,8 @@
   class Replay {
     constructor(trace) {
       this.trace = trace;
+      // Traces written before `tr_count` existed counted busy steps.
+      this.trCount = (trace.params && TR_COUNTS.includes(trace.params.tr_count)) ? trace.params.tr_count : "busy";
       const L = trace.layout;
       this.width = L.width;
       this.height = L.height;
@@ -266,6 +276,7 @@
         rwx: new Int32Array(nr), rwy: new Int32Array(nr),
         rbusyDone: new Float64Array(nr), remptyDone: new Float64Array(nr),
         ropT: new Int32Array(nr), ropD: new Int32Array(nr), ropEmpty: new Uint8Array(nr),
+        rcount: new Float64Array(nr), rcountEmpty: new Float64Array(nr),
         cstate: new Uint8Array(nc), cx: new Int32Array(nc), cy: new Int32Array(nc),
         crobot: new Int32Array(nc).fill(-1), chand: new Int32Array(nc),
         ddelivered: new Int32Array(this.nd),
@@ -360,6 +371,10 @@
       st.ropT[r] = ev.t;
       st.ropD[r] = ev.d;
       st.ropEmpty[r] = st.rload[r] < 0 ? 1 : 0;
+      // What TR counts of this operation (`tr_count`; see docs/model.md), counted when it starts.
+      const w = opCount(this.trCount, ev.e);
+      st.rcount[r] += w;
+      if (st.ropEmpty[r]) st.rcountEmpty[r] += w;
     }
 
     buildSnapshots() {
@@ -397,7 +412,7 @@
     metrics(st) {
       let busy = 0, empty = 0;
       for (let r = 0; r < this.nr; r++) {
-        const b = this.busy(st, r);
+        const b = this.trCount === "busy" ? this.busy(st, r) : [st.rcount[r], st.rcountEmpty[r]];
         busy += b[0]; empty += b[1];
       }
       const done = this.nc > 0 && st.delivered === this.nc;
