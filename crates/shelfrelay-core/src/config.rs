@@ -312,6 +312,21 @@ impl Params {
             .collect()
     }
 
+    /// The steps without progress after which a run ends as jammed: `jam_steps`, or the time of
+    /// 20 of the run's longest operation if that is longer (so that a run whose turns or
+    /// handlings last very long is not taken for a jammed one); 0 when the check is off.
+    pub fn jam_window(&self) -> u64 {
+        if self.jam_steps == 0 {
+            return 0;
+        }
+        let w = self.weights;
+        let longest = [w.gt, w.gs, w.gf, w.handling()]
+            .into_iter()
+            .max()
+            .unwrap_or(1) as u64;
+        self.jam_steps.max(20 * longest)
+    }
+
     /// Checks the ranges that involve two parameters (a minimum above its maximum).
     pub fn check(&self) -> Result<()> {
         self.weights.check()?;

@@ -81,7 +81,7 @@ pub fn result_of(w: &world::World, config: &world::RunConfig) -> RunResult {
         world::Outcome::Finished => format!("all {cargo} cargo delivered and every robot parked"),
         world::Outcome::Jam => format!(
             "did not finish: jam detected, no cargo picked or dropped and no robot parked for {} steps (since step {}), {delivered} of {cargo} cargo delivered",
-            config.params.jam_steps,
+            config.params.jam_window(),
             w.last_progress()
         ),
         world::Outcome::StepBudget => format!(

@@ -432,6 +432,9 @@ pub struct Robot {
     staying: bool,
     /// With `parking = depot`: it is in the depot beside the first parking place, on no track.
     pub in_depot: bool,
+    /// It has nothing to do and another robot, standing on this cell, waits for its cell: it
+    /// gives way (a `WITHDRAWAL_MOVE` away from that robot) when it next decides.
+    give_way: Option<Pos>,
 }
 
 impl Robot {
@@ -599,6 +602,7 @@ impl World {
                 conflicts: 0,
                 staying: false,
                 in_depot: depot,
+                give_way: None,
             });
         }
         let n_cargo = cargo.len();
@@ -670,7 +674,7 @@ impl World {
         {
             self.t_parked = Some(self.state.t);
         }
-        let jam = self.env.params.jam_steps;
+        let jam = self.env.params.jam_window();
         if jam > 0 && self.t_parked.is_none() && self.state.t - self.last_progress >= jam {
             self.jammed = true;
         }
@@ -750,6 +754,15 @@ impl World {
 
     /// Starts the robot's next operation, or a wait; plans when its moves queue is empty.
     fn decide(&mut self, i: usize) {
+        // An idle robot in another robot's way drives off (it returns to parking afterwards).
+        if let Some(from) = self.robots[i].give_way.take() {
+            if self.robots[i].moves.is_empty() && self.robots[i].carrying.is_none() {
+                self.withdraw(i, Some(from));
+                if self.robots[i].wait > 0 || !self.robots[i].moves.is_empty() {
+                    return;
+                }
+            }
+        }
         // The pseudocode's reading: after every wait, plan again ("wait; Go to: 1").
         if self.robots[i].waited && self.env.params.after_wait == AfterWait::Replan {
             self.robots[i].waited = false;
@@ -898,6 +911,18 @@ impl World {
                 .blocked
                 .and_then(|c| self.state.occupant(&self.env, c));
             hops += 1;
+        }
+        // A robot with nothing to do on the cell gives way (an idle robot on the only cell from
+        // which a destination is served would otherwise hold it forever).
+        if let Some(o) = self.state.occupant(&self.env, cell) {
+            let here = self.env.graph.cell_of(self.robots[i].node);
+            let other = &mut self.robots[o.0 as usize];
+            if matches!(other.task, Task::Idle | Task::Stranded)
+                && other.moves.is_empty()
+                && other.carrying.is_none()
+            {
+                other.give_way = Some(here);
+            }
         }
         let r = &mut self.robots[i];
         if cycle {

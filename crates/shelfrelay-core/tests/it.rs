@@ -416,20 +416,23 @@ fn shipped_layouts_match_the_paper() {
 
 #[test]
 fn a_layout_built_to_jam_ends_as_jammed() {
-    // One alley: R0 starts at (1,2), takes the only cargo at the bottom (0,3) and must carry it
-    // up to the destination (2,0); R1, with no work left, stays parked at (1,1) in its way.
-    // y0  . | D
-    // y1  . P .
-    // y2  . P .
-    // y3  S | .
-    let layout = map::parse_map("jam", "<test>", ".|D\n.P.\n.P.\nS|.\n").unwrap();
-    // Parked on the track itself (in a depot nobody blocks anybody).
-    let mut params = corridor_params();
+    // One lane, a dead end at the top: the shelves at x=0 are picked and the destinations at
+    // x=2 served from x=1; the depot is at the bottom (1,5). With seed 5, R0 has delivered and
+    // must pass R1 to reach the depot, while R1 carries the last cargo up to (1,0): no cell lets
+    // one robot pass the other, so withdrawals and waits go on without progress.
+    // y0  S | D
+    // y1  S | D
+    // y2  S | D
+    // y3  . P .
+    // y4  . P .
+    // y5  . P .
+    let layout = map::parse_map("jam", "<test>", "S|D\nS|D\nS|D\n.P.\n.P.\n.P.\n").unwrap();
+    let mut params = Params::default();
     params.jam_steps = 2_000;
     let cfg = RunConfig {
         layout,
         strategies: vec!["individual".into(); 2],
-        seed: 1,
+        seed: 5,
         params,
         trace: false,
     };
@@ -761,4 +764,38 @@ fn the_run_parameters_round_trip_through_their_text() {
         .contains("allowed: alley, task"));
     p.adapt_down = 9;
     assert!(p.check().unwrap_err().to_string().contains("adapt_down"));
+}
+
+#[test]
+fn an_idle_robot_on_the_only_drop_cell_gives_way() {
+    // Issue 10, W2: parked on the corridor, R1 ends on (6,3), the only cell from which the
+    // destination (7,3) is served, while R2 still carries cargo there. Before, R2 retried for
+    // 50,000 steps and the run ended as a jam; now R1 drives off and comes back.
+    let layout =
+        map::parse_map("lane", "<test>", "+-+-+-+.\n|S|S|S|D\n|S|S|S|.\nPPPPPPPD\n").unwrap();
+    let mut params = Params::default();
+    params.set("parking", "corridor").unwrap();
+    let cfg = RunConfig {
+        layout,
+        strategies: vec!["individual".into(); 2],
+        seed: 1656493789210771186,
+        params,
+        trace: false,
+    };
+    let r = simulate(&cfg).unwrap();
+    assert!(r.finished, "{}", r.reason);
+    assert_eq!(r.delivered, 6);
+}
+
+#[test]
+fn long_operations_are_not_taken_for_a_jam() {
+    // Issue 10, W3: with gt = 25,000 one robot spends more than jam_steps (50,000) between two
+    // handlings, turning. The jam window is 20 of the longest operation (500,000 steps) then.
+    let mut cfg = config("figure-4", "individual", 1, 1);
+    cfg.params.set("gt", "25000").unwrap();
+    cfg.params.set("max_steps", "100000000").unwrap();
+    assert_eq!(cfg.params.jam_window(), 500_000);
+    let r = simulate(&cfg).unwrap();
+    assert!(r.finished, "{}", r.reason);
+    assert_eq!(Params::default().jam_window(), 50_000);
 }
