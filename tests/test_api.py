@@ -42,12 +42,12 @@ def test_default_run_finishes_with_consistent_metrics():
 
 
 def test_tiny_run_matches_the_hand_count():
-    # Worked out in crates/shelfrelay-core/tests/it.rs: out of the depot, 45 steps to deliver,
-    # 71 to be back in the depot; 44 and 70 parked on the corridor.
+    # Worked out in crates/shelfrelay-core/tests/it.rs: 44 steps to deliver, 70 to park; out of
+    # a depot (parking="depot") 45 and 71.
     r = shelfrelay.simulate(Layout.from_text(TINY), "individual", 1, seed=3)
-    assert (r.t_total, r.metrics["t_parked"]) == (45, 71)
-    r = shelfrelay.simulate(Layout.from_text(TINY), "individual", 1, seed=3, parking="corridor")
     assert (r.t_total, r.metrics["t_parked"]) == (44, 70)
+    r = shelfrelay.simulate(Layout.from_text(TINY), "individual", 1, seed=3, parking="depot")
+    assert (r.t_total, r.metrics["t_parked"]) == (45, 71)
 
 
 def test_same_inputs_same_result_and_seeds_differ():

@@ -112,7 +112,7 @@ impl Default for Params {
             coop_hold_alley: true,
             tr_count: TrCount::MoveHandling,
             turntable_handling_any: true,
-            parking: Parking::Depot,
+            parking: Parking::Corridor,
             replan_avoid_occupied: true,
             adapt_window: 5,
             adapt_up: 5,

@@ -26,13 +26,18 @@ fn config(layout: &str, strategy: &str, robots: usize, seed: u64) -> RunConfig {
 /// ```
 const TINY: &str = "+-+D\n|S|.\nP-+.\n";
 
-/// The readings before the fidelity work: parking on the corridor, handling only facing along y,
-/// `TR` as busy steps.
+/// The readings before the fidelity work: handling only facing along y, `TR` as busy steps.
 fn corridor_params() -> Params {
     let mut p = Params::default();
-    p.set("parking", "corridor").unwrap();
     p.set("turntable_handling", "facing").unwrap();
     p.set("tr_count", "busy").unwrap();
+    p
+}
+
+/// The defaults with `parking = depot`.
+fn depot_params() -> Params {
+    let mut p = Params::default();
+    p.set("parking", "depot").unwrap();
     p
 }
 
@@ -67,9 +72,9 @@ fn one_robot_one_cargo_exact_steps() {
 
 #[test]
 fn one_robot_from_the_depot_exact_steps() {
-    // The defaults: the robot waits in the depot beside (0,2). Out onto (0,2) = 1, then the
-    // same plan as on the corridor (25 + pick 9 = 35, forward + drop 10 = 45).
-    let r = one_run(TINY, "individual", Params::default());
+    // `parking = depot`: the robot waits in the depot beside (0,2). Out onto (0,2) = 1, then
+    // the same plan as on the corridor (25 + pick 9 = 35, forward + drop 10 = 45).
+    let r = one_run(TINY, "individual", depot_params());
     assert_eq!(r.metrics.t_total, Some(45));
     // Back: (2,1), (2,2), turn 22, (1,2), (0,2) = 26; it enters the depot on arriving (71).
     assert_eq!(r.metrics.t_parked, Some(71));
@@ -91,7 +96,7 @@ fn tr_counts_of_one_run() {
         ("move", 9),
         ("move_handling", 13),
     ] {
-        let mut p = Params::default();
+        let mut p = depot_params();
         p.set("tr_count", count).unwrap();
         let r = one_run(TINY, "individual", p);
         assert_eq!(r.metrics.tr_total, tr, "{count}");
@@ -106,26 +111,26 @@ fn tr_counts_of_one_run() {
 #[test]
 fn corner_drop_with_and_without_a_turn() {
     // The destination (5,0) is dropped into from the corner turntable (4,0), reached along the
-    // top corridor. From the depot: out onto (0,2) = 1, (1,2), (2,2), turn, (2,1) = 25, pick 9
-    // (35); up to (2,0) = 1, turn north -> east 22, (3,0), (4,0) = 2 (60).
+    // top corridor. From (0,2): (1,2), (2,2), turn, (2,1) = 25, pick 9 (34); up to (2,0) = 1,
+    // turn north -> east 22, (3,0), (4,0) = 2 (59).
     let map = "+-+-+D\n|S|.|.\nP-+-+.\n";
-    // `turntable_handling = any`: drop at once from the west side (69).
+    // `turntable_handling = any` (the default): drop at once from the west side (68).
     let r = one_run(map, "individual", Params::default());
-    assert_eq!(r.metrics.t_total, Some(69));
-    // `facing`: turn to face along y first (22 more: 91).
+    assert_eq!(r.metrics.t_total, Some(68));
+    // `facing`: turn to face along y first (22 more: 90).
     let mut p = Params::default();
     p.set("turntable_handling", "facing").unwrap();
     let r = one_run(map, "individual", p);
-    assert_eq!(r.metrics.t_total, Some(91));
+    assert_eq!(r.metrics.t_total, Some(90));
 }
 
 #[test]
 fn cooperative_one_robot_on_tiny_delivers_too() {
     // One alley right of the shelf, beside the destination: the same plan as individual.
     let r = one_run(TINY, "cooperative", Params::default());
-    assert_eq!(r.metrics.t_total, Some(45));
-    let r = one_run(TINY, "cooperative", corridor_params());
     assert_eq!(r.metrics.t_total, Some(44));
+    let r = one_run(TINY, "cooperative", depot_params());
+    assert_eq!(r.metrics.t_total, Some(45));
 }
 
 #[test]
@@ -427,7 +432,7 @@ fn a_layout_built_to_jam_ends_as_jammed() {
     // y4  . P .
     // y5  . P .
     let layout = map::parse_map("jam", "<test>", "S|D\nS|D\nS|D\n.P.\n.P.\n.P.\n").unwrap();
-    let mut params = Params::default();
+    let mut params = depot_params();
     params.jam_steps = 2_000;
     let cfg = RunConfig {
         layout,
