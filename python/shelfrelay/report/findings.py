@@ -1,32 +1,52 @@
-"""The paper's qualitative findings, each checked against measured results.
+"""The paper's qualitative findings, each checked against measured results by a test at 95%.
 
-Every check compares means over the finished runs (the same numbers as the table) and states them.
-Where the paper's wording is vague ("the same", "about 30%"), the tolerance used is written in the
-finding itself. A finding whose data is not in the results (e.g. the grid lacks 4 robots) is
-"not checked", never guessed. Nothing here is tuned to make a finding hold.
+The findings are data: :data:`FINDINGS` lists each one's key, the paper's claim, and a small
+function that measures it. A verdict is never a comparison of two means: each comparison is
+Welch's t-test on the two groups of finished runs (two-sided, 95%), read through the 95% confidence
+interval of the difference:
+
+- *holds* when the interval lies entirely on the claimed side of 0 (p < 0.05 in the claimed
+  direction),
+- *does not hold* when it lies entirely on the other side (the data contradict the claim),
+- *inconclusive* when it contains 0 (the runs cannot tell at 95%), or a group has fewer than 2 runs.
+
+A finding made of several comparisons ("at every robot count") holds when each part holds, does not
+hold when any part does not hold, and is inconclusive otherwise ("in some configuration": holds when
+any part holds, does not hold when every part does not). "About 30%" uses a seeded bootstrap interval
+of the percentage; "about the same" requires the interval of the difference inside the stated
+tolerance. Differences of differences ("the gain from one more robot") use Welch's test of the
+linear contrast (Welch-Satterthwaite degrees of freedom). A claim about every run (the idle sixth
+robot) is decided by counter-example. Each finding's measured text names its test and gives the
+interval and p-value. A finding whose data is not in the results is "not checked", never guessed.
+Nothing here is tuned to make a finding hold.
 """
 
 from __future__ import annotations
 
 import statistics
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-__all__ = ["HOLDS", "NOT_CHECKED", "NOT_HOLD", "Finding", "check_findings"]
+from shelfrelay.report.stats import Contrast, bootstrap_ci, contrast, welch
+
+__all__ = ["FINDINGS", "HOLDS", "INCONCLUSIVE", "NOT_CHECKED", "NOT_HOLD", "Finding", "check_findings"]
 
 HOLDS = "holds"
 NOT_HOLD = "does not hold"
+INCONCLUSIVE = "inconclusive"
 NOT_CHECKED = "not checked"
 
 C1, C2 = "paper-1", "paper-2"
 IND, COOP = "individual", "cooperative"
 NAMES = {C1: "Configuration 1", C2: "Configuration 2"}
+SHORT = {IND: "Ind", COOP: "Coop"}
 
 
 @dataclass(frozen=True)
 class Finding:
-    """One finding: what the paper says, what was measured (with numbers), and the verdict."""
+    """One finding: what the paper says, what was measured (numbers, test, interval, p-value), and
+    the verdict (holds / does not hold / inconclusive / not checked)."""
 
     key: str
     claim: str
@@ -38,19 +58,23 @@ class Finding:
         return f"[{self.status}] {self.claim}: {self.measured}"
 
 
-class _Means:
-    """Means of a metric over the finished runs of one (layout, strategy, robots)."""
+class _Missing(Exception):
+    """The results lack what a finding needs (the text says what)."""
 
-    def __init__(self, rows: Sequence[dict[str, Any]]):
+
+class _Data:
+    """The finished runs' values of a metric per (layout, strategy, robots)."""
+
+    def __init__(self, rows: Sequence[dict[str, Any]], six_robot_rows: Sequence[dict[str, Any]] = ()):
         self.rows = rows
+        self.six_robot_rows = six_robot_rows
 
-    def __call__(self, layout: str, strategy: str, robots: int, metric: str) -> float | None:
-        vals = [
-            r[metric]
+    def __call__(self, layout: str, strategy: str, robots: int, metric: str) -> list[float]:
+        return [
+            float(r[metric])
             for r in self.rows
             if r["layout"] == layout and r["strategy"] == strategy and r["robots"] == robots and r["finished"]
         ]
-        return statistics.fmean(vals) if vals else None
 
     def robots(self, layout: str, *strategies: str) -> list[int]:
         """Robot counts with finished runs of every given strategy."""
@@ -60,17 +84,305 @@ class _Means:
         ]
         return sorted(set.intersection(*sets)) if sets else []
 
+    def need(self, layout: str, strategy: str, robots: int, metric: str) -> list[float]:
+        """The values; :class:`_Missing` when there is no finished run."""
+        vals = self(layout, strategy, robots, metric)
+        if not vals:
+            raise _Missing(f"no finished runs of {NAMES.get(layout, layout)}, {strategy}, {robots} robot(s)")
+        return vals
 
-def _fmt(v: float, unit: str = "") -> str:
-    return f"{v:.1f}{unit}" if abs(v) < 100 else f"{v:.0f}{unit}"
+
+def _num(v: float) -> str:
+    return f"{v:.1f}" if abs(v) < 100 else f"{v:.0f}"
 
 
-def _missing(key: str, claim: str, what: str) -> Finding:
-    return Finding(key, claim, f"not in these results ({what})", NOT_CHECKED)
+@dataclass(frozen=True)
+class _Part:
+    """One tested comparison: its verdict and its text."""
+
+    status: str
+    text: str
 
 
-def _verdict(ok: bool) -> str:
-    return HOLDS if ok else NOT_HOLD
+def _side(c: Contrast | None, claim: str) -> str:
+    """The verdict of "the contrast is > 0" (``claim=">"``) or "< 0" from its 95% interval."""
+    if c is None:
+        return INCONCLUSIVE
+    above, below = c.low > 0, c.high < 0
+    if claim == ">":
+        return HOLDS if above else NOT_HOLD if c.high <= 0 else INCONCLUSIVE
+    return HOLDS if below else NOT_HOLD if c.low >= 0 else INCONCLUSIVE
+
+
+def _test(groups: Sequence[Sequence[float]], weights: Sequence[float]) -> Contrast | None:
+    if any(len(g) < 2 for g in groups):
+        return None
+    return contrast(groups, weights)
+
+
+def _interval(c: Contrast | None, unit: str = "") -> str:
+    if c is None:
+        return "fewer than 2 runs in a group: no test"
+    return f"95% CI [{_num(c.low)}, {_num(c.high)}]{unit}, Welch {c.p_text()}"
+
+
+def _less(name_a: str, a: Sequence[float], name_b: str, b: Sequence[float], unit: str = "") -> _Part:
+    """The claim ``mean(a) < mean(b)``, by Welch's test of ``a - b``."""
+    c = _test([a, b], [1, -1])
+    ma, mb = statistics.fmean(a), statistics.fmean(b)
+    text = f"{name_a} {_num(ma)}{unit} vs {name_b} {_num(mb)}{unit} (difference {_num(ma - mb)}, {_interval(c)})"
+    return _Part(_side(c, "<"), text)
+
+
+def _all(parts: Sequence[_Part]) -> str:
+    s = [p.status for p in parts]
+    return NOT_HOLD if NOT_HOLD in s else HOLDS if all(x == HOLDS for x in s) else INCONCLUSIVE
+
+
+def _any(statuses: Sequence[str]) -> str:
+    return HOLDS if HOLDS in statuses else NOT_HOLD if all(x == NOT_HOLD for x in statuses) else INCONCLUSIVE
+
+
+def _joined(parts: Sequence[_Part]) -> str:
+    return "; ".join(p.text for p in parts)
+
+
+Result = tuple[str, str]  # (measured text, status)
+
+
+def _c1_4_coop_faster(d: _Data) -> Result:
+    ind, coop = d.need(C1, IND, 4, "T_total"), d.need(C1, COOP, 4, "T_total")
+    mi, mc = statistics.fmean(ind), statistics.fmean(coop)
+    pct = 100.0 * (mi - mc) / mi
+    rel = f"{pct:.1f}% lower" if pct >= 0 else f"{-pct:.1f}% higher"
+    c = _test([coop, ind], [1, -1])
+    return (f"cooperative T_total is {rel} than individual ({mc:.0f} vs {mi:.0f} steps; paper: 30% lower); "
+            f"difference {_num(mc - mi)} steps, {_interval(c)}", _side(c, "<"))
+
+
+def _c1_4_thirty_percent(d: _Data) -> Result:
+    ind, coop = d.need(C1, IND, 4, "T_total"), d.need(C1, COOP, 4, "T_total")
+    mi, mc = statistics.fmean(ind), statistics.fmean(coop)
+    pct = 100.0 * (mi - mc) / mi
+    rel = f"{pct:.1f}% lower" if pct >= 0 else f"{-pct:.1f}% higher"
+    head = f"cooperative T_total is {rel} than individual ({mc:.0f} vs {mi:.0f} steps; paper: 30% lower)"
+    if len(ind) < 2 or len(coop) < 2:
+        return f"{head}; fewer than 2 runs in a group: no test", INCONCLUSIVE
+    _, lo, hi = bootstrap_ci(ind, coop, lambda i, c: 100.0 * (i - c) / i)
+    status = HOLDS if 20.0 <= lo and hi <= 40.0 else NOT_HOLD if hi < 20.0 or lo > 40.0 else INCONCLUSIVE
+    return f"{head}; decrease 95% CI [{lo:.1f}%, {hi:.1f}%] (seeded bootstrap of the runs, 2000 resamples)", status
+
+
+def _c2_5_ind_faster(d: _Data) -> Result:
+    p = _less("Ind", d.need(C2, IND, 5, "T_total"), "Coop", d.need(C2, COOP, 5, "T_total"), " steps")
+    return p.text, p.status
+
+
+def _few_robots_ind_better(d: _Data) -> Result:
+    parts = [
+        _less(f"{NAMES[lay]}, {rn} robot(s): Ind", d.need(lay, IND, rn, "T_total"),
+              "Coop", d.need(lay, COOP, rn, "T_total"), " steps")
+        for lay in (C1, C2) for rn in (1, 2)
+    ]
+    return _joined(parts), _all(parts)
+
+
+def _diminishing_gain(d: _Data) -> Result:
+    parts = []
+    for lay in (C1, C2):
+        for s in (IND, COOP):
+            rns = d.robots(lay, s)
+            if len(rns) < 3:
+                raise _Missing("needs at least 3 robot counts per configuration and strategy")
+            g = [d(lay, s, rn, "T_total") for rn in (rns[0], rns[1], rns[-2], rns[-1])]
+            first = statistics.fmean(g[0]) - statistics.fmean(g[1])
+            last = statistics.fmean(g[2]) - statistics.fmean(g[3])
+            c = _test(g, [1, -1, -1, 1])
+            parts.append(_Part(_side(c, ">"), (
+                f"{NAMES[lay]} {s}: gain {rns[0]}->{rns[1]} robots {first:.0f} steps, "
+                f"{rns[-2]}->{rns[-1]} robots {last:.0f} steps (difference of gains {_num(first - last)}, "
+                f"{_interval(c)})")))
+    return _joined(parts), _all(parts)
+
+
+def _c1_coop_five_robots(d: _Data) -> Result:
+    six = [r for r in [*d.rows, *d.six_robot_rows]
+           if r["layout"] == C1 and r["strategy"] == COOP and r["robots"] == 6]
+    six = list({r["seed"]: r for r in six}.values())
+    if not six:
+        raise _Missing("no cooperative 6-robot runs of Configuration 1")
+    idle = [r for r in six if r["robots_working"] <= 5]
+    working = ", ".join(str(r["robots_working"]) for r in sorted(six, key=lambda r: r["seed"]))
+    n = len(six)
+    if len(idle) == n:
+        test = (f"test: a claim about every run, no counter-example (one-sided 95% lower bound of the "
+                f"share of such runs {0.05 ** (1 / n):.2f})")
+    else:
+        test = f"test: a claim about every run, {n - len(idle)} counter-example(s)"
+    return (f"in {len(idle)} of {n} runs with 6 robots at least one robot made no picks "
+            f"(robots that picked, per seed: {working}); {test}", HOLDS if len(idle) == n else NOT_HOLD)
+
+
+def _steps_up(name: str, d: _Data, lay: str, s: str, metric: str, rns: Sequence[int]) -> _Part:
+    """The claim "``metric`` rises at each added robot", by Welch's test of each step."""
+    groups = [d(lay, s, rn, metric) for rn in rns]
+    steps = [_test([b, a], [1, -1]) for a, b in zip(groups, groups[1:], strict=False)]
+    statuses = [_side(c, ">") for c in steps]
+    means = ", ".join(f"{rn}: {_num(statistics.fmean(g))}" for rn, g in zip(rns, groups, strict=True))
+    odd = [f"{rns[i]}->{rns[i + 1]} {'down' if st == NOT_HOLD else 'not significant'} "
+           f"({_interval(steps[i])})" for i, st in enumerate(statuses) if st != HOLDS]
+    up = sum(st == HOLDS for st in statuses)
+    tail = f"{up} of {len(steps)} steps significantly up" + (f"; {'; '.join(odd)}" if odd else " (Welch, 95%)")
+    return _Part(_all([_Part(st, "") for st in statuses]), f"{name}: {metric} by robots {means}; {tail}")
+
+
+def _c1_ind_tr_grows(d: _Data) -> Result:
+    rns = d.robots(C1, IND)
+    if len(rns) < 2:
+        raise _Missing("needs at least 2 robot counts")
+    p = _steps_up("Configuration 1 individual", d, C1, IND, "TR", rns)
+    return p.text, p.status
+
+
+def _tr_optimum(d: _Data) -> Result:
+    texts, statuses = [], []
+    for lay in (C1, C2):
+        rns = d.robots(lay, IND)
+        if len(rns) < 3:
+            continue
+        g = {rn: d(lay, IND, rn, "TR") for rn in rns}
+        inner = rns[1:-1]
+        ends = (rns[0], rns[-1])
+        tests = {k: [_test([g[k], g[e]], [1, -1]) for e in ends] for k in inner}
+        below = {k: [_side(c, "<") for c in cs] for k, cs in tests.items()}
+        if any(all(st == HOLDS for st in sts) for sts in below.values()):
+            status = HOLDS
+        elif all(NOT_HOLD in sts for sts in below.values()):
+            status = NOT_HOLD  # every inner count is significantly above an end
+        else:
+            status = INCONCLUSIVE
+        best = min(inner, key=lambda k: statistics.fmean(g[k]))
+        statuses.append(status)
+        texts.append(
+            f"{NAMES[lay]}: TR by robots " + ", ".join(f"{rn}: {_num(statistics.fmean(g[rn]))}" for rn in rns)
+            + f"; lowest inner mean at {best} robots: TR({best}) - TR({ends[0]}) {_interval(tests[best][0])}, "
+            f"TR({best}) - TR({ends[1]}) {_interval(tests[best][1])}"
+        )
+    if not statuses:
+        raise _Missing("needs at least 3 robot counts")
+    return "; ".join(texts), _any(statuses)
+
+
+def _trtotal_grows(d: _Data) -> Result:
+    parts = []
+    for lay in (C1, C2):
+        for s in (IND, COOP):
+            rns = d.robots(lay, s)
+            if len(rns) < 2:
+                raise _Missing("needs at least 2 robot counts per configuration and strategy")
+            parts.append(_steps_up(f"{NAMES[lay]} {s}", d, lay, s, "TRtotal", rns))
+    return _joined(parts), _all(parts)
+
+
+def _trtotal_faster_ind(d: _Data) -> Result:
+    parts = []
+    for lay in (C1, C2):
+        rns = d.robots(lay, IND, COOP)
+        if len(rns) < 2:
+            raise _Missing("needs both strategies in both configurations")
+        lo, hi = rns[0], rns[-1]
+        g = [d(lay, IND, hi, "TRtotal"), d(lay, IND, lo, "TRtotal"), d(lay, COOP, hi, "TRtotal"),
+             d(lay, COOP, lo, "TRtotal")]
+        rise_i = statistics.fmean(g[0]) - statistics.fmean(g[1])
+        rise_c = statistics.fmean(g[2]) - statistics.fmean(g[3])
+        c = _test(g, [1, -1, -1, 1])
+        parts.append(_Part(_side(c, ">"), (
+            f"{NAMES[lay]}: rise from {lo} to {hi} robots Ind {rise_i:+.0f}, Coop {rise_c:+.0f} moves "
+            f"(difference {_num(rise_i - rise_c)}, {_interval(c)})")))
+    return _joined(parts), _all(parts)
+
+
+def _c2_trtotal_four(d: _Data) -> Result:
+    rns = d.robots(C2, IND, COOP)
+    if 4 not in rns or not any(rn < 4 for rn in rns):
+        raise _Missing("needs 4 robots and fewer than 4 robots")
+    parts = []
+    for rn in rns:
+        ind, coop = d(C2, IND, rn, "TRtotal"), d(C2, COOP, rn, "TRtotal")
+        if rn >= 4:
+            p = _less(f"{rn} robot(s): Coop", coop, "Ind", ind)
+            parts.append(_Part(p.status, p.text + " [claimed: Coop lower]"))
+        else:
+            p = _less(f"{rn} robot(s): Ind", ind, "Coop", coop)
+            parts.append(_Part(p.status, p.text + " [claimed: Coop higher]"))
+    return _joined(parts), _all(parts)
+
+
+def _c2_eu_lower(d: _Data) -> Result:
+    rns = d.robots(C2, IND, COOP)
+    if not rns:
+        raise _Missing("no finished runs of both strategies")
+    parts = [_less(f"{rn} robot(s): Coop", d(C2, COOP, rn, "EU"), "Ind", d(C2, IND, rn, "EU"), "%") for rn in rns]
+    return _joined(parts), _all(parts)
+
+
+def _c1_eu_same(d: _Data) -> Result:
+    rns = [rn for rn in d.robots(C1, IND, COOP) if 3 <= rn <= 5]
+    if not rns:
+        raise _Missing("no finished 3-5 robot runs of both strategies")
+    parts = []
+    for rn in rns:
+        coop, ind = d(C1, COOP, rn, "EU"), d(C1, IND, rn, "EU")
+        c = _test([coop, ind], [1, -1])
+        if c is None:
+            status = INCONCLUSIVE
+        else:
+            status = HOLDS if -5.0 <= c.low and c.high <= 5.0 else NOT_HOLD if c.low > 5.0 or c.high < -5.0 \
+                else INCONCLUSIVE
+        mc, mi = statistics.fmean(coop), statistics.fmean(ind)
+        parts.append(_Part(status, f"{rn} robots: Coop {mc:.1f}% vs Ind {mi:.1f}% (difference {mc - mi:.1f} pp, "
+                                   f"{_interval(c, ' pp')})"))
+    return _joined(parts), _all(parts)
+
+
+@dataclass(frozen=True)
+class Spec:
+    """A finding of the paper: its key, the claim, and the function that measures it."""
+
+    key: str
+    claim: str
+    measure: Callable[[_Data], Result]
+
+
+#: The paper's findings, in the order of its text.
+FINDINGS = [
+    Spec("c1_4_coop_faster", "Configuration 1, 4 robots: cooperative T_total lower than individual",
+         _c1_4_coop_faster),
+    Spec("c1_4_thirty_percent", "Configuration 1, 4 robots: cooperative decreases T_total by about 30% "
+         "(paper: 30%; tolerance used: 20-40%)", _c1_4_thirty_percent),
+    Spec("c2_5_ind_faster", "Configuration 2, 5 robots: individual T_total lower than cooperative",
+         _c2_5_ind_faster),
+    Spec("few_robots_ind_better", "Few robots (1-2): individual T_total lower than cooperative "
+         "(both configurations)", _few_robots_ind_better),
+    Spec("diminishing_gain", "The more robots, the smaller the gain from one more robot: T_total drop from "
+         "the first added robot larger than from the last (each configuration and strategy)", _diminishing_gain),
+    Spec("c1_coop_five_robots", "Cooperative uses at most 5 robots in Configuration 1 (one per alley): "
+         "with 6 robots, one robot makes no picks", _c1_coop_five_robots),
+    Spec("c1_ind_tr_grows", "Configuration 1, individual: average robot operation time TR increases with "
+         "the number of robots", _c1_ind_tr_grows),
+    Spec("tr_optimum", "TR shows an optimum number of robots (a minimum inside the range) for the "
+         "individual strategy, in some configuration", _tr_optimum),
+    Spec("trtotal_grows", "TRtotal increases with the number of robots (each configuration and strategy)",
+         _trtotal_grows),
+    Spec("trtotal_faster_ind", "TRtotal increases faster for individual than for cooperative "
+         "(each configuration)", _trtotal_faster_ind),
+    Spec("c2_trtotal_four", "Configuration 2: cooperative needs at least 4 robots to beat individual on "
+         "TRtotal", _c2_trtotal_four),
+    Spec("c2_eu_lower", "Configuration 2: cooperative %EU lower than individual (every robot count)",
+         _c2_eu_lower),
+    Spec("c1_eu_same", "Configuration 1, 3-5 robots: %EU about the same for both strategies "
+         "(tolerance used: the 95% CI of the difference within 5 percentage points)", _c1_eu_same),
+]
 
 
 def check_findings(rows: Sequence[dict[str, Any]], six_robot_rows: Sequence[dict[str, Any]] = ()) -> list[Finding]:
@@ -84,184 +396,12 @@ def check_findings(rows: Sequence[dict[str, Any]], six_robot_rows: Sequence[dict
     Returns:
         The findings in the order of the paper's text.
     """
-    m = _Means(rows)
-    out: list[Finding] = []
-
-    # 1-2. Configuration 1, 4 robots: cooperative T_total 30% lower.
-    claim = "Configuration 1, 4 robots: cooperative T_total lower than individual"
-    claim30 = "Configuration 1, 4 robots: cooperative decreases T_total by about 30% (paper: 30%; tolerance used: 20-40%)"
-    ind, coop = m(C1, IND, 4, "T_total"), m(C1, COOP, 4, "T_total")
-    if ind is None or coop is None:
-        out.append(_missing("c1_4_coop_faster", claim, "no finished 4-robot runs of both strategies"))
-        out.append(_missing("c1_4_thirty_percent", claim30, "no finished 4-robot runs of both strategies"))
-    else:
-        pct = 100.0 * (ind - coop) / ind
-        rel = f"{pct:.1f}% lower" if pct >= 0 else f"{-pct:.1f}% higher"
-        text = f"cooperative T_total is {rel} than individual ({coop:.0f} vs {ind:.0f} steps; paper: 30% lower)"
-        out.append(Finding("c1_4_coop_faster", claim, text, _verdict(coop < ind)))
-        out.append(Finding("c1_4_thirty_percent", claim30, text, _verdict(20.0 <= pct <= 40.0)))
-
-    # 3. Configuration 2, 5 robots: individual faster.
-    claim = "Configuration 2, 5 robots: individual T_total lower than cooperative"
-    ind, coop = m(C2, IND, 5, "T_total"), m(C2, COOP, 5, "T_total")
-    if ind is None or coop is None:
-        out.append(_missing("c2_5_ind_faster", claim, "no finished 5-robot runs of both strategies"))
-    else:
-        pct = 100.0 * (coop - ind) / coop
-        rel = f"{pct:.1f}% lower" if pct >= 0 else f"{-pct:.1f}% higher"
-        out.append(Finding(
-            "c2_5_ind_faster", claim,
-            f"individual T_total is {rel} than cooperative ({ind:.0f} vs {coop:.0f} steps)",
-            _verdict(ind < coop),
-        ))
-
-    # 4. Few robots (1-2): individual better, both configurations.
-    claim = "Few robots (1-2): individual T_total lower than cooperative (both configurations)"
-    parts, oks = [], []
-    for lay in (C1, C2):
-        for rn in (1, 2):
-            ind, coop = m(lay, IND, rn, "T_total"), m(lay, COOP, rn, "T_total")
-            if ind is None or coop is None:
-                continue
-            oks.append(ind < coop)
-            parts.append(f"{NAMES[lay]}, {rn} robot(s): Ind {ind:.0f} vs Coop {coop:.0f} steps")
-    if len(oks) < 4:
-        out.append(_missing("few_robots_ind_better", claim, "needs finished 1- and 2-robot runs of both configurations"))
-    else:
-        out.append(Finding("few_robots_ind_better", claim, "; ".join(parts), _verdict(all(oks))))
-
-    # 5. Diminishing gain from one more robot.
-    claim = ("The more robots, the smaller the gain from one more robot: T_total drop from the first "
-             "added robot larger than from the last (each configuration and strategy)")
-    parts, oks = [], []
-    for lay in (C1, C2):
-        for s in (IND, COOP):
-            rns = m.robots(lay, s)
-            if len(rns) < 3:
-                continue
-            first = m(lay, s, rns[0], "T_total") - m(lay, s, rns[1], "T_total")
-            last = m(lay, s, rns[-2], "T_total") - m(lay, s, rns[-1], "T_total")
-            oks.append(first > last)
-            parts.append(f"{NAMES[lay]} {s}: gain {rns[0]}->{rns[1]} robots {first:.0f} steps, "
-                         f"{rns[-2]}->{rns[-1]} robots {last:.0f} steps")
-    if len(oks) < 4:
-        out.append(_missing("diminishing_gain", claim, "needs at least 3 robot counts per configuration and strategy"))
-    else:
-        out.append(Finding("diminishing_gain", claim, "; ".join(parts), _verdict(all(oks))))
-
-    # 6. Cooperative uses at most 5 robots in Configuration 1 (one per alley).
-    claim = ("Cooperative uses at most 5 robots in Configuration 1 (one per alley): with 6 robots, "
-             "one robot makes no picks")
-    six = [r for r in [*rows, *six_robot_rows]
-           if r["layout"] == C1 and r["strategy"] == COOP and r["robots"] == 6]
-    six = list({(r["seed"]): r for r in six}.values())
-    if not six:
-        out.append(_missing("c1_coop_five_robots", claim, "no cooperative 6-robot runs of Configuration 1"))
-    else:
-        idle = [r for r in six if r["robots_working"] <= 5]
-        working = ", ".join(str(r["robots_working"]) for r in sorted(six, key=lambda r: r["seed"]))
-        out.append(Finding(
-            "c1_coop_five_robots", claim,
-            f"in {len(idle)} of {len(six)} runs with 6 robots at least one robot made no picks "
-            f"(robots that picked, per seed: {working})",
-            _verdict(len(idle) == len(six)),
-        ))
-
-    # 7. Configuration 1, individual: TR grows with the number of robots.
-    claim = "Configuration 1, individual: average robot operation time TR increases with the number of robots"
-    rns = m.robots(C1, IND)
-    if len(rns) < 2:
-        out.append(_missing("c1_ind_tr_grows", claim, "needs at least 2 robot counts"))
-    else:
-        vals = [m(C1, IND, rn, "TR") for rn in rns]
-        out.append(Finding(
-            "c1_ind_tr_grows", claim,
-            "TR by robots: " + ", ".join(f"{rn}: {v:.0f}" for rn, v in zip(rns, vals, strict=True)),
-            _verdict(all(b > a for a, b in zip(vals, vals[1:], strict=False))),
-        ))
-
-    # 8. TR shows an optimum number of robots, especially for individual.
-    claim = "TR shows an optimum number of robots (a minimum inside the range) for the individual strategy, in some configuration"
-    parts, oks = [], []
-    for lay in (C1, C2):
-        rns = m.robots(lay, IND)
-        if len(rns) < 3:
-            continue
-        vals = [m(lay, IND, rn, "TR") for rn in rns]
-        best = rns[vals.index(min(vals))]
-        oks.append(best not in (rns[0], rns[-1]))
-        parts.append(f"{NAMES[lay]}: lowest TR {min(vals):.0f} at {best} robots (range {rns[0]}-{rns[-1]})")
-    if not oks:
-        out.append(_missing("tr_optimum", claim, "needs at least 3 robot counts"))
-    else:
-        out.append(Finding("tr_optimum", claim, "; ".join(parts), _verdict(any(oks))))
-
-    # 9. TRtotal increases with robots, faster for individual.
-    claim = "TRtotal increases with the number of robots (each configuration and strategy)"
-    claim_fast = "TRtotal increases faster for individual than for cooperative (each configuration)"
-    parts, oks, parts_fast, oks_fast = [], [], [], []
-    for lay in (C1, C2):
-        rise = {}
-        for s in (IND, COOP):
-            rns = m.robots(lay, s)
-            if len(rns) < 2:
-                continue
-            vals = [m(lay, s, rn, "TRtotal") for rn in rns]
-            oks.append(all(b > a for a, b in zip(vals, vals[1:], strict=False)))
-            parts.append(f"{NAMES[lay]} {s}: " + ", ".join(f"{v:.0f}" for v in vals) + f" (robots {rns[0]}-{rns[-1]})")
-            rise[s] = (vals[-1] - vals[0], rns[0], rns[-1])
-        if len(rise) == 2 and rise[IND][1:] == rise[COOP][1:]:
-            oks_fast.append(rise[IND][0] > rise[COOP][0])
-            parts_fast.append(
-                f"{NAMES[lay]}: rise from {rise[IND][1]} to {rise[IND][2]} robots Ind {rise[IND][0]:+.0f}, "
-                f"Coop {rise[COOP][0]:+.0f} moves"
-            )
-    if len(oks) < 4:
-        out.append(_missing("trtotal_grows", claim, "needs at least 2 robot counts per configuration and strategy"))
-    else:
-        out.append(Finding("trtotal_grows", claim, "; ".join(parts), _verdict(all(oks))))
-    if len(oks_fast) < 2:
-        out.append(_missing("trtotal_faster_ind", claim_fast, "needs both strategies in both configurations"))
-    else:
-        out.append(Finding("trtotal_faster_ind", claim_fast, "; ".join(parts_fast), _verdict(all(oks_fast))))
-
-    # 10. Configuration 2: cooperative needs at least 4 robots to beat individual on TRtotal.
-    claim = "Configuration 2: cooperative needs at least 4 robots to beat individual on TRtotal"
-    rns = m.robots(C2, IND, COOP)
-    if 4 not in rns or not any(rn < 4 for rn in rns):
-        out.append(_missing("c2_trtotal_four", claim, "needs 4 robots and fewer than 4 robots"))
-    else:
-        parts, ok = [], True
-        for rn in rns:
-            ind, coop = m(C2, IND, rn, "TRtotal"), m(C2, COOP, rn, "TRtotal")
-            better = coop < ind
-            ok = ok and (better == (rn >= 4))
-            parts.append(f"{rn} robot(s): Coop {coop:.0f} vs Ind {ind:.0f} ({'Coop lower' if better else 'Coop not lower'})")
-        out.append(Finding("c2_trtotal_four", claim, "; ".join(parts), _verdict(ok)))
-
-    # 11. Configuration 2: cooperative %EU lower.
-    claim = "Configuration 2: cooperative %EU lower than individual (every robot count)"
-    rns = m.robots(C2, IND, COOP)
-    if not rns:
-        out.append(_missing("c2_eu_lower", claim, "no finished runs of both strategies"))
-    else:
-        pairs = [(rn, m(C2, COOP, rn, "EU"), m(C2, IND, rn, "EU")) for rn in rns]
-        out.append(Finding(
-            "c2_eu_lower", claim,
-            "; ".join(f"{rn} robot(s): Coop {c:.1f}% vs Ind {i:.1f}%" for rn, c, i in pairs),
-            _verdict(all(c < i for _, c, i in pairs)),
-        ))
-
-    # 12. Configuration 1, 3-5 robots: %EU the same.
-    claim = "Configuration 1, 3-5 robots: %EU about the same for both strategies (tolerance used: within 5 percentage points)"
-    rns = [rn for rn in m.robots(C1, IND, COOP) if 3 <= rn <= 5]
-    if not rns:
-        out.append(_missing("c1_eu_same", claim, "no finished 3-5 robot runs of both strategies"))
-    else:
-        pairs = [(rn, m(C1, COOP, rn, "EU"), m(C1, IND, rn, "EU")) for rn in rns]
-        out.append(Finding(
-            "c1_eu_same", claim,
-            "; ".join(f"{rn} robots: Coop {c:.1f}% vs Ind {i:.1f}% (difference {abs(c - i):.1f} pp)" for rn, c, i in pairs),
-            _verdict(all(abs(c - i) <= 5.0 for _, c, i in pairs)),
-        ))
+    d = _Data(rows, six_robot_rows)
+    out = []
+    for spec in FINDINGS:
+        try:
+            measured, status = spec.measure(d)
+        except _Missing as e:
+            measured, status = f"not in these results ({e})", NOT_CHECKED
+        out.append(Finding(spec.key, spec.claim, measured, status))
     return out

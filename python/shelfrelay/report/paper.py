@@ -1,0 +1,204 @@
+"""The paper's given values, and our results side by side with them.
+
+``paper_table3.csv`` (shipped in this package) holds the cells of the paper's Table 3 that are
+given: T_total for all 20 cells, TR and TRtotal with one robot (4 cells each). The rest of Table 3
+is held back on purpose, to check the model on cells nobody fitted it to; those cells are "not
+given" here. :func:`paper_values` maps ``(metric, strategy, layout, robots)`` to the paper's value,
+with the metric named as the column of ``results.csv`` (``T_total``, ``TR``, ``TRtotal``) and the
+layout as ours (``paper-1``, ``paper-2``).
+
+:func:`compare` gives, for every cell of a grid, our mean with its 95% confidence interval, the
+paper's value, the deviation and whether the paper's value lies inside the interval;
+:func:`targets` counts the cells that meet the targets of issue 9. :data:`CONTRADICTIONS` lists
+where the paper's text and its Table 3 disagree.
+"""
+
+from __future__ import annotations
+
+import csv
+import functools
+import io
+from collections.abc import Sequence
+from dataclasses import dataclass
+from importlib import resources
+from typing import Any
+
+from shelfrelay.report.stats import Interval, mean_ci
+
+__all__ = [
+    "CONTRADICTIONS",
+    "Cell",
+    "Contradiction",
+    "Targets",
+    "compare",
+    "paper_values",
+    "targets",
+]
+
+#: Table 3's metric names -> the columns of ``results.csv``.
+METRIC_COLUMN = {"T_total": "T_total", "TR": "TR", "TRtotal": "TRtotal"}
+#: Table 3's configurations -> our layouts.
+LAYOUT = {"1": "paper-1", "2": "paper-2"}
+#: The metrics of the side-by-side table (results.csv columns), in the order of Table 3.
+COMPARED = ["T_total", "TR", "TRtotal", "EU"]
+
+Key = tuple[str, str, str, int]
+
+
+@functools.cache
+def paper_values() -> dict[Key, float]:
+    """The given cells of the paper's Table 3: ``(metric, strategy, layout, robots) -> value``,
+    e.g. ``("T_total", "cooperative", "paper-1", 4) -> 1853.0``."""
+    text = resources.files("shelfrelay.report").joinpath("paper_table3.csv").read_text(encoding="utf-8")
+    out: dict[Key, float] = {}
+    for row in csv.DictReader(io.StringIO(text)):
+        key = (METRIC_COLUMN[row["metric"]], row["strategy"], LAYOUT[row["configuration"]], int(row["robots"]))
+        out[key] = float(row["value"])
+    return out
+
+
+@dataclass(frozen=True)
+class Cell:
+    """One cell of the grid against the paper: our mean and 95% CI over the finished runs, the
+    paper's value (``None``: not given), the deviation in % and whether the paper's value lies in
+    our interval (``None`` when either is missing)."""
+
+    metric: str
+    layout: str
+    strategy: str
+    robots: int
+    ours: Interval
+    paper: float | None
+
+    @property
+    def deviation(self) -> float | None:
+        """``100 * (ours - paper) / paper``, signed."""
+        if self.paper is None or self.ours.mean is None:
+            return None
+        return 100.0 * (self.ours.mean - self.paper) / self.paper
+
+    @property
+    def inside(self) -> bool | None:
+        """Whether the paper's value lies inside our 95% confidence interval."""
+        return None if self.paper is None else self.ours.contains(self.paper)
+
+    def within(self, percent: float) -> bool:
+        """Whether the paper gives this cell and our mean is within ``percent`` % of it."""
+        d = self.deviation
+        return d is not None and abs(d) <= percent
+
+
+def compare(rows: Sequence[dict[str, Any]], metrics: Sequence[str] = COMPARED) -> list[Cell]:
+    """Every (metric, layout, strategy, robots) cell of the rows against the paper, in grid order
+    (metric, then layout, strategy, robots). Unfinished runs are left out of the means."""
+    paper = paper_values()
+    groups: dict[tuple[str, str, int], list[dict[str, Any]]] = {}
+    for r in rows:
+        groups.setdefault((r["layout"], r["strategy"], r["robots"]), []).append(r)
+    out = []
+    for m in metrics:
+        for lay, s, rn in groups:  # first appearance: the grid order
+            vals = [r[m] for r in groups[(lay, s, rn)] if r["finished"] and r[m] is not None]
+            out.append(Cell(m, lay, s, rn, mean_ci(vals), paper.get((m, s, lay, rn))))
+    return out
+
+
+@dataclass(frozen=True)
+class Targets:
+    """The targets of issue 9, counted over the cells the paper gives (and present in the grid)."""
+
+    t_total_15: int
+    t_total_cells: int
+    one_t_total_5: int
+    one_t_total_cells: int
+    one_tr_5: int
+    one_tr_cells: int
+    mad_t_total: float | None
+    mad_all: float | None
+    all_cells: int
+    unfinished: int
+    jams: int
+    runs: int
+
+    def lines(self) -> list[str]:
+        """One compact line per target."""
+        def pct(v: float | None) -> str:
+            return "-" if v is None else f"{v:.1f}%"
+
+        return [
+            f"T_total cells within 15% of the paper: {self.t_total_15} of {self.t_total_cells}",
+            f"one-robot T_total cells within 5%: {self.one_t_total_5} of {self.one_t_total_cells}",
+            f"one-robot TR cells within 5%: {self.one_tr_5} of {self.one_tr_cells}",
+            f"mean absolute deviation: {pct(self.mad_t_total)} over the {self.t_total_cells} T_total cells, "
+            f"{pct(self.mad_all)} over all {self.all_cells} given cells",
+            f"unfinished runs: {self.unfinished} of {self.runs} ({self.jams} jammed)",
+        ]
+
+
+def _mad(cells: Sequence[Cell]) -> float | None:
+    devs = [abs(c.deviation) for c in cells if c.deviation is not None]
+    return sum(devs) / len(devs) if devs else None
+
+
+def targets(rows: Sequence[dict[str, Any]], cells: Sequence[Cell] | None = None) -> Targets:
+    """Counts the targets: T_total cells within 15%, one-robot T_total and TR cells within 5%, the
+    mean absolute deviation (over the given cells that have a finished run) and the unfinished
+    runs. A given cell without a finished run counts as not within."""
+    cells = compare(rows) if cells is None else cells
+    given = [c for c in cells if c.paper is not None]
+    tt = [c for c in given if c.metric == "T_total"]
+    one_tt = [c for c in tt if c.robots == 1]
+    one_tr = [c for c in given if c.metric == "TR" and c.robots == 1]
+    return Targets(
+        t_total_15=sum(c.within(15) for c in tt),
+        t_total_cells=len(tt),
+        one_t_total_5=sum(c.within(5) for c in one_tt),
+        one_t_total_cells=len(one_tt),
+        one_tr_5=sum(c.within(5) for c in one_tr),
+        one_tr_cells=len(one_tr),
+        mad_t_total=_mad(tt),
+        mad_all=_mad(given),
+        all_cells=len(given),
+        unfinished=sum(1 for r in rows if not r["finished"]),
+        jams=sum(1 for r in rows if r.get("outcome") == "jam"),
+        runs=len(rows),
+    )
+
+
+@dataclass(frozen=True)
+class Contradiction:
+    """Where the paper's text and its Table 3 (or its layout) disagree: both sides."""
+
+    text: str
+    other: str
+
+    def line(self) -> str:
+        """``The text says ...; but ...``."""
+        return f"{self.text}; but {self.other}."
+
+
+#: The places where the paper contradicts itself. Only numbers the issue gives are used (two of
+#: them, TRtotal of Configuration 2 with 3 robots, are held-back cells the issue quotes).
+CONTRADICTIONS = [
+    Contradiction(
+        "The text says a small number of robots in Configuration 1 gives a shorter total time for "
+        'the individual strategy ("small number of robots in Configuration 1 results in shorter '
+        'total time for the independent strategy")',
+        "Table 3 has cooperative faster at every robot count of Configuration 1 (T_total Coop vs "
+        "Ind: 4621 vs 5145, 2961 vs 3441, 2364 vs 3000, 1853 vs 2756, 1957 vs 2820 for 1-5 robots)",
+    ),
+    Contradiction(
+        'The text says individual is faster with 5 robots in Configuration 2 ("for 5 robots Ttotal '
+        'time is smaller if robots work in the independent mode")',
+        "Table 3 has T_total 3134 (Ind) against 2736 (Coop)",
+    ),
+    Contradiction(
+        'The text says cooperative needs 4 robots to beat individual on TRtotal in Configuration 2 '
+        '("the cooperative strategy needs at least 4 robots to surpass the independent strategy")',
+        "Table 3 has cooperative lower already at 3 robots (TRtotal 2592 Coop against 2619 Ind)",
+    ),
+    Contradiction(
+        "Configuration 1 has 12 destinations, one per row of its 12 rows",
+        "Configuration 2 has 6 destinations for its 7 rows, so not one per row",
+    ),
+]
