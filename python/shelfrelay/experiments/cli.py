@@ -135,7 +135,7 @@ def _execute(args: argparse.Namespace, grid: Grid, paper: bool) -> int:
     )
 
     from shelfrelay.experiments import run_experiment
-    from shelfrelay.report import to_rich
+    from shelfrelay.report import comparison_sections, to_rich
 
     console = Console()
     if not console.is_terminal:
@@ -167,6 +167,13 @@ def _execute(args: argparse.Namespace, grid: Grid, paper: bool) -> int:
             raise
     for table in to_rich(exp.report.sections):
         console.print(table)
+    if exp.report.targets is not None:
+        given = [c for c in exp.report.cells if c.paper is not None]
+        for table in to_rich(comparison_sections(given)):
+            console.print(table)
+        console.print("targets (issue 9):", highlight=False)
+        for line in exp.report.targets.lines():
+            console.print(f"  {line}", highlight=False)
     if exp.report.unfinished:
         console.print(f"[yellow]{len(exp.report.unfinished)} run(s) did not finish[/yellow] "
                       "(finished=false in results.csv; excluded from the means)")

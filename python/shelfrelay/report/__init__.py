@@ -12,15 +12,22 @@ from pathlib import Path
 from typing import Any
 
 from shelfrelay.report.findings import Finding, check_findings
+from shelfrelay.report.paper import CONTRADICTIONS, Cell, Targets, compare, paper_values, targets
 from shelfrelay.report.plots import PAPER_FIGURES, SWEEP_FIGURES, write_figures
-from shelfrelay.report.table import Section, sections, to_markdown, to_rich
+from shelfrelay.report.table import Section, comparison_sections, paper_markdown, sections, to_markdown, to_rich
 
 __all__ = [
+    "Cell",
     "Finding",
     "Report",
     "Section",
+    "Targets",
     "check_findings",
+    "compare",
+    "comparison_sections",
+    "paper_values",
     "sections",
+    "targets",
     "to_markdown",
     "to_rich",
     "unfinished_runs",
@@ -38,6 +45,8 @@ class Report:
     html: Path
     findings: list[Finding] | None = None
     unfinished: list[str] = field(default_factory=list)
+    cells: list[Cell] = field(default_factory=list)
+    targets: Targets | None = None
 
 
 def unfinished_runs(rows: Sequence[dict[str, Any]], params: Sequence[str] = ()) -> list[str]:
@@ -68,6 +77,11 @@ def write_report(
 ) -> Report:
     """Writes ``table.md``, the four figures and ``report.html`` into ``out_dir``.
 
+    The reproduce report (``paper``) also puts every cell beside the paper's Table 3 (ours with a
+    95% CI, the paper's value, the deviation), the targets, the findings (each decided by a test)
+    and where the paper contradicts itself into both ``table.md`` and ``report.html``, and marks
+    the paper's values in the figures.
+
     Args:
         out_dir: the output directory (it exists and is writable).
         rows: the result rows, in grid order.
@@ -85,10 +99,15 @@ def write_report(
 
     out = Path(out_dir)
     secs = sections(rows, params)
+    cells = compare(rows) if paper else []
+    goals = targets(rows, cells) if paper else None
+    text = to_markdown(secs, title)
+    if goals is not None:
+        text += "\n" + paper_markdown(cells, goals)
     table_md = out / "table.md"
-    table_md.write_text(to_markdown(secs, title), encoding="utf-8")
+    table_md.write_text(text, encoding="utf-8")
     names = PAPER_FIGURES if paper else SWEEP_FIGURES
-    figures = write_figures(rows, out, names)
+    figures = write_figures(rows, out, names, paper=paper_values() if paper else None)
     captions = [f"{names[c][1] or c}: {c} against the number of robots" for c in names]
     findings = check_findings(rows, six_robot_rows) if paper else None
     unfinished = unfinished_runs(rows, params)
@@ -103,7 +122,10 @@ def write_report(
         unfinished=unfinished,
         findings=findings,
         notes=notes,
+        targets=goals.lines() if goals is not None else (),
+        comparison=comparison_sections(cells),
+        contradictions=CONTRADICTIONS if paper else (),
     )
     report = out / "report.html"
     report.write_text(page, encoding="utf-8")
-    return Report(secs, table_md, figures, report, findings, unfinished)
+    return Report(secs, table_md, figures, report, findings, unfinished, cells, goals)

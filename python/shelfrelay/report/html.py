@@ -7,7 +7,8 @@ import html
 from collections.abc import Sequence
 from pathlib import Path
 
-from shelfrelay.report.findings import HOLDS, NOT_HOLD, Finding
+from shelfrelay.report.findings import HOLDS, INCONCLUSIVE, NOT_HOLD, Finding
+from shelfrelay.report.paper import Contradiction
 from shelfrelay.report.table import Section, to_html
 
 __all__ = ["render"]
@@ -16,11 +17,12 @@ _CSS = """
 body { font-family: system-ui, sans-serif; margin: 2em auto; max-width: 1200px; color: #222; }
 table { border-collapse: collapse; margin: 0.5em 0; font-size: 0.9em; }
 th, td { border: 1px solid #bbb; padding: 0.25em 0.5em; text-align: right; }
-th:first-child, td:first-child { text-align: left; }
+th:first-child, td:first-child, td.text { text-align: left; }
 thead { background: #eee; }
 .note { font-size: 0.85em; color: #555; }
 .holds { color: #176117; font-weight: bold; }
 .not-hold { color: #a31515; font-weight: bold; }
+.inconclusive { color: #8a5a00; font-weight: bold; }
 .not-checked { color: #777; font-weight: bold; }
 .warn { background: #fff3cd; border: 1px solid #e0c36a; padding: 0.5em 1em; }
 code, pre { background: #f4f4f4; padding: 0.1em 0.3em; }
@@ -30,7 +32,7 @@ img { max-width: 100%; }
 
 
 def _status_class(status: str) -> str:
-    return {HOLDS: "holds", NOT_HOLD: "not-hold"}.get(status, "not-checked")
+    return {HOLDS: "holds", NOT_HOLD: "not-hold", INCONCLUSIVE: "inconclusive"}.get(status, "not-checked")
 
 
 def render(
@@ -45,6 +47,9 @@ def render(
     unfinished: Sequence[str],
     findings: Sequence[Finding] | None = None,
     notes: Sequence[str] = (),
+    targets: Sequence[str] = (),
+    comparison: Sequence[Section] = (),
+    contradictions: Sequence[Contradiction] = (),
 ) -> str:
     """The report page as HTML text.
 
@@ -59,6 +64,9 @@ def render(
         unfinished: a description of each unfinished run (empty if every run finished).
         findings: the paper's findings checked against the results (``None``: no such section).
         notes: further remarks (e.g. extra runs made for a finding).
+        targets: the targets against the paper, one line each (none: no such section).
+        comparison: the side-by-side tables against the paper's Table 3.
+        contradictions: where the paper contradicts itself.
     """
     e = html.escape
     out = [
@@ -86,11 +94,18 @@ def render(
         out.append("</ul></div>")
     else:
         out.append("<p>Every run finished (no unfinished runs).</p>")
+    if targets:
+        out += ["<h2>Targets (issue 9)</h2>", "<ul>", *(f"<li>{e(t)}</li>" for t in targets), "</ul>"]
+    if comparison:
+        out += ["<h2>Ours against the paper's Table 3</h2>", to_html(comparison)]
     if findings is not None:
-        held = sum(1 for f in findings if f.status == HOLDS)
+        count = {st: sum(1 for f in findings if f.status == st) for st in (HOLDS, NOT_HOLD, INCONCLUSIVE)}
         out += [
             "<h2>The paper's findings, checked</h2>",
-            f"<p>{held} of {len(findings)} findings hold in these results. Means over finished runs.</p>",
+            f"<p>{count[HOLDS]} of {len(findings)} findings hold in these results, {count[NOT_HOLD]} do "
+            f"not hold, {count[INCONCLUSIVE]} are inconclusive. Each is decided by a test at 95% over "
+            "the finished runs (Welch's t-test unless the text says otherwise), not by comparing two "
+            "means; the measured text gives the test's interval and p-value.</p>",
             '<table class="findings"><thead><tr><th>finding (paper)</th><th>measured</th>'
             "<th>verdict</th></tr></thead><tbody>",
         ]
@@ -102,6 +117,9 @@ def render(
         out.append("</tbody></table>")
     for n in notes:
         out.append(f'<p class="note">{e(n)}</p>')
+    if contradictions:
+        out += ["<h2>Where the paper contradicts itself</h2>", "<ul>",
+                *(f"<li>{e(c.line())}</li>" for c in contradictions), "</ul>"]
     out += ["<h2>Table</h2>", to_html(sections), "<h2>Figures</h2>"]
     for path, caption in figures:
         data = base64.b64encode(Path(path).read_bytes()).decode("ascii")

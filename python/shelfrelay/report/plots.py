@@ -1,20 +1,22 @@
 """The figures: each metric against the number of robots, as the paper's Figures 8-11.
 
 One panel per layout (configuration), one colour per strategy (and parameter setting); every
-finished run is a dot, jittered slightly sideways so equal values stay visible, and the mean over
-the finished runs is a line. Drawn with matplotlib's Agg backend (no display needed) at a fixed
+finished run is a dot ("runs"), jittered slightly sideways so equal values stay visible, and the
+mean over the finished runs is a line with the 95% confidence interval of the mean as error bars
+("mean, 95% CI"). In the reproduce figures the paper's Table 3 values, where given, are hollow
+diamonds beside ours ("paper (Table 3)"). Drawn with matplotlib's Agg backend (no display needed) at a fixed
 size: ``PANEL_WIDTH * panels`` by ``HEIGHT`` inches at ``DPI``.
 """
 
 from __future__ import annotations
 
 import random
-import statistics
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 from shelfrelay.experiments.grid import display_name, short_strategy
+from shelfrelay.report.stats import mean_ci
 from shelfrelay.report.table import METRICS, Metric, param_columns_of
 
 __all__ = ["DPI", "HEIGHT", "PANEL_WIDTH", "PAPER_FIGURES", "SWEEP_FIGURES", "figure_size", "metric_figure", "write_figures"]
@@ -51,12 +53,26 @@ def figure_size(panels: int) -> tuple[int, int]:
     return round(PANEL_WIDTH * panels * DPI), round(HEIGHT * DPI)
 
 
-def metric_figure(rows: Sequence[dict[str, Any]], metric: Metric, path: str | Path, suptitle: str = "") -> Path:
-    """Draws one metric against robots, one panel per layout, and writes it as a PNG to ``path``."""
+PaperValues = Mapping[tuple[str, str, str, int], float]
+
+
+def metric_figure(
+    rows: Sequence[dict[str, Any]],
+    metric: Metric,
+    path: str | Path,
+    suptitle: str = "",
+    paper: PaperValues | None = None,
+) -> Path:
+    """Draws one metric against robots, one panel per layout, and writes it as a PNG to ``path``.
+
+    ``paper`` maps ``(metric column, strategy, layout, robots)`` to the paper's value
+    (:func:`shelfrelay.report.paper.paper_values`); the values of this metric are marked.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
     from matplotlib.figure import Figure
+    from matplotlib.lines import Line2D
 
     pcols = param_columns_of(rows)
     layouts = list(dict.fromkeys(r["layout"] for r in rows))
@@ -70,6 +86,9 @@ def metric_figure(rows: Sequence[dict[str, Any]], metric: Metric, path: str | Pa
         series = list(dict.fromkeys((r["strategy"], *(r[p] for p in pcols)) for r in mine))
         k = len(series)
         unfinished = sum(1 for r in mine if not r["finished"])
+        all_robots = sorted({r["robots"] for r in mine})
+        handles: list[Any] = []
+        marked = False
         for i, key in enumerate(series):
             runs = [r for r in mine if (r["strategy"], *(r[p] for p in pcols)) == key and r["finished"]]
             label = short_strategy(key[0]) + "".join(f", {p}={v}" for p, v in zip(pcols, key[1:], strict=True))
@@ -78,18 +97,33 @@ def metric_figure(rows: Sequence[dict[str, Any]], metric: Metric, path: str | Pa
             xs = [r["robots"] + offset + rng.uniform(-0.04, 0.04) for r in runs]
             ax.scatter(xs, [r[metric.column] for r in runs], s=12, alpha=0.55, color=color, linewidths=0)
             robots = sorted({r["robots"] for r in runs})
-            means = [statistics.fmean(r[metric.column] for r in runs if r["robots"] == rn) for rn in robots]
-            ax.plot([rn + offset for rn in robots], means, "-o", color=color, markersize=4, label=f"{label} (mean)")
+            cis = [mean_ci([r[metric.column] for r in runs if r["robots"] == rn]) for rn in robots]
+            means = [c.mean for c in cis]
+            yerr = [[c.mean - c.low if c.low is not None else 0.0 for c in cis],
+                    [c.high - c.mean if c.high is not None else 0.0 for c in cis]]
+            ax.errorbar([rn + offset for rn in robots], means, yerr=yerr, fmt="-o", color=color,
+                        markersize=4, capsize=3, elinewidth=1.2)
+            handles.append(Line2D([], [], color=color, lw=2, label=label))
+            given = [(rn, paper[(metric.column, key[0], layout, rn)]) for rn in all_robots
+                     if paper is not None and (metric.column, key[0], layout, rn) in paper]
+            if given:
+                marked = True
+                ax.scatter([rn + offset + 0.07 for rn, _ in given], [v for _, v in given], marker="D", s=30,
+                           facecolors="white", edgecolors=color, linewidths=1.5, zorder=3)
         title = display_name(layout)
         if unfinished:
             title += f"\n{unfinished} unfinished run(s) not shown"
         ax.set_title(title)
         ax.set_xlabel("number of robots RN")
         ax.set_ylabel(f"{metric.label} [{metric.unit}]")
-        all_robots = sorted({r["robots"] for r in mine})
         ax.set_xticks(all_robots)
         ax.grid(True, alpha=0.3)
-        ax.legend(fontsize="small")
+        handles.append(Line2D([], [], ls="", marker="o", markersize=4, color="gray", alpha=0.55, label="runs"))
+        handles.append(Line2D([], [], ls="-", marker="o", markersize=4, color="gray", label="mean, 95% CI"))
+        if marked:
+            handles.append(Line2D([], [], ls="", marker="D", markersize=5, markerfacecolor="white",
+                                  markeredgecolor="gray", markeredgewidth=1.5, label="paper (Table 3)"))
+        ax.legend(handles=handles, fontsize="small")
     if suptitle:
         fig.suptitle(suptitle)
     out = Path(path)
@@ -98,12 +132,16 @@ def metric_figure(rows: Sequence[dict[str, Any]], metric: Metric, path: str | Pa
 
 
 def write_figures(
-    rows: Sequence[dict[str, Any]], out_dir: str | Path, names: dict[str, tuple[str, str]] = PAPER_FIGURES
+    rows: Sequence[dict[str, Any]],
+    out_dir: str | Path,
+    names: dict[str, tuple[str, str]] = PAPER_FIGURES,
+    paper: PaperValues | None = None,
 ) -> list[Path]:
-    """Writes one figure per metric into ``out_dir``; returns their paths (in metric order)."""
+    """Writes one figure per metric into ``out_dir`` (with the paper's values marked when
+    ``paper`` is given); returns their paths (in metric order)."""
     paths = []
     for m in METRICS:
         file, number = names[m.column]
         title = f"{number}: {_TITLES[m.column]}" if number else _TITLES[m.column]
-        paths.append(metric_figure(rows, m, Path(out_dir) / file, title))
+        paths.append(metric_figure(rows, m, Path(out_dir) / file, title, paper))
     return paths

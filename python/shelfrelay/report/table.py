@@ -5,6 +5,10 @@ Each cell is the mean over the finished runs, the sample standard deviation and 
 runs, e.g. ``1653 ± 120 (n=10)``. Runs that hit their step budget are left out of the means and
 counted in the ``unfinished`` column. The same :class:`Section` objects render as Markdown, HTML
 and a rich table, so the three never disagree.
+
+:func:`comparison_sections` are the side-by-side tables of the reproduce report (ours with a 95%
+confidence interval against the paper's Table 3, one per metric), and :func:`paper_markdown` the
+part of ``table.md`` that faces the paper (targets, those tables, the paper's contradictions).
 """
 
 from __future__ import annotations
@@ -16,13 +20,16 @@ from dataclasses import dataclass
 from typing import Any
 
 from shelfrelay.experiments.grid import display_name, short_strategy
+from shelfrelay.report.paper import CONTRADICTIONS, Cell, Targets
 
 __all__ = [
     "METRICS",
     "Section",
     "Stat",
+    "comparison_sections",
     "format_cell",
     "group_key",
+    "paper_markdown",
     "sections",
     "stat",
     "to_html",
@@ -104,6 +111,7 @@ class Section:
     note: str
     layout: str
     params: dict[str, Any]
+    left: int = 1  # the first ``left`` columns are text (left-aligned)
 
 
 def sections(rows: Sequence[dict[str, Any]], params: Sequence[str] | None = None) -> list[Section]:
@@ -157,12 +165,68 @@ def to_markdown(secs: Sequence[Section], title: str = "Results") -> str:
     )
     lines.append("")
     for s in secs:
-        lines += [f"## {s.heading}", ""]
-        lines.append("| " + " | ".join(s.header) + " |")
-        lines.append("|" + "|".join("---:" if i else "---" for i in range(len(s.header))) + "|")
-        for row in s.rows:
-            lines.append("| " + " | ".join(row) + " |")
-        lines += ["", s.note, ""]
+        lines += [f"## {s.heading}", "", *_md_table(s), "", s.note, ""]
+    return "\n".join(lines)
+
+
+def _md_table(s: Section) -> list[str]:
+    """A section's table as Markdown lines (numbers right-aligned, the first column left)."""
+    lines = ["| " + " | ".join(s.header) + " |"]
+    lines.append("|" + "|".join("---:" if i >= s.left else "---" for i in range(len(s.header))) + "|")
+    lines += ["| " + " | ".join(row) + " |" for row in s.rows]
+    return lines
+
+
+def comparison_sections(cells: Sequence[Cell]) -> list[Section]:
+    """The side-by-side tables, one per metric: every cell of the grid with our mean and 95% CI,
+    the paper's value ("not given" where Table 3 has none), the deviation and whether the paper's
+    value lies inside our interval."""
+    out = []
+    for m in METRICS:
+        mine = [c for c in cells if c.metric == m.column]
+        if not mine:
+            continue
+        body = []
+        for c in mine:
+            i, dec = c.ours, m.decimals
+            ci = "-" if i.low is None or i.high is None else f"[{i.low:.{dec}f}, {i.high:.{dec}f}]"
+            dev = c.deviation
+            inside = {True: "yes", False: "no", None: "-"}[c.inside]
+            body.append([
+                c.layout, short_strategy(c.strategy), str(c.robots),
+                "-" if i.mean is None else f"{i.mean:.{dec}f}", ci, str(i.n),
+                "not given" if c.paper is None else f"{c.paper:.{dec}f}",
+                "-" if dev is None else f"{dev:+.1f}%", inside,
+            ])
+        given = [c for c in mine if c.paper is not None]
+        inside_n = sum(1 for c in given if c.inside)
+        note = (f"{len(given)} of {len(mine)} cells given by the paper; the paper's value lies inside our "
+                f"95% CI in {inside_n} of them. " + COMPARISON_NOTE)
+        out.append(Section(f"{m.label} ({FIGURE_OF[m.column]}): ours against the paper's Table 3",
+                           COMPARISON_HEADER, body, note, "", {}, left=3))
+    return out
+
+
+#: The columns of the side-by-side tables.
+COMPARISON_HEADER = ["layout", "strategy", "RN", "ours (mean)", "95% CI", "n", "paper", "deviation",
+                     "paper inside CI"]
+COMPARISON_NOTE = (
+    "ours: the mean over the finished runs and the 95% confidence interval of the mean "
+    "(mean ± t_{0.975,n-1}·sd/√n; none with fewer than 2 runs); paper: Table 3 (not given: a cell "
+    "the paper's table holds back or does not have); deviation: (ours - paper) / paper."
+)
+FIGURE_OF = {"T_total": "Figure 8", "TR": "Figure 9", "TRtotal": "Figure 10", "EU": "Figure 11"}
+
+
+def paper_markdown(cells: Sequence[Cell], goals: Targets) -> str:
+    """The Markdown sections of the reproduce report that face the paper: the targets, the
+    side-by-side tables and where the paper contradicts itself."""
+    lines = ["## Targets (issue 9)", "", *(f"- {t}" for t in goals.lines()), ""]
+    for s in comparison_sections(cells):
+        lines += [f"## {s.heading}", "", *_md_table(s), "", s.note, ""]
+    lines += ["## Where the paper contradicts itself", ""]
+    lines += [f"- {c.line()}" for c in CONTRADICTIONS]
+    lines.append("")
     return "\n".join(lines)
 
 
@@ -172,7 +236,11 @@ def to_html(secs: Sequence[Section]) -> str:
     for s in secs:
         head = "".join(f"<th>{html.escape(h)}</th>" for h in s.header)
         body = "".join(
-            "<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in row) + "</tr>" for row in s.rows
+            "<tr>" + "".join(
+                f'<td class="text">{html.escape(c)}</td>' if 0 < i < s.left else f"<td>{html.escape(c)}</td>"
+                for i, c in enumerate(row)
+            ) + "</tr>"
+            for row in s.rows
         )
         parts.append(
             f"<h3>{html.escape(s.heading)}</h3>\n<table><thead><tr>{head}</tr></thead>"
@@ -189,7 +257,7 @@ def to_rich(secs: Sequence[Section]) -> list[Any]:
     for s in secs:
         t = Table(title=s.heading, caption=s.note, caption_justify="left")
         for i, h in enumerate(s.header):
-            t.add_column(h, justify="left" if i == 0 else "right")
+            t.add_column(h, justify="left" if i < s.left else "right")
         for row in s.rows:
             t.add_row(*row)
         out.append(t)
