@@ -61,7 +61,9 @@ def expected_cell(values: list[float], decimals: int) -> str:
 
 def check_table_against_csv(out: Path) -> None:
     rows = read_csv(out / "results.csv")
-    tables = md_tables((out / "table.md").read_text(encoding="utf-8"))
+    # The Table 3 shaped tables (the side-by-side tables against the paper are checked elsewhere).
+    tables = {h: t for h, t in md_tables((out / "table.md").read_text(encoding="utf-8")).items()
+              if t[0] and t[0][0] == "RN"}
     names = {"paper-1": "Configuration 1 (paper-1)", "paper-2": "Configuration 2 (paper-2)"}
     layouts = list(dict.fromkeys(r["layout"] for r in rows))
     assert len(tables) == len(layouts)  # one parameter setting: one table per layout
@@ -161,7 +163,8 @@ def test_default_reproduce_report_holds_table_findings_and_provenance(full: tupl
     findings = check_findings(rows, six)
     assert len(findings) >= 8
     for f in findings:
-        assert f.status in ("holds", "does not hold")  # the full grid checks every finding
+        assert f.status in ("holds", "does not hold", "inconclusive")  # the full grid checks every finding
+        assert "95%" in f.measured  # each verdict comes from a test at 95%
         assert html.escape(f.claim) in page
         assert html.escape(f.measured) in page
         assert f'{html.escape(f.measured)}</td><td class="' in page
@@ -171,6 +174,7 @@ def test_default_reproduce_report_holds_table_findings_and_provenance(full: tupl
     c1 = next(f for f in findings if f.key == "c1_4_coop_faster")
     assert re.search(r"cooperative T_total is \d+\.\d% (lower|higher) than individual", c1.measured)
     assert "paper: 30%" in c1.measured
+    assert re.search(r"95% CI \[-?\d+, -?\d+\], Welch p", c1.measured)
 
 
 def test_default_reproduce_prints_table_report_path_and_wall_time(full: tuple[Path, str]) -> None:
@@ -187,11 +191,15 @@ def test_findings_statuses_follow_the_numbers() -> None:
                 "T_total": t, "TR": trtotal / robots, "TRtotal": trtotal, "EU": eu,
                 "robots_working": robots if working is None else working}
 
-    rows = [row("paper-1", "individual", 4, 1, 1000, 4000, 50), row("paper-1", "cooperative", 4, 1, 700, 3000, 52)]
+    rows = [row("paper-1", "individual", 4, s, 1000 + d, 4000, 50) for s, d in ((1, -10), (2, 0), (3, 10))]
+    rows += [row("paper-1", "cooperative", 4, s, 700 + d, 3000, 52) for s, d in ((1, -10), (2, 0), (3, 10))]
     got = {f.key: f for f in check_findings(rows)}
     assert got["c1_4_coop_faster"].status == "holds"
     assert "30.0% lower" in got["c1_4_coop_faster"].measured
     assert got["c1_4_thirty_percent"].status == "holds"
+    one = {f.key: f for f in check_findings([rows[0], rows[3]])}  # one run each: no test possible
+    assert one["c1_4_coop_faster"].status == "inconclusive"
+    assert "fewer than 2 runs" in one["c1_4_coop_faster"].measured
     assert got["c2_5_ind_faster"].status == "not checked"
     assert got["c1_coop_five_robots"].status == "not checked"
     six = [row("paper-1", "cooperative", 6, s, 900, 5000, 60, working=w) for s, w in ((1, 5), (2, 6))]

@@ -16,7 +16,7 @@ any part holds, does not hold when every part does not). "About 30%" uses a seed
 of the percentage; "about the same" requires the interval of the difference inside the stated
 tolerance. Differences of differences ("the gain from one more robot") use Welch's test of the
 linear contrast (Welch-Satterthwaite degrees of freedom). A claim about every run (the idle sixth
-robot) is decided by counter-example. Each finding's measured text names its test and gives the
+robot) is decided by counter-example (with the exact 95% interval of the share). Each finding's measured text names its test and gives the
 interval and p-value. A finding whose data is not in the results is "not checked", never guessed.
 Nothing here is tuned to make a finding hold.
 """
@@ -28,7 +28,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from shelfrelay.report.stats import Contrast, bootstrap_ci, contrast, welch
+from shelfrelay.report.stats import Contrast, bootstrap_ci, clopper_pearson, contrast
 
 __all__ = ["FINDINGS", "HOLDS", "INCONCLUSIVE", "NOT_CHECKED", "NOT_HOLD", "Finding", "check_findings"]
 
@@ -214,11 +214,9 @@ def _c1_coop_five_robots(d: _Data) -> Result:
     idle = [r for r in six if r["robots_working"] <= 5]
     working = ", ".join(str(r["robots_working"]) for r in sorted(six, key=lambda r: r["seed"]))
     n = len(six)
-    if len(idle) == n:
-        test = (f"test: a claim about every run, no counter-example (one-sided 95% lower bound of the "
-                f"share of such runs {0.05 ** (1 / n):.2f})")
-    else:
-        test = f"test: a claim about every run, {n - len(idle)} counter-example(s)"
+    low, high = clopper_pearson(len(idle), n)
+    test = (f"a claim about every run, decided by counter-example: {n - len(idle)} counter-example(s); "
+            f"share of runs with an idle robot 95% CI [{low:.2f}, {high:.2f}] (Clopper-Pearson)")
     return (f"in {len(idle)} of {n} runs with 6 robots at least one robot made no picks "
             f"(robots that picked, per seed: {working}); {test}", HOLDS if len(idle) == n else NOT_HOLD)
 

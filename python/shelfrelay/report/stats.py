@@ -1,6 +1,6 @@
 """The statistics of the report, in plain Python (no SciPy): Student's t distribution, the 95%
 confidence interval of a mean, Welch's test of a difference of means (and of any linear contrast of
-independent group means), and a seeded bootstrap interval.
+independent group means), a seeded bootstrap interval, and the exact interval of a share.
 
 The t distribution's CDF is the regularized incomplete beta function, evaluated by its continued
 fraction (the modified Lentz method, as in Numerical Recipes, section 6.4); its quantile is found by
@@ -19,6 +19,7 @@ __all__ = [
     "Contrast",
     "Interval",
     "bootstrap_ci",
+    "clopper_pearson",
     "contrast",
     "mean_ci",
     "t_cdf",
@@ -99,6 +100,28 @@ def t_quantile(p: float, df: float) -> float:
         if hi - lo <= 1e-12 * hi:
             break
     return 0.5 * (lo + hi)
+
+
+def _beta_quantile(p: float, a: float, b: float) -> float:
+    """The ``p`` quantile of the Beta(a, b) distribution (bisection on the CDF)."""
+    lo, hi = 0.0, 1.0
+    for _ in range(100):
+        mid = 0.5 * (lo + hi)
+        if _betai(a, b, mid) < p:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+def clopper_pearson(k: int, n: int, level: float = 0.95) -> tuple[float, float]:
+    """The exact (Clopper-Pearson) confidence interval of a share from ``k`` successes in ``n``."""
+    if not 0 <= k <= n or n < 1:
+        raise ValueError(f"need 0 <= k <= n and n >= 1, not k={k}, n={n}")
+    alpha = 1.0 - level
+    low = 0.0 if k == 0 else _beta_quantile(alpha / 2.0, k, n - k + 1)
+    high = 1.0 if k == n else _beta_quantile(1.0 - alpha / 2.0, k + 1, n - k)
+    return low, high
 
 
 @dataclass(frozen=True)
