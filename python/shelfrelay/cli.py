@@ -1,8 +1,8 @@
 """The ``shelfrelay`` command line: turns arguments into config objects and calls the package.
 
 Subcommands: ``run`` (one simulation), ``layouts`` (the shipped layouts), and the subcommands the
-experiments, viewer and benchmark modules register (``reproduce``, ``sweep``, ``view``,
-``export-html``, ``bench``). No simulation logic lives here.
+experiments, viewer and benchmark modules register (``reproduce``, ``sweep``, ``readings``,
+``view``, ``export-html``, ``bench``). No simulation logic lives here.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ from shelfrelay.exceptions import ParameterError, ShelfrelayError
 from shelfrelay.simulation import RunResult, resolve_layout, simulate
 
 # Modules that add their own subcommands with a `register(subparsers)` function.
-PLUGINS = ["shelfrelay.experiments.cli", "shelfrelay.viewer.cli", "shelfrelay.bench"]
+PLUGINS = ["shelfrelay.experiments.cli", "shelfrelay.experiments.readings", "shelfrelay.viewer.cli", "shelfrelay.bench"]
 
 
 def parse_params(items: Sequence[str] | None) -> dict[str, str]:

@@ -45,6 +45,7 @@ __all__ = [
     "make_grid",
     "read_results",
     "run_experiment",
+    "six_robot_grid",
     "sweep",
 ]
 
@@ -127,6 +128,17 @@ def all_param_values(grid: Grid) -> dict[str, str]:
     return values
 
 
+def six_robot_grid(grid: Grid) -> Grid | None:
+    """The extra runs the finding "cooperative uses at most 5 robots in Configuration 1" needs when
+    a paper grid has no 6-robot runs: ``paper-1`` (the grid's own spec of it), cooperative, 6
+    robots, the grid's seeds and parameters. ``None`` when not needed or not applicable."""
+    labels = [s.label for s in grid.layouts]
+    if "paper-1" not in labels or "cooperative" not in grid.strategies or 6 in grid.robots \
+            or len(grid.param_combos()) != 1:
+        return None
+    return Grid([grid.layout("paper-1")], ["cooperative"], [6], list(grid.seeds), dict(grid.params))
+
+
 def run_experiment(
     grid: Grid,
     out: str | os.PathLike[str],
@@ -166,11 +178,7 @@ def run_experiment(
     results = ResultsFile(csv_path, columns_for(grid), resume=resume)
     six_rows: list[dict[str, Any]] = []
     notes: list[str] = []
-    extra = None
-    if paper and "paper-1" in [s.label for s in grid.layouts] and "cooperative" in grid.strategies \
-            and 6 not in grid.robots and len(grid.param_combos()) == 1:
-        extra = make_grid(["paper-1"], ["cooperative"], [6], grid.seeds,
-                          {k: v[0] for k, v in grid.params.items()})
+    extra = six_robot_grid(grid) if paper else None
     try:
         if on_start is not None:
             on_start(len(grid) + (len(extra) if extra else 0), len(results.existing))

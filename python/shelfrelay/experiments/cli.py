@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import argparse
 import shlex
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -21,7 +23,7 @@ from shelfrelay.experiments.grid import (
 )
 from shelfrelay.experiments.runner import BACKENDS, default_jobs
 
-__all__ = ["cmd_reproduce", "cmd_sweep", "register"]
+__all__ = ["cmd_reproduce", "cmd_sweep", "progress_bar", "register"]
 
 
 def _add_common(p: argparse.ArgumentParser, default_out: str) -> None:
@@ -124,15 +126,21 @@ def _command(args: argparse.Namespace, grid: Grid) -> str:
     return shlex.join(parts)
 
 
+@contextmanager
+def progress_bar(err: Any) -> Iterator[tuple[Any, Any]]:
+    """A transient "runs" progress bar on the console ``err`` (off when it is not a terminal);
+    yields the bar and its task (``bar.update(task, total=N)``, ``bar.advance(task, n)``)."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    with Progress(
+        TextColumn("runs"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+        console=err, disable=not err.is_terminal, transient=True,
+    ) as bar:
+        yield bar, bar.add_task("runs", total=None)
+
+
 def _execute(args: argparse.Namespace, grid: Grid, paper: bool) -> int:
     from rich.console import Console
-    from rich.progress import (
-        BarColumn,
-        MofNCompleteColumn,
-        Progress,
-        TextColumn,
-        TimeElapsedColumn,
-    )
 
     from shelfrelay.experiments import run_experiment
     from shelfrelay.report import comparison_sections, to_rich
@@ -144,11 +152,7 @@ def _execute(args: argparse.Namespace, grid: Grid, paper: bool) -> int:
     jobs = args.jobs if args.jobs is not None else default_jobs()
     where = f"Dask scheduler {args.scheduler}" if args.scheduler else (
         f"a Dask LocalCluster of {jobs} workers" if args.backend == "dask" else f"{jobs} local cores")
-    with Progress(
-        TextColumn("runs"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-        console=err, disable=not err.is_terminal, transient=True,
-    ) as bar:
-        task = bar.add_task("runs", total=None)
+    with progress_bar(err) as (bar, task):
 
         def on_start(total: int, existing: int) -> None:
             bar.update(task, total=total)
