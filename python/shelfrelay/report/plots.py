@@ -19,7 +19,8 @@ from shelfrelay.experiments.grid import display_name, short_strategy
 from shelfrelay.report.stats import mean_ci
 from shelfrelay.report.table import METRICS, Metric, param_columns_of
 
-__all__ = ["DPI", "HEIGHT", "PANEL_WIDTH", "PAPER_FIGURES", "SWEEP_FIGURES", "figure_size", "metric_figure", "write_figures"]
+__all__ = ["DPI", "HEIGHT", "PANEL_WIDTH", "PAPER_FIGURES", "SWEEP_FIGURES", "draw", "figure_size", "metric_figure",
+           "write_figures"]
 
 PANEL_WIDTH = 5.5
 HEIGHT = 4.5
@@ -68,6 +69,15 @@ def metric_figure(
     ``paper`` maps ``(metric column, strategy, layout, robots)`` to the paper's value
     (:func:`shelfrelay.report.paper.paper_values`); the values of this metric are marked.
     """
+    out = Path(path)
+    draw(rows, metric, suptitle, paper).savefig(out, format="png", metadata={"Software": None})
+    return out
+
+
+def draw(
+    rows: Sequence[dict[str, Any]], metric: Metric, suptitle: str = "", paper: PaperValues | None = None
+) -> Any:
+    """The matplotlib ``Figure`` of :func:`metric_figure` (not written anywhere)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -126,9 +136,7 @@ def metric_figure(
         ax.legend(handles=handles, fontsize="small")
     if suptitle:
         fig.suptitle(suptitle)
-    out = Path(path)
-    fig.savefig(out, format="png", metadata={"Software": None})
-    return out
+    return fig
 
 
 def write_figures(
