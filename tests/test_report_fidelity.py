@@ -405,10 +405,17 @@ def test_readings_on_a_reduced_grid(tmp_path: Path, capsys: pytest.CaptureFixtur
     assert max(len(line) for line in printed.splitlines()) <= 80
 
 
-def test_readings_rejects_an_unknown_reading(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    assert cli.main(["readings", "--only", "nonsense", "--out", str(tmp_path / "x")]) == 2
+@pytest.mark.parametrize(("args", "message"), [
+    (["--only", "nonsense"], "unknown reading 'nonsense'; valid readings are: coop_hold"),
+    (["--only", ","], "invalid --only: no reading names"),
+    (["--jobs", "0"], "invalid jobs: 0; allowed: 1 or more"),
+    (["--seeds", "0"], "invalid seeds: 0; give at least 1 seed"),
+])
+def test_readings_rejects_bad_options(args: list[str], message: str, tmp_path: Path,
+                                      capsys: pytest.CaptureFixture[str]) -> None:
+    assert cli.main(["readings", *args, "--out", str(tmp_path / "x")]) == 2
     err = capsys.readouterr().err
-    assert err.startswith("shelfrelay: error: unknown reading 'nonsense'; valid readings are: coop_hold")
+    assert err.startswith(f"shelfrelay: error: {message}")
     assert "Traceback" not in err and not (tmp_path / "x").exists()
 
 

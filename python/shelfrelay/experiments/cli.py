@@ -50,10 +50,13 @@ def register(subparsers: Any) -> None:
             "Run the paper's experiment: configurations paper-1 and paper-2 x strategies "
             "individual and cooperative x 1-5 robots x seeds 1..10 (each seed gives every cargo a "
             "random destination), in parallel. Writes DIR/results.csv (one row per run, written "
-            "as runs finish), table.md (the shape of the paper's Table 3), fig8_ttotal.png, "
-            "fig9_tr.png, fig10_trtotal.png, fig11_eu.png (the paper's Figures 8-11) and "
-            "report.html (table, figures and the paper's findings checked against the results). "
-            "Every dimension can be overridden."
+            "as runs finish), table.md (the shape of the paper's Table 3, then every cell beside the "
+            "paper's value: ours with its 95% confidence interval, the deviation, the targets), "
+            "fig8_ttotal.png, fig9_tr.png, fig10_trtotal.png, fig11_eu.png (the paper's Figures 8-11, "
+            "with 95% CIs and the paper's values) and report.html (all of it, the paper's findings "
+            "each decided by a test at 95%, and where the paper contradicts itself). Prints the "
+            "tables, the given cells beside the paper's and the targets. Every dimension can be "
+            "overridden."
         ),
         epilog=params_help(),
         formatter_class=argparse.RawDescriptionHelpFormatter,

@@ -47,7 +47,19 @@ from shelfrelay.experiments.runner import (
     run_grid,
 )
 
-__all__ = ["PAPER_2_SEVEN", "READINGS", "Alternative", "ReadingRow", "cmd_readings", "register", "run_readings"]
+__all__ = [
+    "PAPER_2_SEVEN",
+    "READINGS",
+    "Alternative",
+    "ReadingRow",
+    "cmd_readings",
+    "defaults_description",
+    "register",
+    "run_readings",
+    "select",
+    "to_rich",
+    "write_files",
+]
 
 #: Configuration 2 with one destination per row (7 rows) instead of the paper's 6:
 #: ``layouts/paper-2.toml`` with ``destinations = 7`` (a test checks that nothing else differs).
@@ -393,7 +405,8 @@ def cmd_readings(args: argparse.Namespace) -> int:
     if only is not None and not only:
         raise ParameterError("invalid --only: no reading names; write e.g. --only coop_hold,T_total")
     seeds = parse_seeds(args.seeds, "invalid seeds")
-    select(only)  # an unknown name fails before the output directory is touched
+    check_backend("local", args.jobs, None)
+    select(only)  # bad options fail before the output directory is touched
     out = check_output_dir(args.out)
     console, err = Console(), Console(stderr=True)
     t0 = time.perf_counter()
