@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import argparse
 import shlex
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -21,7 +23,7 @@ from shelfrelay.experiments.grid import (
 )
 from shelfrelay.experiments.runner import BACKENDS, default_jobs
 
-__all__ = ["cmd_reproduce", "cmd_sweep", "register"]
+__all__ = ["cmd_reproduce", "cmd_sweep", "progress_bar", "register"]
 
 
 def _add_common(p: argparse.ArgumentParser, default_out: str) -> None:
@@ -48,10 +50,13 @@ def register(subparsers: Any) -> None:
             "Run the paper's experiment: configurations paper-1 and paper-2 x strategies "
             "individual and cooperative x 1-5 robots x seeds 1..10 (each seed gives every cargo a "
             "random destination), in parallel. Writes DIR/results.csv (one row per run, written "
-            "as runs finish), table.md (the shape of the paper's Table 3), fig8_ttotal.png, "
-            "fig9_tr.png, fig10_trtotal.png, fig11_eu.png (the paper's Figures 8-11) and "
-            "report.html (table, figures and the paper's findings checked against the results). "
-            "Every dimension can be overridden."
+            "as runs finish), table.md (the shape of the paper's Table 3, then every cell beside the "
+            "paper's value: ours with its 95% confidence interval, the deviation, the targets), "
+            "fig8_ttotal.png, fig9_tr.png, fig10_trtotal.png, fig11_eu.png (the paper's Figures 8-11, "
+            "with 95% CIs and the paper's values) and report.html (all of it, the paper's findings "
+            "each decided by a test at 95%, and where the paper contradicts itself). Prints the "
+            "tables, the given cells beside the paper's and the targets. Every dimension can be "
+            "overridden."
         ),
         epilog=params_help(),
         formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -124,18 +129,24 @@ def _command(args: argparse.Namespace, grid: Grid) -> str:
     return shlex.join(parts)
 
 
+@contextmanager
+def progress_bar(err: Any) -> Iterator[tuple[Any, Any]]:
+    """A transient "runs" progress bar on the console ``err`` (off when it is not a terminal);
+    yields the bar and its task (``bar.update(task, total=N)``, ``bar.advance(task, n)``)."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    with Progress(
+        TextColumn("runs"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+        console=err, disable=not err.is_terminal, transient=True,
+    ) as bar:
+        yield bar, bar.add_task("runs", total=None)
+
+
 def _execute(args: argparse.Namespace, grid: Grid, paper: bool) -> int:
     from rich.console import Console
-    from rich.progress import (
-        BarColumn,
-        MofNCompleteColumn,
-        Progress,
-        TextColumn,
-        TimeElapsedColumn,
-    )
 
     from shelfrelay.experiments import run_experiment
-    from shelfrelay.report import to_rich
+    from shelfrelay.report import comparison_sections, to_rich
 
     console = Console()
     if not console.is_terminal:
@@ -144,11 +155,7 @@ def _execute(args: argparse.Namespace, grid: Grid, paper: bool) -> int:
     jobs = args.jobs if args.jobs is not None else default_jobs()
     where = f"Dask scheduler {args.scheduler}" if args.scheduler else (
         f"a Dask LocalCluster of {jobs} workers" if args.backend == "dask" else f"{jobs} local cores")
-    with Progress(
-        TextColumn("runs"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-        console=err, disable=not err.is_terminal, transient=True,
-    ) as bar:
-        task = bar.add_task("runs", total=None)
+    with progress_bar(err) as (bar, task):
 
         def on_start(total: int, existing: int) -> None:
             bar.update(task, total=total)
@@ -167,6 +174,13 @@ def _execute(args: argparse.Namespace, grid: Grid, paper: bool) -> int:
             raise
     for table in to_rich(exp.report.sections):
         console.print(table)
+    if exp.report.targets is not None:
+        given = [c for c in exp.report.cells if c.paper is not None]
+        for table in to_rich(comparison_sections(given)):
+            console.print(table)
+        console.print("targets (issue 9):", highlight=False)
+        for line in exp.report.targets.lines():
+            console.print(f"  {line}", highlight=False)
     if exp.report.unfinished:
         console.print(f"[yellow]{len(exp.report.unfinished)} run(s) did not finish[/yellow] "
                       "(finished=false in results.csv; excluded from the means)")
