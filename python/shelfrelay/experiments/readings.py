@@ -116,6 +116,14 @@ def _family_keys(text: str) -> str:
 #: The readings of the paper and their alternatives, one line each; every value must be one the
 #: current build accepts. Runs change one thing at a time from the defaults.
 READINGS: list[Alternative] = [
+    Alternative("tr_count", "busy", {"tr_count": "busy"}),
+    Alternative("tr_count", "ops", {"tr_count": "ops"}),
+    Alternative("tr_count", "move", {"tr_count": "move"}),
+    Alternative("tr_count", "move_handling", {"tr_count": "move_handling"}),
+    Alternative("turntable_handling", "facing", {"turntable_handling": "facing"}),
+    Alternative("turntable_handling", "any", {"turntable_handling": "any"}),
+    Alternative("parking", "corridor", {"parking": "corridor"}),
+    Alternative("parking", "depot", {"parking": "depot"}),
     Alternative("coop_hold", "task", {"coop_hold": "task"}),
     Alternative("coop_hold", "alley", {"coop_hold": "alley"}),
     Alternative("replan_avoid", "blocked", {"replan_avoid": "blocked"}),
