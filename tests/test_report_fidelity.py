@@ -406,7 +406,7 @@ def test_readings_on_a_reduced_grid(tmp_path: Path, capsys: pytest.CaptureFixtur
 
 
 @pytest.mark.parametrize(("args", "message"), [
-    (["--only", "nonsense"], "unknown reading 'nonsense'; valid readings are: coop_hold"),
+    (["--only", "nonsense"], "unknown reading 'nonsense'; valid readings are: tr_count, turntable_handling, parking, coop_hold"),
     (["--only", ","], "invalid --only: no reading names"),
     (["--jobs", "0"], "invalid jobs: 0; allowed: 1 or more"),
     (["--seeds", "0"], "invalid seeds: 0; give at least 1 seed"),
