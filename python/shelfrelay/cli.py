@@ -41,18 +41,28 @@ def params_help() -> str:
     return "model parameters (--param NAME=VALUE):\n" + "\n".join(lines)
 
 
+#: What TR counts under each ``tr_count`` reading (docs/model.md), for the run summary.
+TR_COUNTS = {
+    "busy": "busy steps",
+    "ops": "operations",
+    "move": "MOVEs",
+    "move_handling": "MOVEs + 2 per pick or drop",
+}
+
+
 def summary(r: RunResult) -> str:
     """A readable summary of one run."""
     m = r.metrics
     fleet = ", ".join(sorted(set(r.strategies)))
+    counted = TR_COUNTS.get(str(r.params.get("tr_count")), "moves")
     lines = [
         f"layout {r.layout}, {r.robots} robot(s) ({fleet}), seed {r.seed}",
         f"outcome: {r.reason}",
         f"T_total   {m['t_total'] if m['t_total'] is not None else '-':>8}  steps until the last cargo was delivered",
         f"T_parked  {m['t_parked'] if m['t_parked'] is not None else '-':>8}  steps until every robot was parked too",
-        f"TR        {m['tr']:>8.1f}  mean busy steps per robot",
-        f"TRtotal   {m['tr_total']:>8}  busy steps of all robots",
-        f"%EU       {m['eu']:>8.1f}  % of busy steps without cargo",
+        f"TR        {m['tr']:>8.1f}  mean per robot of {counted}",
+        f"TRtotal   {m['tr_total']:>8}  {counted} of all robots",
+        f"%EU       {m['eu']:>8.1f}  % of them without cargo",
         f"waits {m['waits']}, replans {m['replans']}, withdrawals {m['withdrawals']}, "
         f"hand-overs {m['handovers']}, delivered {r.delivered}/{r.cargo}",
         "",

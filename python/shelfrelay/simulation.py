@@ -93,8 +93,8 @@ class RunResult:
     """The result of one run: its inputs, how it ended, the paper's metrics, per-robot counters.
 
     ``metrics`` holds ``t_total`` (steps until the last cargo was delivered, ``None`` if the run
-    did not finish), ``t_parked`` (until every robot was parked too), ``tr`` (mean busy steps per
-    robot), ``tr_total``, ``eu`` (% of busy steps without cargo) and sums of waits, replans,
+    did not finish), ``t_parked`` (until every robot was parked too), ``tr`` (mean moves per
+    robot, as the ``tr_count`` reading counts them), ``tr_total``, ``eu`` (% of those moves without cargo) and sums of waits, replans,
     withdrawals and hand-overs. ``trace`` is the event trace (a dict) when it was asked for.
     """
 
@@ -129,17 +129,17 @@ class RunResult:
 
     @property
     def tr(self) -> float:
-        """``TR``: mean busy steps per robot."""
+        """``TR``: mean moves per robot (what the ``tr_count`` reading counts; docs/model.md)."""
         return self.metrics["tr"]
 
     @property
     def tr_total(self) -> int:
-        """``TRtotal``: busy steps of all robots."""
+        """``TRtotal``: the moves of all robots (``tr_count``)."""
         return self.metrics["tr_total"]
 
     @property
     def eu(self) -> float:
-        """``%EU``: percentage of busy steps performed without cargo."""
+        """``%EU``: percentage of those moves performed without cargo."""
         return self.metrics["eu"]
 
     @property

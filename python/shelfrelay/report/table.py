@@ -52,9 +52,9 @@ class Metric:
 #: The paper's four quantities, in the order of Table 3 and Figures 8-11.
 METRICS = [
     Metric("T_total", "T_total", "steps", 0, "steps until every cargo was delivered"),
-    Metric("TR", "TR", "moves (cycles)", 0, "mean busy steps per robot"),
-    Metric("TRtotal", "TRtotal", "moves (cycles)", 0, "busy steps of all robots"),
-    Metric("EU", "%EU", "%", 1, "share of busy steps without cargo"),
+    Metric("TR", "TR", "moves", 0, "mean moves per robot: MOVEs + 2 per pick or drop (tr_count)"),
+    Metric("TRtotal", "TRtotal", "moves", 0, "moves of all robots (tr_count)"),
+    Metric("EU", "%EU", "%", 1, "share of the moves made without cargo"),
 ]
 
 
