@@ -145,7 +145,10 @@ def cases(quick: bool = False, jobs: int = 1) -> list[Case]:
         lay = _core.Layout.named(name)
         strategies = ["individual", "cooperative"] + (["mixed"] if robots == 100 or quick else [])
         for s in strategies:
-            out.append(Case(f"{name}/{s}/{robots}", "large", [(lay, [(fleet(s, robots), 1, [])])]))
+            # Crowds of individual robots gridlock under the default replan_avoid=occupied
+            # (docs/model.md); the large cases measure the reading that lets them flow.
+            crowd = [("replan_avoid", "blocked")]
+            out.append(Case(f"{name}/{s}/{robots}", "large", [(lay, [(fleet(s, robots), 1, crowd)])]))
     return out
 
 

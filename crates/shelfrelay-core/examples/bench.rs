@@ -190,11 +190,17 @@ fn main() {
         let t0 = Instant::now();
         for (strategies, seed) in &case.runs {
             let n = strategies.len() as u64;
+            let mut params = Params::default();
+            if case.group == "large" {
+                // Crowds of individual robots gridlock under the default replan_avoid=occupied
+                // (docs/model.md); the large cases measure the reading that lets them flow.
+                params.set("replan_avoid", "blocked").unwrap();
+            }
             let cfg = RunConfig {
                 layout: case.layout.clone(),
                 strategies: strategies.clone(),
                 seed: *seed,
-                params: Params::default(),
+                params,
                 trace: false,
             };
             let mut w = World::new(&cfg).unwrap();
