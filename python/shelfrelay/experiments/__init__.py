@@ -15,6 +15,7 @@ from __future__ import annotations
 import importlib.util
 import os
 from collections.abc import Callable, Mapping, Sequence
+from contextlib import ExitStack
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -34,6 +35,7 @@ from shelfrelay.experiments.runner import (
     check_backend,
     check_output_dir,
     columns_for,
+    output_lock,
     read_results,
     run_grid,
 )
@@ -62,6 +64,7 @@ def sweep(
     as_frame: bool = False,
     out: str | os.PathLike[str] | None = None,
     resume: bool = False,
+    force: bool = False,
 ) -> Any:
     """Runs every combination of layouts x parameter values x strategies x robots x seeds.
 
@@ -76,8 +79,12 @@ def sweep(
         scheduler: a Dask scheduler address (``"tcp://host:8786"``); without it the dask backend
             starts a ``LocalCluster`` of ``jobs`` workers.
         as_frame: return a pandas ``DataFrame`` instead of a list of dicts (needs pandas).
-        out: a directory to write ``results.csv`` into as runs finish.
-        resume: with ``out``, keep the rows already in its ``results.csv`` and run only the rest.
+        out: a directory to write ``results.csv`` into as runs finish (held for this process
+            while it runs: a second sweep into the same directory is refused).
+        resume: with ``out``, keep the rows already in its ``results.csv`` and run only the rest
+            (refused if that file holds runs that are not part of this grid).
+        force: with ``out``, replace an existing ``results.csv`` (without ``resume`` or ``force``
+            an existing file with rows is refused, so that no results are lost by mistake).
 
     Returns:
         One dict per run in grid order (``run``, ``layout``, ``strategy``, ``robots``, ``seed``,
@@ -92,14 +99,12 @@ def sweep(
     grid = make_grid(layouts, strategies, robots, seeds, params)
     jobs = check_backend(backend, jobs, scheduler)
     results = None
-    if out is not None:
-        d = check_output_dir(out)
-        results = ResultsFile(d / "results.csv", columns_for(grid), resume=resume)
-    try:
+    with ExitStack() as stack:
+        if out is not None:
+            d = stack.enter_context(output_lock(check_output_dir(out)))
+            results = ResultsFile(d / "results.csv", columns_for(grid), resume=resume, force=force)
+            stack.callback(results.close)
         rows = run_grid(grid, jobs=jobs, backend=backend, scheduler=scheduler, results=results)
-    finally:
-        if results is not None:
-            results.close()
     if as_frame:
         import pandas as pd
 
@@ -137,6 +142,7 @@ def run_experiment(
     backend: str = "local",
     scheduler: str | None = None,
     resume: bool = False,
+    force: bool = False,
     progress: Callable[[int], None] | None = None,
     on_start: Callable[[int, int], None] | None = None,
 ) -> Experiment:
@@ -151,8 +157,11 @@ def run_experiment(
         command: the exact command, written into the report.
         jobs, backend, scheduler: as for :func:`sweep`.
         resume: keep the rows already in ``out/results.csv`` and run only the missing ones.
+        force: replace an existing ``out/results.csv`` (as for :func:`sweep`).
         progress: called with the number of runs finished each time some finish.
-        on_start: called with (runs in total, rows already in results.csv) before the first run.
+        on_start: called with (runs in total, rows of results.csv kept) before the first run.
+
+    ``out`` is held for this process while it runs (:func:`~.runner.output_lock`).
     """
     import time
 
@@ -161,39 +170,42 @@ def run_experiment(
 
     t0 = time.perf_counter()
     jobs = check_backend(backend, jobs, scheduler)
-    d = check_output_dir(out)
-    csv_path = d / "results.csv"
-    results = ResultsFile(csv_path, columns_for(grid), resume=resume)
-    six_rows: list[dict[str, Any]] = []
-    notes: list[str] = []
-    extra = None
-    if paper and "paper-1" in [s.label for s in grid.layouts] and "cooperative" in grid.strategies \
-            and 6 not in grid.robots and len(grid.param_combos()) == 1:
-        extra = make_grid(["paper-1"], ["cooperative"], [6], grid.seeds,
-                          {k: v[0] for k, v in grid.params.items()})
-    try:
-        if on_start is not None:
-            on_start(len(grid) + (len(extra) if extra else 0), len(results.existing))
-        rows = run_grid(grid, jobs=jobs, backend=backend, scheduler=scheduler, results=results,
-                        progress=progress)
-        if extra is not None:
-            extra_file = ResultsFile(d / "extra_6_robots.csv", columns_for(extra))
-            try:
-                six_rows = run_grid(extra, jobs=jobs, backend=backend, scheduler=scheduler,
-                                    results=extra_file, progress=progress)
-            finally:
-                extra_file.close()
-            notes.append(
-                f"The grid has no 6-robot runs, so the finding 'cooperative uses at most 5 robots in "
-                f"Configuration 1' was checked with {len(six_rows)} extra runs (paper-1, cooperative, "
-                f"6 robots, the same seeds and parameters), written to extra_6_robots.csv."
-            )
-    finally:
-        results.close()
-    title = "shelfrelay reproduce: the paper's experiment" if paper else (
-        f"shelfrelay sweep{': ' + grid.title if grid.title else ''}")
-    report = write_report(
-        d, rows, params=grid.param_columns, all_params=all_param_values(grid), command=command,
-        version=__version__, paper=paper, title=title, six_robot_rows=six_rows, notes=notes,
-    )
+    with output_lock(check_output_dir(out)) as d:
+        csv_path = d / "results.csv"
+        results = ResultsFile(csv_path, columns_for(grid), resume=resume, force=force)
+        kept = len(results.kept_rows(grid.runs(), grid.param_columns))  # refuses another grid's file
+        six_rows: list[dict[str, Any]] = []
+        notes: list[str] = []
+        extra = None
+        if paper and "paper-1" in [s.label for s in grid.layouts] and "cooperative" in grid.strategies \
+                and 6 not in grid.robots and len(grid.param_combos()) == 1:
+            extra = make_grid(["paper-1"], ["cooperative"], [6], grid.seeds,
+                              {k: v[0] for k, v in grid.params.items()})
+        try:
+            if on_start is not None:
+                on_start(len(grid) + (len(extra) if extra else 0), kept)
+            rows = run_grid(grid, jobs=jobs, backend=backend, scheduler=scheduler, results=results,
+                            progress=progress)
+            if extra is not None:
+                # Derived from the grid and cheap: run again each time, replacing the old file.
+                extra_file = ResultsFile(d / "extra_6_robots.csv", columns_for(extra), force=True)
+                try:
+                    six_rows = run_grid(extra, jobs=jobs, backend=backend, scheduler=scheduler,
+                                        results=extra_file, progress=progress)
+                finally:
+                    extra_file.close()
+                notes.append(
+                    f"The grid has no 6-robot runs, so the finding 'cooperative uses at most 5 robots "
+                    f"in Configuration 1' was checked with {len(six_rows)} extra runs (paper-1, "
+                    f"cooperative, 6 robots, the same seeds and parameters), written to "
+                    f"extra_6_robots.csv."
+                )
+        finally:
+            results.close()
+        title = "shelfrelay reproduce: the paper's experiment" if paper else (
+            f"shelfrelay sweep{': ' + grid.title if grid.title else ''}")
+        report = write_report(
+            d, rows, params=grid.param_columns, all_params=all_param_values(grid), command=command,
+            version=__version__, paper=paper, title=title, six_robot_rows=six_rows, notes=notes,
+        )
     return Experiment(grid, rows, report, d, csv_path, time.perf_counter() - t0)

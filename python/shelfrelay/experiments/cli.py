@@ -12,6 +12,7 @@ import shlex
 from pathlib import Path
 from typing import Any
 
+from shelfrelay.exceptions import ParameterError
 from shelfrelay.experiments.grid import (
     DEFAULT_LAYOUTS,
     DEFAULT_STRATEGIES,
@@ -34,7 +35,11 @@ def _add_common(p: argparse.ArgumentParser, default_out: str) -> None:
                    help="Dask scheduler address, e.g. tcp://HOST:8786 (with --backend dask; "
                         "default: a LocalCluster of --jobs workers)")
     p.add_argument("--resume", action="store_true",
-                   help="keep the rows already in DIR/results.csv and run only the missing ones")
+                   help="keep the rows already in DIR/results.csv and run only the missing ones "
+                        "(refused if the file holds runs of another grid)")
+    p.add_argument("--force", action="store_true",
+                   help="replace an existing DIR/results.csv (without --resume or --force an "
+                        "existing one is refused)")
 
 
 def register(subparsers: Any) -> None:
@@ -121,6 +126,8 @@ def _command(args: argparse.Namespace, grid: Grid) -> str:
         parts += ["--scheduler", args.scheduler]
     if args.resume:
         parts.append("--resume")
+    if args.force:
+        parts.append("--force")
     return shlex.join(parts)
 
 
@@ -137,6 +144,8 @@ def _execute(args: argparse.Namespace, grid: Grid, paper: bool) -> int:
     from shelfrelay.experiments import run_experiment
     from shelfrelay.report import to_rich
 
+    if args.resume and args.force:
+        raise ParameterError("--resume keeps the rows of results.csv and --force replaces them; give one")
     console = Console()
     if not console.is_terminal:
         console = Console(width=max(console.width, 180))  # a log file: no wrapping of the table
@@ -159,7 +168,7 @@ def _execute(args: argparse.Namespace, grid: Grid, paper: bool) -> int:
             exp = run_experiment(
                 grid, args.out, paper=paper, command=_command(args, grid), jobs=jobs,
                 backend=args.backend, scheduler=args.scheduler, resume=args.resume,
-                progress=lambda n: bar.advance(task, n), on_start=on_start,
+                force=args.force, progress=lambda n: bar.advance(task, n), on_start=on_start,
             )
         except KeyboardInterrupt:
             err.print(f"the finished runs are in {Path(args.out) / 'results.csv'}; "

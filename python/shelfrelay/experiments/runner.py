@@ -19,9 +19,10 @@ import io
 import json
 import math
 import os
+import tempfile
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ThreadPoolExecutor, wait
-from contextlib import contextmanager
+from contextlib import contextmanager, suppress
 from pathlib import Path
 from typing import Any
 
@@ -32,13 +33,16 @@ from shelfrelay.experiments.grid import Grid, LayoutSpec, Run
 __all__ = [
     "BACKENDS",
     "METRIC_COLUMNS",
+    "LOCK_NAME",
     "ResultsFile",
+    "atomic_write",
     "check_backend",
     "check_output_dir",
     "columns_for",
     "dask_client",
     "default_jobs",
     "import_distributed",
+    "output_lock",
     "row_from_result",
     "run_chunk",
     "run_grid",
@@ -181,32 +185,159 @@ def check_output_dir(out: str | os.PathLike[str]) -> Path:
     return d
 
 
-class ResultsFile:
-    """``results.csv`` written as runs finish: appended and flushed per chunk, then rewritten in
-    grid order by :meth:`finalize`. With ``resume``, the rows already in the file are kept."""
+#: The lock file of an output directory (see :func:`output_lock`).
+LOCK_NAME = ".shelfrelay.lock"
 
-    def __init__(self, path: str | os.PathLike[str], columns: Sequence[str], *, resume: bool = False):
-        """Opens ``path`` for ``columns``; with ``resume`` reads the rows already there."""
+
+@contextmanager
+def output_lock(out: str | os.PathLike[str]) -> Iterator[Path]:
+    """Holds the output directory ``out`` for this process while the block runs.
+
+    A second sweep writing to the same directory would interleave rows and race on the temporary
+    files, so it is refused with :class:`ParameterError` "DIR is in use by process N". The lock is
+    an ``flock`` on ``DIR/.shelfrelay.lock`` (which holds the owner's pid, for that message): the
+    kernel drops it when the owner exits, even by SIGKILL, so a lock left by a dead process never
+    blocks (the pid in its file is ignored then). Where ``fcntl`` is missing (Windows) there is no
+    lock.
+    """
+    d = Path(out)
+    try:
+        import fcntl
+    except ImportError:  # not POSIX: no lock
+        yield d
+        return
+    path = d / LOCK_NAME
+    try:
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    except OSError as e:
+        raise ParameterError(f"cannot create the lock file {path}: {e.strerror or e}") from None
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            owner = os.pread(fd, 32, 0).decode("ascii", "replace").strip()
+            who = f"process {owner}" if owner.isdigit() else "another process"
+            raise ParameterError(
+                f"{d} is in use by {who} (another reproduce or sweep writing there); wait until it "
+                "ends, or use another --out directory"
+            ) from None
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"{os.getpid()}\n".encode("ascii"), 0)
+        try:
+            yield d
+        finally:
+            os.ftruncate(fd, 0)
+    finally:
+        os.close(fd)  # releases the flock
+
+
+def _fsync_dir(d: Path) -> None:
+    """Makes a rename in ``d`` durable (a no-op where directories cannot be opened)."""
+    try:
+        fd = os.open(d, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
+def atomic_write(path: Path, write: Callable[[io.TextIOBase], None]) -> None:
+    """Replaces ``path`` with what ``write`` writes, atomically: a temporary file in the same
+    directory, fsynced, then renamed over ``path``. A kill at any moment leaves either the old file
+    or the new one, whole (and maybe a stray ``.*.tmp`` file, removed by the next
+    :class:`ResultsFile` in that directory)."""
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
+            write(fh)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        with suppress(OSError):
+            os.unlink(tmp)
+        raise
+    _fsync_dir(path.parent)
+
+
+class ResultsFile:
+    """``results.csv`` written as runs finish, never losing a finished row.
+
+    The file holding finished rows is never truncated nor rewritten in place: new rows are appended
+    after the old ones (flushed and fsynced per chunk), and :meth:`finalize` writes the grid-ordered
+    file to a temporary file and renames it over the old one. So a kill at any moment (SIGKILL
+    included) keeps every row that was written; ``resume`` reads them back (a line cut off by the
+    kill is dropped and its run done again).
+
+    Without ``resume``, an existing ``results.csv`` with rows is refused unless ``force`` (then it
+    is replaced when the first new rows are written). With ``resume``, :meth:`kept_rows` refuses a
+    file holding runs that are not part of the grid (keeping them would mean dropping them).
+    """
+
+    def __init__(
+        self,
+        path: str | os.PathLike[str],
+        columns: Sequence[str],
+        *,
+        resume: bool = False,
+        force: bool = False,
+    ):
+        """Checks ``path`` for ``columns``; with ``resume`` reads the rows already there.
+
+        Nothing is written until rows are appended or :meth:`finalize` runs.
+        """
         self.path = Path(path)
         self.columns = list(columns)
+        self.resume = resume
         self.existing: list[dict[str, Any]] = []
-        if resume and self.path.exists():
-            self.existing = self._read()
-        self._rows_written = list(self.existing)
+        self._text_ok = True  # the file ends with a whole line (nothing to repair before appending)
+        self._fh: Any = None
+        self._writer: Any = None
+        for stray in self.path.parent.glob(f".{self.path.name}.*.tmp"):
+            with suppress(OSError):
+                stray.unlink()  # left by a process killed inside atomic_write
+        if resume:
+            if self.path.exists():
+                self.existing = self._read()
+        elif not force and self._has_rows():
+            raise ParameterError(
+                f"{self.path} already exists and holds results; use --resume (resume=True) to keep "
+                "its rows and run only the missing ones, or --force (force=True) to replace it"
+            )
+
+    def _has_rows(self) -> bool:
+        """Whether the file exists with anything after its first line (a header alone is not
+        worth keeping)."""
         try:
-            self._fh = self.path.open("w", encoding="utf-8", newline="")
+            with self.path.open("rb") as fh:
+                head = fh.read(1 << 16)
+        except FileNotFoundError:
+            return False
         except OSError as e:
-            raise ParameterError(f"cannot write {self.path}: {e.strerror}") from None
-        self._writer = csv.DictWriter(self._fh, fieldnames=self.columns, lineterminator="\n")
-        self._writer.writeheader()
-        for row in sorted(self.existing, key=lambda r: r["run"]):
-            self._writer.writerow({c: _to_text(row[c]) for c in self.columns})
-        self._fh.flush()
+            raise ParameterError(f"cannot read {self.path}: {e.strerror or e}") from None
+        end = head.find(b"\n")
+        return bool(head) and (end == -1 or len(head) > end + 1)
 
     def _read(self) -> list[dict[str, Any]]:
-        text = self.path.read_text(encoding="utf-8")
+        try:
+            data = self.path.read_bytes()
+        except OSError as e:
+            raise ParameterError(f"cannot resume: cannot read {self.path}: {e.strerror or e}") from None
+        try:
+            text = data.decode("utf-8")
+        except UnicodeDecodeError as e:
+            raise ParameterError(
+                f"cannot resume: {self.path} is not UTF-8 text (byte {e.start} is 0x{data[e.start]:02x}), "
+                "so it is not a shelfrelay results file; use another --out directory, or --force to "
+                "replace it"
+            ) from None
         if text and not text.endswith("\n"):
             text = text[: text.rfind("\n") + 1]  # drop a line cut off by an interruption
+            self._text_ok = False
         reader = csv.DictReader(io.StringIO(text))
         if reader.fieldnames is None:
             return []
@@ -224,27 +355,81 @@ class ResultsFile:
                 continue  # a damaged line: that run is done again
         return rows
 
+    def kept_rows(self, runs: Sequence[Run], param_columns: Sequence[str]) -> dict[int, dict[str, Any]]:
+        """The rows read from the file, by the index of their run in ``runs``.
+
+        Raises :class:`ParameterError` when the file holds runs that are not among ``runs``
+        (resuming with a different grid): rewriting the file in grid order would drop them.
+        """
+        wanted = {r.key(param_columns): r for r in runs}
+        kept: dict[int, dict[str, Any]] = {}
+        foreign: list[dict[str, Any]] = []
+        for row in self.existing:
+            key = (row["layout"], row["strategy"], str(row["robots"]), str(row["seed"]),
+                   *(str(row[c]) for c in param_columns))
+            run = wanted.get(key)
+            if run is None:
+                foreign.append(row)
+            else:
+                kept.setdefault(run.index, {**row, "run": run.index})
+        if foreign:
+            r = foreign[0]
+            raise ParameterError(
+                f"cannot resume: {self.path} holds {len(foreign)} of its {len(self.existing)} rows "
+                f"for runs that are not part of this grid (the first: layout {r['layout']}, strategy "
+                f"{r['strategy']}, {r['robots']} robot(s), seed {r['seed']}); resume with the grid "
+                "that wrote it (or a larger one), or use another --out directory"
+            )
+        return kept
+
+    def _line(self, row: dict[str, Any]) -> dict[str, str]:
+        return {c: _to_text(row[c]) for c in self.columns}
+
+    def _open(self) -> None:
+        """Gets the file ready for appending: created (or replaced) with the header unless resuming
+        a file that has one; a line cut off by an earlier kill removed (atomically)."""
+        if self.resume and self.path.exists():
+            if not self._text_ok:
+                good = self.path.read_bytes()
+                good = good[: good.rfind(b"\n") + 1]
+                atomic_write(self.path, lambda fh: fh.write(good.decode("utf-8")))
+            fresh = self.path.stat().st_size == 0
+        else:
+            fresh = True
+        if fresh:
+            atomic_write(self.path, lambda fh: csv.DictWriter(
+                fh, fieldnames=self.columns, lineterminator="\n").writeheader())
+        try:
+            self._fh = self.path.open("a", encoding="utf-8", newline="")
+        except OSError as e:
+            raise ParameterError(f"cannot write {self.path}: {e.strerror or e}") from None
+        self._writer = csv.DictWriter(self._fh, fieldnames=self.columns, lineterminator="\n")
+
     def append(self, rows: Sequence[dict[str, Any]]) -> None:
-        """Appends finished rows and flushes them to disk."""
+        """Appends finished rows after the ones already in the file, and fsyncs them."""
+        if self._fh is None:
+            self._open()
         for row in rows:
-            self._writer.writerow({c: _to_text(row[c]) for c in self.columns})
+            self._writer.writerow(self._line(row))
         self._fh.flush()
         os.fsync(self._fh.fileno())
 
     def finalize(self, rows: Sequence[dict[str, Any]]) -> None:
-        """Rewrites the file with exactly ``rows`` in grid order (atomically)."""
+        """Replaces the file with exactly ``rows`` in grid order (atomically, see
+        :func:`atomic_write`)."""
         self.close()
-        tmp = self.path.with_suffix(".csv.tmp")
-        with tmp.open("w", encoding="utf-8", newline="") as fh:
+
+        def write(fh: io.TextIOBase) -> None:
             w = csv.DictWriter(fh, fieldnames=self.columns, lineterminator="\n")
             w.writeheader()
             for row in sorted(rows, key=lambda r: r["run"]):
-                w.writerow({c: _to_text(row[c]) for c in self.columns})
-        os.replace(tmp, self.path)
+                w.writerow(self._line(row))
+
+        atomic_write(self.path, write)
 
     def close(self) -> None:
         """Closes the file (the rows appended so far stay)."""
-        if not self._fh.closed:
+        if self._fh is not None and not self._fh.closed:
             self._fh.close()
 
 
@@ -400,13 +585,7 @@ def run_grid(
     columns = grid.param_columns
     rows: dict[int, dict[str, Any]] = {}
     if results is not None:
-        wanted = {r.key(columns): r for r in all_runs}
-        for row in results.existing:
-            key = (row["layout"], row["strategy"], str(row["robots"]), str(row["seed"]),
-                   *(str(row[c]) for c in columns))
-            run = wanted.get(key)
-            if run is not None:
-                rows[run.index] = {**row, "run": run.index}
+        rows = results.kept_rows(all_runs, columns)
     todo = [r for r in all_runs if r.index not in rows]
     if progress is not None and rows:
         progress(len(rows))
