@@ -346,6 +346,10 @@ def cmd_bench(args: argparse.Namespace) -> int:
     """``shelfrelay bench``."""
     if args.jobs < 1:
         raise ShelfrelayError(f"invalid --jobs {args.jobs}; allowed: 1 or more threads")
+    if args.json:
+        from shelfrelay.experiments.runner import check_output_file
+
+        check_output_file(args.json)  # before the benchmark, not after it
     doc = run_bench(quick=args.quick, jobs=args.jobs)
     if args.json:
         try:
@@ -358,6 +362,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 def register(subparsers: Any) -> None:
     """Adds the ``bench`` subcommand."""
+    from shelfrelay.cli import whole_number
+
     p = subparsers.add_parser(
         "bench",
         help="measure speed and memory, and how they grow with the warehouse",
@@ -367,7 +373,7 @@ def register(subparsers: Any) -> None:
     p.add_argument("--json", metavar="FILE", help="also write the results as JSON")
     p.add_argument(
         "--jobs",
-        type=int,
+        type=whole_number,
         default=min(2, os.cpu_count() or 1),
         help="threads for the parallel paper grid case (default: 2, or 1 on one CPU)",
     )

@@ -10,16 +10,29 @@ from __future__ import annotations
 import argparse
 import importlib
 import json
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 
 from shelfrelay import _core
 from shelfrelay.exceptions import ParameterError, ShelfrelayError
-from shelfrelay.simulation import RunResult, resolve_layout, simulate
+from shelfrelay.simulation import RunResult, resolve_layout, shown, simulate
 
 # Modules that add their own subcommands with a `register(subparsers)` function.
 PLUGINS = ["shelfrelay.experiments.cli", "shelfrelay.viewer.cli", "shelfrelay.bench"]
+
+
+def whole_number(text: str) -> int:
+    """An ``argparse`` type: a whole number. A long bad value is not echoed whole, and a number of
+    more than 100 digits is refused before it is converted (its range is checked later)."""
+    digits = text.strip().lstrip("+-")
+    if len(digits) > 100 and digits.isdigit():
+        raise argparse.ArgumentTypeError(f"{shown(text)} is too large")
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{shown(text)} is not a whole number") from None
 
 
 def parse_params(items: Sequence[str] | None) -> dict[str, str]:
@@ -73,6 +86,10 @@ def cmd_run(args: argparse.Namespace) -> int:
     params = parse_params(args.param)
     if args.max_steps is not None:
         params["max_steps"] = str(args.max_steps)
+    if args.trace is not None:
+        from shelfrelay.experiments.runner import check_output_file
+
+        check_output_file(args.trace, f"the trace to {args.trace}")  # before the run, not after it
     r = simulate(
         layout=args.layout,
         strategy=args.strategy,
@@ -87,11 +104,11 @@ def cmd_run(args: argparse.Namespace) -> int:
         except OSError as e:
             raise ShelfrelayError(f"cannot write the trace to {args.trace}: {e.strerror}") from None
     if args.json:
-        print(json.dumps(r.to_dict(), indent=2))
+        echo(json.dumps(r.to_dict(), indent=2))
     else:
-        print(summary(r))
+        echo(summary(r))
         if args.trace is not None:
-            print(f"\ntrace written to {args.trace} (view it with: shelfrelay view {args.trace})")
+            echo(f"\ntrace written to {args.trace} (view it with: shelfrelay view {args.trace})")
     return 0 if r.finished else 3
 
 
@@ -99,12 +116,12 @@ def cmd_layouts(args: argparse.Namespace) -> int:
     """``shelfrelay layouts``."""
     if args.show:
         lay = resolve_layout(args.show)
-        print(f"# {lay.name}: {lay.description}".rstrip(": "))
-        print(lay.to_map(), end="")
+        echo(f"# {lay.name}: {lay.description}".rstrip(": "))
+        echo(lay.to_map().rstrip("\n"))
         return 0
     for name in _core.layout_names():
         lay = _core.Layout.named(name)
-        print(
+        echo(
             f"{name:<12} {lay.width:>4} x {lay.height:<4} {lay.cargo:>5} cargo "
             f"{len(lay.destinations):>3} destinations {len(lay.parking):>3} parking  {lay.description}"
         )
@@ -134,9 +151,9 @@ def build_parser() -> argparse.ArgumentParser:
         default="cooperative",
         help="individual | cooperative | adaptive, or one per robot separated by commas (default cooperative)",
     )
-    run.add_argument("--robots", type=int, default=4, help="number of robots (default 4)")
-    run.add_argument("--seed", type=int, default=1, help="seed of the run (default 1)")
-    run.add_argument("--max-steps", type=int, default=None, help="step budget (default 1000000)")
+    run.add_argument("--robots", type=whole_number, default=4, help="number of robots (default 4)")
+    run.add_argument("--seed", type=whole_number, default=1, help="seed of the run (default 1)")
+    run.add_argument("--max-steps", type=whole_number, default=None, help="step budget (default 1000000)")
     run.add_argument("--param", action="append", metavar="NAME=VALUE", help="set a model parameter (repeatable)")
     run.add_argument("--json", action="store_true", help="print the full result as JSON")
     run.add_argument("--trace", metavar="FILE", help="write the event trace (JSON) for the viewer")
@@ -157,18 +174,66 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _drop_stdout() -> None:
+    """Points standard output at /dev/null, so that the interpreter's flush at exit does not fail
+    again on what could not be written."""
+    try:
+        fd = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(fd, sys.stdout.fileno())
+        os.close(fd)
+    except (OSError, ValueError):  # no real stdout (an embedding, a test's capture)
+        pass
+
+
+class _StdoutError(ShelfrelayError):
+    """Standard output cannot be written (a full disk, an I/O error)."""
+
+
+def echo(text: str = "") -> None:
+    """Prints a line of the command's output; a failed write becomes a one-line error (a closed
+    pipe is left to :func:`main`, which stops quietly)."""
+    try:
+        print(text)
+    except BrokenPipeError:
+        raise
+    except OSError as e:
+        raise _StdoutError(f"cannot write to standard output: {e.strerror or e}") from None
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``shelfrelay`` command."""
+    """Entry point of the ``shelfrelay`` command.
+
+    Exit status: the command's (0 on success), 2 for bad input or an error (one line
+    ``shelfrelay: error: ...`` on stderr), 130 on Ctrl-C, 141 when the reader of the output went
+    away (``shelfrelay run --json | head``; quiet, as Unix tools stopped by SIGPIPE).
+    """
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        return int(args.func(args) or 0)
+        code = int(args.func(args) or 0)
+        try:
+            sys.stdout.flush()  # a full disk or a closed pipe shows here, not at exit
+        except BrokenPipeError:
+            raise
+        except OSError as e:
+            raise _StdoutError(f"cannot write to standard output: {e.strerror or e}") from None
+        return code
+    except BrokenPipeError:
+        _drop_stdout()
+        return 141
     except ShelfrelayError as e:
         print(f"shelfrelay: error: {e}", file=sys.stderr)
+        if isinstance(e, _StdoutError):
+            _drop_stdout()
         return 2
     except KeyboardInterrupt:
         print("shelfrelay: interrupted", file=sys.stderr)
         return 130
+    except OSError as e:  # a write the command did not expect to fail (e.g. to a full disk)
+        where = f": {e.filename}" if e.filename is not None else ""
+        print(f"shelfrelay: error: {e.strerror or e}{where}", file=sys.stderr)
+        _drop_stdout()
+        return 2
 
 
 if __name__ == "__main__":

@@ -13,9 +13,48 @@ from shelfrelay import _core
 from shelfrelay._core import Layout
 from shelfrelay.exceptions import ParameterError
 
-__all__ = ["RunResult", "param_pairs", "resolve_layout", "resolve_strategies", "simulate"]
+__all__ = [
+    "RunResult",
+    "check_robots",
+    "check_text",
+    "param_pairs",
+    "resolve_layout",
+    "resolve_strategies",
+    "shown",
+    "simulate",
+]
 
 MAX_SEED = 2**64 - 1
+#: Most robots one run may have (the core's limit; a layout's parking places usually bind first).
+MAX_ROBOTS = 100_000
+
+
+def shown(value: Any, limit: int = 40) -> str:
+    """``repr(value)`` for an error message, shortened when long: a 5,000-digit number or a
+    megabyte of text is not echoed whole."""
+    try:
+        text = repr(value)
+    except ValueError:  # an int over sys.get_int_max_str_digits() digits
+        return "a whole number of more than 4300 digits"
+    if len(text) <= limit:
+        return text
+    size = f"{len(text)} digits" if isinstance(value, int) else (
+        f"{len(value)} characters" if isinstance(value, str) else f"{len(text)} characters")
+    return f"{text[: limit - 12]}...{text[-8:]} ({size})"
+
+
+def check_text(value: str, what: str) -> str:
+    """Returns ``value`` if it can be passed to the core as UTF-8 text; a lone surrogate (from a
+    bad ``\\ud800`` escape, or undecodable bytes in a command-line argument) is a
+    :class:`ParameterError` naming ``what``."""
+    try:
+        value.encode("utf-8")
+    except UnicodeEncodeError as e:
+        raise ParameterError(
+            f"invalid {what}: {shown(value)} is not valid text (a lone surrogate "
+            f"{value[e.start]!r} at position {e.start})"
+        ) from None
+    return value
 
 
 def resolve_layout(layout: str | os.PathLike[str] | Layout) -> Layout:
@@ -46,14 +85,17 @@ def resolve_strategies(strategy: str | Sequence[str], robots: int) -> list[str]:
     """The per-robot strategy list: one tag for every robot, or one tag per robot.
 
     ``"cooperative"`` gives every robot that strategy; ``"individual,cooperative"`` or a list gives
-    robot ``i`` the ``i``-th tag (the list's length must equal ``robots``).
+    robot ``i`` the ``i``-th tag (the list's length must equal ``robots``). ``robots`` is checked
+    (a whole number from 1 to :data:`MAX_ROBOTS`) before the list is built.
     """
     if isinstance(robots, bool) or not isinstance(robots, int):
         raise ParameterError(
-            f"invalid parameter robots: {robots!r} is not a whole number; allowed: 1 or more"
+            f"invalid parameter robots: {shown(robots)} is not a whole number; allowed: 1 or more"
         )
     if robots < 1:
-        raise ParameterError(f"invalid parameter robots: {robots}; a run needs at least 1 robot")
+        raise ParameterError(f"invalid parameter robots: {shown(robots)}; a run needs at least 1 robot")
+    if robots > MAX_ROBOTS:
+        raise ParameterError(f"invalid parameter robots: {shown(robots)} robots; at most {MAX_ROBOTS}")
     if isinstance(strategy, str):
         tags = [s.strip() for s in strategy.split(",")] if "," in strategy else [strategy]
     elif isinstance(strategy, Sequence):
@@ -62,9 +104,18 @@ def resolve_strategies(strategy: str | Sequence[str], robots: int) -> list[str]:
         raise ParameterError(
             f"invalid parameter strategy: {strategy!r}; allowed: a strategy tag or a list of tags"
         )
+    if len(tags) > MAX_ROBOTS:
+        raise ParameterError(f"invalid parameter strategy: {len(tags)} strategies; at most {MAX_ROBOTS}")
+    valid = ", ".join(_core.strategy_names())
     for t in tags:
         if not isinstance(t, str):
-            raise ParameterError(f"invalid parameter strategy: {t!r} is not a strategy tag")
+            raise ParameterError(f"invalid parameter strategy: {shown(t)} is not a strategy tag")
+        if not t.strip():
+            raise ParameterError(
+                f"invalid parameter strategy: an empty strategy name was given in {shown(strategy)}; "
+                f"allowed: {valid}, or one of them per robot separated by commas"
+            )
+        check_text(t, "parameter strategy")
     if len(tags) == 1:
         return tags * robots
     if len(tags) != robots:
@@ -79,13 +130,34 @@ def param_pairs(params: Mapping[str, Any]) -> list[tuple[str, str]]:
     """Model parameters as ``(name, text)`` pairs for the core, rejecting values of a wrong type."""
     out = []
     for k, v in params.items():
+        name = check_text(str(k), "parameter name")
         if isinstance(v, bool) or not isinstance(v, (int, str)):
             raise ParameterError(
-                f"invalid parameter {k}: {v!r} is a {type(v).__name__}; "
+                f"invalid parameter {name}: {shown(v)} is a {type(v).__name__}; "
                 "allowed: a whole number, or a word for after_wait/coop_pick"
             )
-        out.append((str(k), str(v)))
+        if isinstance(v, int) and v.bit_length() > 64:
+            raise ParameterError(f"invalid parameter {name}: {shown(v)} is too large")
+        out.append((name, check_text(str(v), f"parameter {name}")))
     return out
+
+
+def check_robots(robots: Any, layout: Layout) -> int:
+    """``robots`` as a robot count for ``layout``: a whole number from 1 to the layout's parking
+    places (checked before anything of that size is built)."""
+    if isinstance(robots, bool) or not isinstance(robots, int):
+        raise ParameterError(
+            f"invalid parameter robots: {shown(robots)} is not a whole number; allowed: 1 or more"
+        )
+    places = len(layout.parking)
+    if robots < 1:
+        raise ParameterError(f"invalid parameter robots: {shown(robots)}; a run needs at least 1 robot")
+    if robots > places:
+        raise ParameterError(
+            f"invalid parameter robots: {shown(robots)} robots but layout \"{layout.name}\" has only "
+            f"{places} parking places"
+        )
+    return robots
 
 
 @dataclass(frozen=True)
@@ -182,10 +254,12 @@ def simulate(
         UnknownNameError, ParameterError, LayoutError: bad input, with a message saying which.
     """
     lay = resolve_layout(layout)
-    tags = resolve_strategies(strategy, robots)
+    tags = resolve_strategies(strategy, check_robots(robots, lay))
     if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= MAX_SEED:
         raise ParameterError(
-            f"invalid parameter seed: {seed!r}; allowed: a whole number from 0 to {MAX_SEED}"
+            f"invalid parameter seed: {shown(seed)}; allowed: a whole number from 0 to {MAX_SEED}"
         )
+    if not isinstance(trace, bool):
+        raise ParameterError(f"invalid parameter trace: {shown(trace)}; allowed: True or False")
     result, trace_text = _core.simulate(lay, tags, seed, param_pairs(params), trace)
     return RunResult.from_json(result, trace_text)

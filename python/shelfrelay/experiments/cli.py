@@ -26,8 +26,10 @@ __all__ = ["cmd_reproduce", "cmd_sweep", "register"]
 
 
 def _add_common(p: argparse.ArgumentParser, default_out: str) -> None:
+    from shelfrelay.cli import whole_number
+
     p.add_argument("--out", default=default_out, metavar="DIR", help=f"output directory (default {default_out})")
-    p.add_argument("--jobs", type=int, default=None, metavar="N",
+    p.add_argument("--jobs", type=whole_number, default=None, metavar="N",
                    help=f"parallel workers (default: all cores, here {default_jobs()})")
     p.add_argument("--backend", choices=BACKENDS, default="local",
                    help="local: threads on this machine (default); dask: tasks on a Dask scheduler")

@@ -38,6 +38,7 @@ __all__ = [
     "atomic_write",
     "check_backend",
     "check_output_dir",
+    "check_output_file",
     "columns_for",
     "dask_client",
     "default_jobs",
@@ -262,6 +263,23 @@ def atomic_write(path: Path, write: Callable[[io.TextIOBase], None]) -> None:
             os.unlink(tmp)
         raise
     _fsync_dir(path.parent)
+
+
+def check_output_file(path: str | os.PathLike[str], what: str | None = None) -> Path:
+    """Checks, before a long computation, that the file ``path`` can be written later: its folder
+    exists, it is not a folder, and it (or its folder, for a new file) is writable.
+
+    Raises :class:`ParameterError` "cannot write WHAT: why" (``what`` defaults to the path).
+    """
+    p = Path(path)
+    name = what or str(p)
+    if p.is_dir():
+        raise ParameterError(f"cannot write {name}: it is a directory")
+    if not p.parent.is_dir():
+        raise ParameterError(f"cannot write {name}: the folder {p.parent} does not exist")
+    if not os.access(p if p.exists() else p.parent, os.W_OK):
+        raise ParameterError(f"cannot write {name}: permission denied")
+    return p
 
 
 class ResultsFile:
