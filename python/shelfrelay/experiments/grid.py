@@ -38,7 +38,7 @@ from shelfrelay.exceptions import (
     ShelfrelayError,
     UnknownNameError,
 )
-from shelfrelay.simulation import MAX_SEED
+from shelfrelay.simulation import MAX_SEED, param_pairs, shown
 
 __all__ = [
     "DEFAULT_LAYOUTS",
@@ -157,10 +157,32 @@ def resolve_layout_spec(layout: str | os.PathLike[str], base_dir: Path | None = 
 
 def _check_whole(value: Any, what: str, low: int, high: int) -> int:
     if isinstance(value, bool) or not isinstance(value, int):
-        raise ParameterError(f"{what}: {value!r} is not a whole number")
+        raise ParameterError(f"{what}: {shown(value)} is not a whole number")
     if not low <= value <= high:
-        raise ParameterError(f"{what}: {value} is out of range; allowed: {low} to {high}")
+        raise ParameterError(f"{what}: {shown(value)} is out of range; allowed: {low} to {high}")
     return value
+
+
+def _first_repeat(values: Iterable[Any]) -> Any | None:
+    """The first value met a second time (in one pass), or ``None``."""
+    seen: set[Any] = set()
+    for v in values:
+        if v in seen:
+            return v
+        seen.add(v)
+    return None
+
+
+def _int_text(text: str, what: str, spec: str) -> int:
+    """A whole number written in ``spec``; more than 30 digits is refused before converting."""
+    if len(text.strip().lstrip("+-")) > 30:
+        raise ParameterError(f"{what}: {shown(text)} is too large")
+    try:
+        return int(text)
+    except ValueError:
+        raise ParameterError(
+            f"{what}: {shown(spec)} is not a number, a range like 1-5 or a list like 1,2,5"
+        ) from None
 
 
 #: Most values one list of a grid may hold (robots, seeds), and most runs one grid may have.
@@ -177,40 +199,42 @@ def _parse_int_list(spec: Any, what: str, low: int, high: int) -> list[int]:
         for part in spec.split(","):
             part = part.strip()
             if not part:
-                raise ParameterError(f"{what}: {spec!r} has an empty item; write e.g. 1-5 or 1,2,5")
+                raise ParameterError(f"{what}: {shown(spec)} has an empty item; write e.g. 1-5 or 1,2,5")
             lo, sep, hi = part.partition("-")
-            try:
-                if sep:
-                    a, b = int(lo), int(hi)
-                    if a > b:
-                        raise ParameterError(f"{what}: range {part!r} is empty (start after end)")
-                    if b - a + 1 + len(values) > MAX_VALUES:
-                        raise ParameterError(
-                            f"{what}: range {part!r} has {b - a + 1} values; the limit is {MAX_VALUES}"
-                        )
-                    values.extend(range(a, b + 1))
-                else:
-                    values.append(int(part))
-            except ValueError:
-                raise ParameterError(
-                    f"{what}: {spec!r} is not a number, a range like 1-5 or a list like 1,2,5"
-                ) from None
+            if sep and lo.strip():
+                a, b = _int_text(lo, what, spec), _int_text(hi, what, spec)
+                if a > b:
+                    raise ParameterError(f"{what}: range {shown(part)} is empty (start after end)")
+                if b - a + 1 + len(values) > MAX_VALUES:
+                    raise ParameterError(
+                        f"{what}: range {shown(part)} has {b - a + 1} values; the limit is {MAX_VALUES}"
+                    )
+                values.extend(range(a, b + 1))
+            else:
+                values.append(_int_text(part, what, spec))
+            if len(values) > MAX_VALUES:
+                raise ParameterError(f"{what}: more than {MAX_VALUES} values; the limit is {MAX_VALUES}")
     elif isinstance(spec, int) and not isinstance(spec, bool):
         values = [spec]
     elif isinstance(spec, Sequence):
+        try:
+            many = f"{len(spec)}" if len(spec) > MAX_VALUES else ""
+        except OverflowError:  # a range(10**20)
+            many = f"more than {MAX_VALUES}"
+        if many:
+            raise ParameterError(f"{what}: {many} values; the limit is {MAX_VALUES}")
         values = list(spec)
     else:
-        raise ParameterError(f"{what}: {spec!r} is a {type(spec).__name__}; allowed: a number, a range or a list")
+        raise ParameterError(
+            f"{what}: {shown(spec)} is a {type(spec).__name__}; allowed: a number, a range or a list"
+        )
     if not values:
         raise ParameterError(f"{what}: the list is empty")
-    if len(values) > MAX_VALUES:
-        raise ParameterError(f"{what}: {len(values)} values; the limit is {MAX_VALUES}")
-    seen: set[int] = set()
     for v in values:
         _check_whole(v, what, low, high)
-        if v in seen:
-            raise ParameterError(f"{what}: {v} is given twice")
-        seen.add(v)
+    dup = _first_repeat(values)
+    if dup is not None:
+        raise ParameterError(f"{what}: {dup} is given twice")
     return values
 
 
@@ -229,10 +253,14 @@ def parse_seeds(spec: Any, what: str = "invalid seeds") -> list[int]:
     """
     if isinstance(spec, int) and not isinstance(spec, bool):
         if spec < 1:
-            raise ParameterError(f"{what}: {spec}; give at least 1 seed")
+            raise ParameterError(f"{what}: {shown(spec)}; give at least 1 seed")
+        if spec > MAX_VALUES:  # checked before the list is built
+            raise ParameterError(
+                f"{what}: {shown(spec)} seeds; the limit is {MAX_VALUES} (split the sweep into several)"
+            )
         return list(range(1, spec + 1))
     if isinstance(spec, str) and spec.strip().isdigit():
-        return parse_seeds(int(spec), what)
+        return parse_seeds(_int_text(spec, what, spec), what)
     return _parse_int_list(spec, what, 0, MAX_SEED)
 
 
@@ -322,10 +350,10 @@ def _as_list(value: Any, what: str) -> list[Any]:
         raise ParameterError(f"{what}: the list is empty")
     for v in items:
         if not isinstance(v, str) or not v:
-            raise ParameterError(f"{what}: {v!r} is not a name")
-    dup = sorted({v for v in items if items.count(v) > 1})
-    if dup:
-        raise ParameterError(f"{what}: {dup[0]!r} is given twice")
+            raise ParameterError(f"{what}: {shown(v)} is not a name")
+    dup = _first_repeat(items)
+    if dup is not None:
+        raise ParameterError(f"{what}: {shown(dup)} is given twice")
     return items
 
 
@@ -343,26 +371,30 @@ def _normalize_params(params: Mapping[str, Any], what: str) -> dict[str, list[st
         for v in values:
             if isinstance(v, bool) or not isinstance(v, (int, str)):
                 raise ParameterError(
-                    f"{what}: parameter {name}: {v!r} is a {type(v).__name__}; "
+                    f"{what}: parameter {name}: {shown(v)} is a {type(v).__name__}; "
                     "allowed: a whole number, or a word for after_wait/coop_pick"
                 )
             try:
-                checked = dict(_core.check_params([(str(name), str(v))]))
+                checked = dict(_core.check_params(param_pairs({name: v})))
             except ShelfrelayError as e:
                 raise type(e)(f"{what}: {e}") from None
             normalized.append(checked[name])
-        dup = sorted({v for v in normalized if normalized.count(v) > 1})
-        if dup:
-            raise ParameterError(f"{what}: parameter {name}: value {dup[0]} is given twice")
+        dup = _first_repeat(normalized)
+        if dup is not None:
+            raise ParameterError(f"{what}: parameter {name}: value {dup} is given twice")
         out[name] = normalized
-    # Check every combination too: some parameters constrain each other (min <= max).
-    names = list(out)
-    for vals in itertools.product(*out.values()):
+    return {n: out[n] for n in sorted(out, key=order.index)}
+
+
+def _check_param_combos(params: Mapping[str, list[str]], what: str) -> None:
+    """Checks every combination of parameter values: some parameters constrain each other
+    (min <= max). One core call per combination, so the caller checks the grid's size first."""
+    names = list(params)
+    for vals in itertools.product(*params.values()):
         try:
             _core.check_params(list(zip(names, vals, strict=True)))
         except ShelfrelayError as e:
             raise type(e)(f"{what}: {e}") from None
-    return {n: out[n] for n in sorted(out, key=order.index)}
 
 
 def make_grid(
@@ -430,10 +462,11 @@ def make_grid(
     seed_list = parse_seeds(seeds, f"{pre}invalid seeds")
     norm = _normalize_params(params or {}, f"{pre}params")
     grid = Grid(specs, tags, robot_counts, seed_list, norm, title=title)
-    if len(grid) > MAX_RUNS:
+    if len(grid) > MAX_RUNS:  # arithmetic: nothing of the grid's size is built before this
         raise ParameterError(
             f"{pre}the grid has {len(grid)} runs; the limit is {MAX_RUNS} (split it into several sweeps)"
         )
+    _check_param_combos(norm, f"{pre}params")
     return grid
 
 
