@@ -2,8 +2,9 @@
 //! released around core calls, core errors mapped to the Python exceptions. Nothing else.
 
 use pyo3::create_exception;
-use pyo3::exceptions::PyException;
+use pyo3::exceptions::{PyException, PyTypeError};
 use pyo3::prelude::*;
+use pyo3::types::PyString;
 use shelfrelay_core as core;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
@@ -68,6 +69,55 @@ fn enter<T: Send>(py: Python<'_>, f: impl FnOnce() -> core::Result<T> + Send) ->
     }
 }
 
+/// What an argument was, for a message: `None`, or its type (never its whole value).
+fn what_it_is(obj: &Bound<'_, PyAny>) -> String {
+    if obj.is_none() {
+        return "None".into();
+    }
+    let name = obj
+        .get_type()
+        .name()
+        .map(|n| n.to_string())
+        .unwrap_or_else(|_| "object".into());
+    format!("a value of type {name}")
+}
+
+/// A `str` argument as Rust text. Anything else (None, bytes, a number) or a string with a lone
+/// surrogate is a `ParameterError` naming the argument, not a `TypeError` or
+/// `UnicodeEncodeError`.
+fn text_arg(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<String> {
+    let s = obj.cast::<PyString>().map_err(|_| {
+        let hint = if obj.is_instance_of::<pyo3::types::PyBytes>() {
+            " (decode bytes first, e.g. data.decode(\"utf-8\"))"
+        } else {
+            ""
+        };
+        ParameterError::new_err(format!(
+            "invalid {what}: {}; allowed: a string{hint}",
+            what_it_is(obj)
+        ))
+    })?;
+    s.to_str().map(str::to_owned).map_err(|_| {
+        ParameterError::new_err(format!(
+            "invalid {what}: the string is not valid Unicode (it has a lone surrogate)"
+        ))
+    })
+}
+
+/// A file path argument (`str` or `os.PathLike`); anything else a `ParameterError`.
+fn path_arg(obj: &Bound<'_, PyAny>) -> PyResult<std::path::PathBuf> {
+    obj.extract::<std::path::PathBuf>().map_err(|e| {
+        if e.is_instance_of::<PyTypeError>(obj.py()) {
+            ParameterError::new_err(format!(
+                "invalid path: {}; allowed: a file path (a string or os.PathLike)",
+                what_it_is(obj)
+            ))
+        } else {
+            ParameterError::new_err(format!("invalid path: cannot be a file name: {e}"))
+        }
+    })
+}
+
 /// A checked warehouse layout: the grid of tracks, turntables, shelves, destinations and parking.
 #[pyclass(frozen, module = "shelfrelay._core")]
 #[derive(Clone)]
@@ -77,13 +127,15 @@ pub struct Layout(core::layout::Layout);
 impl Layout {
     /// A layout shipped with shelfrelay, by name (see `layout_names()`).
     #[staticmethod]
-    fn named(py: Python<'_>, name: String) -> PyResult<Layout> {
+    fn named(py: Python<'_>, name: &Bound<'_, PyAny>) -> PyResult<Layout> {
+        let name = text_arg(name, "layout name")?;
         enter(py, || core::layout::named::get(&name)).map(Layout)
     }
 
     /// A layout from a file: a text map (any extension but `.toml`) or a TOML file.
     #[staticmethod]
-    fn from_file(py: Python<'_>, path: std::path::PathBuf) -> PyResult<Layout> {
+    fn from_file(py: Python<'_>, path: &Bound<'_, PyAny>) -> PyResult<Layout> {
+        let path = path_arg(path)?;
         enter(py, || {
             let shown = path.display().to_string();
             let text = std::fs::read_to_string(&path).map_err(|e| core::Error::Io {
@@ -105,10 +157,16 @@ impl Layout {
 
     /// A layout from text map (`fmt="map"`) or TOML (`fmt="toml"`) text.
     #[staticmethod]
-    #[pyo3(signature = (text, fmt = "map", name = "custom"))]
-    fn from_text(py: Python<'_>, text: String, fmt: &str, name: &str) -> PyResult<Layout> {
-        let fmt = fmt.to_string();
-        let name = name.to_string();
+    #[pyo3(signature = (text, fmt = None, name = None))]
+    fn from_text(
+        py: Python<'_>,
+        text: &Bound<'_, PyAny>,
+        fmt: Option<&Bound<'_, PyAny>>,
+        name: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Layout> {
+        let text = text_arg(text, "layout text")?;
+        let fmt = fmt.map_or(Ok("map".into()), |f| text_arg(f, "layout format"))?;
+        let name = name.map_or(Ok("custom".into()), |n| text_arg(n, "layout name"))?;
         enter(py, move || match fmt.as_str() {
             "map" => core::layout::map::parse_map(&name, "<string>", &text),
             "toml" => core::layout::params::parse_toml(&name, "<string>", &text),

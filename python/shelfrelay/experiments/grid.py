@@ -135,6 +135,8 @@ def resolve_layout_spec(layout: str | os.PathLike[str], base_dir: Path | None = 
     if label in names and not looks_like_path:
         lay = Layout.named(label)
         return LayoutSpec(label=label, name=label, parking=len(lay.parking))
+    if path.is_dir():
+        raise LayoutError(f"layout file {path} is a directory; allowed: a map or TOML file")
     if not looks_like_path and not path.is_file():
         raise UnknownNameError(
             f'unknown layout "{label}"; valid layouts are: {", ".join(names)} (or a map/TOML file)'

@@ -29,6 +29,7 @@ from typing import Any
 from shelfrelay import _core
 from shelfrelay.exceptions import ParameterError, ShelfrelayError
 from shelfrelay.experiments.grid import Grid, LayoutSpec, Run
+from shelfrelay.simulation import shown
 
 __all__ = [
     "BACKENDS",
@@ -524,8 +525,8 @@ def dask_client(scheduler: str | None, jobs: int) -> Iterator[Any]:
     if scheduler:
         try:
             client = Client(scheduler, timeout="10s")
-        except (OSError, TimeoutError) as e:
-            raise ParameterError(f"cannot connect to the Dask scheduler {scheduler}: {e}") from None
+        except (OSError, TimeoutError, ValueError) as e:
+            raise ParameterError(f"cannot connect to the Dask scheduler {shown(scheduler)}: {e}") from None
         with client:
             yield client
     else:
@@ -572,8 +573,23 @@ def check_backend(backend: str, jobs: int | None, scheduler: str | None) -> int:
     if scheduler is not None and not isinstance(scheduler, str):
         raise ParameterError(f"invalid scheduler: {scheduler!r}; allowed: an address like tcp://HOST:8786")
     if backend == "dask":
-        import_distributed()
+        distributed = import_distributed()
+        if scheduler:
+            _check_scheduler_address(distributed, scheduler)
     return jobs
+
+
+def _check_scheduler_address(distributed: Any, scheduler: str) -> None:
+    """Refuses an address Dask cannot parse, before anything runs (``notanaddress``: no port)."""
+    addressing = distributed.comm.addressing
+    try:
+        scheme, location = addressing.parse_address(scheduler)
+        if scheme in ("tcp", "tls"):
+            addressing.parse_host_port(location)
+    except (ValueError, TypeError) as e:
+        raise ParameterError(
+            f"invalid scheduler address {shown(scheduler)}: {e}; allowed: an address like tcp://HOST:8786"
+        ) from None
 
 
 def run_grid(
