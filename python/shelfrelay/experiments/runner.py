@@ -8,8 +8,10 @@ without the start-up and pickling cost of processes. Measured on a 2-core machin
 runs (median of 5): 2 threads 0.55 s, a 2-process ``ProcessPoolExecutor`` 0.66 s (the other core
 was partly busy, so neither gained much over 1 thread, 0.49 s). The
 Dask backend sends the same chunks as tasks to a scheduler. Either way a finished chunk's rows are
-appended to ``results.csv`` at once (flushed), and the file is rewritten in grid order at the end,
-so an interrupted sweep keeps every finished row and ``resume`` runs only the missing ones.
+appended to ``results.csv`` at once (fsynced, after the rows already there), and the file is
+replaced atomically by the grid-ordered one at the end, so an interrupted or killed sweep keeps
+every finished row and ``resume`` runs only the missing ones. One process at a time writes into an
+output directory (:func:`output_lock`).
 """
 
 from __future__ import annotations
