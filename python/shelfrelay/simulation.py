@@ -102,7 +102,7 @@ def resolve_strategies(strategy: str | Sequence[str], robots: int) -> list[str]:
         tags = list(strategy)
     else:
         raise ParameterError(
-            f"invalid parameter strategy: {strategy!r}; allowed: a strategy tag or a list of tags"
+            f"invalid parameter strategy: {shown(strategy)}; allowed: a strategy tag or a list of tags"
         )
     if len(tags) > MAX_ROBOTS:
         raise ParameterError(f"invalid parameter strategy: {len(tags)} strategies; at most {MAX_ROBOTS}")
