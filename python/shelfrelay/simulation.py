@@ -22,8 +22,9 @@ def resolve_layout(layout: str | os.PathLike[str] | Layout) -> Layout:
     """Turns a layout argument into a :class:`Layout`.
 
     Accepts a ``Layout``, the name of a shipped layout (``"paper-1"``), or the path of a map or
-    TOML file. A string that names an existing file, or ends in ``.toml``/``.txt``/``.map`` or
-    contains a path separator, is read as a file; any other string as a shipped name.
+    TOML file. A string that names an existing file, or ends in ``.toml``/``.txt``/``.map`` (any
+    case) or contains a path separator, is read as a file (at most 16 MiB; errors name the file);
+    any other string as a shipped name.
     """
     if isinstance(layout, Layout):
         return layout
@@ -35,7 +36,7 @@ def resolve_layout(layout: str | os.PathLike[str] | Layout) -> Layout:
             "allowed: a shipped layout name, a file path or a Layout"
         )
     looks_like_path = (
-        os.sep in layout or "/" in layout or layout.endswith((".toml", ".txt", ".map"))
+        os.sep in layout or "/" in layout or layout.lower().endswith((".toml", ".txt", ".map"))
     )
     if looks_like_path or (os.path.isfile(layout) and layout not in _core.layout_names()):
         return Layout.from_file(Path(layout))

@@ -32,6 +32,10 @@ pub enum Error {
     /// A file that cannot be read.
     #[error("cannot read {path}: {message}")]
     Io { path: String, message: String },
+    /// An error found in the file at `path` (a layout or parameter error, which does not name the
+    /// file itself); its kind is the inner error's.
+    #[error("{path}: {error}")]
+    InFile { path: String, error: Box<Error> },
 }
 
 fn plural(kind: &str) -> String {
@@ -53,6 +57,19 @@ impl Error {
             Error::UnknownName { .. } => "unknown_name",
             Error::Parameter { .. } => "parameter",
             Error::Io { .. } => "io",
+            Error::InFile { error, .. } => error.kind(),
+        }
+    }
+
+    /// This error as found in the file at `path`: parse and read errors already name their file
+    /// and are returned as they are, any other is wrapped in [`Error::InFile`].
+    pub fn in_file(self, path: &str) -> Self {
+        match self {
+            Error::Parse { .. } | Error::Io { .. } | Error::InFile { .. } => self,
+            error => Error::InFile {
+                path: path.to_string(),
+                error: Box::new(error),
+            },
         }
     }
 

@@ -696,3 +696,118 @@ fn the_run_parameters_round_trip_through_their_text() {
     p.adapt_down = 9;
     assert!(p.check().unwrap_err().to_string().contains("adapt_down"));
 }
+
+// ---- Parsing and size limits (docs/robustness.md, "Parsing and size limits") ----
+
+/// The fastest of five timings of `f`, in seconds (the minimum is the least disturbed by other
+/// work on the machine).
+fn fastest(f: impl Fn()) -> f64 {
+    (0..5)
+        .map(|_| {
+            let start = std::time::Instant::now();
+            f();
+            start.elapsed().as_secs_f64()
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+#[test]
+fn parsing_grows_linearly_with_blank_lines_and_parking_places() {
+    // 8 times the input must take far less than 64 times as long (what a quadratic parser
+    // takes: `rows.remove(0)` per leading blank line, `parking.contains` per parking place).
+    let blank_lines = |n: usize| format!("{}{TINY}", "\n".repeat(n));
+    let parking_row = |n: usize| {
+        format!(
+            "+{}+.\n|{}|D\n{}.\n",
+            "-".repeat(n - 2),
+            ".".repeat(n - 2),
+            "P".repeat(n)
+        )
+    };
+    let kinds: [(&str, &dyn Fn(usize) -> String); 2] = [
+        ("leading blank lines", &blank_lines),
+        ("parking places", &parking_row),
+    ];
+    for (what, make) in kinds {
+        let time = |n: usize| {
+            let text = make(n);
+            fastest(|| {
+                let l = map::parse_map("m", "<test>", &text).unwrap();
+                assert!(l.to_map().len() >= 12);
+            })
+        };
+        let (small, large) = (time(4_000), time(32_000));
+        let ratio = large / small;
+        eprintln!("{what}: 4000 -> {small:.5} s, 32000 -> {large:.5} s, ratio {ratio:.1}");
+        assert!(
+            ratio < 24.0,
+            "{what}: 8 times the input took {ratio:.1} times as long ({small:.5} s -> {large:.5} s)"
+        );
+    }
+}
+
+/// A file in this test binary's scratch folder.
+fn scratch(name: &str, bytes: &[u8]) -> std::path::PathBuf {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("layout-files");
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(name);
+    std::fs::write(&path, bytes).unwrap();
+    path
+}
+
+#[test]
+fn layout_files_are_read_up_to_the_byte_cap() {
+    use shelfrelay_core::layout::{Layout, MAX_FILE_BYTES};
+    let cap = format!("larger than {MAX_FILE_BYTES} bytes (16 MiB), the limit for a layout file");
+    // Just over the cap: refused (at most the cap plus one byte is read), naming the file.
+    let mut big = format!("{TINY}# a long comment ").into_bytes();
+    big.resize(MAX_FILE_BYTES as usize + 1, b'x');
+    let path = scratch("big.txt", &big);
+    let e = Layout::from_file(&path).unwrap_err();
+    assert_eq!(e.kind(), "layout");
+    let msg = e.to_string();
+    assert!(msg.starts_with(&format!("{}: ", path.display())) && msg.contains(&cap), "{msg}");
+    // At the cap it is read and parsed.
+    big.pop();
+    let l = Layout::from_file(&scratch("at-cap.txt", &big)).unwrap();
+    assert_eq!((l.name.as_str(), l.width(), l.height()), ("at-cap", 4, 3));
+    // An endless file stops at the cap too.
+    if std::path::Path::new("/dev/zero").exists() {
+        let msg = Layout::from_file(std::path::Path::new("/dev/zero"))
+            .unwrap_err()
+            .to_string();
+        assert!(msg.starts_with("/dev/zero: ") && msg.contains(&cap), "{msg}");
+    }
+}
+
+#[test]
+fn layout_file_errors_name_the_file_and_extensions_ignore_case() {
+    use shelfrelay_core::layout::Layout;
+    let dead = scratch("dead.txt", b"+-+-+D\n|S|S|D\n|S|s..\n|S|S|D\nPP+-+.\n");
+    let msg = Layout::from_file(&dead).unwrap_err().to_string();
+    let want = format!("{}: invalid layout at cell (x=3, y=2): ", dead.display());
+    assert!(msg.starts_with(&want), "{msg}");
+    let bad = scratch("bad.toml", b"tables = 0\nplaces = 3\ndestinations = 1\n");
+    let msg = Layout::from_file(&bad).unwrap_err().to_string();
+    let want = format!("{}: invalid parameter tables: 0 is out of range", bad.display());
+    assert!(msg.starts_with(&want), "{msg}");
+    // Parse errors named the file already; they are not named twice.
+    let msg = Layout::from_file(&scratch("x.txt", b"+-+D\n|X|.\n"))
+        .unwrap_err()
+        .to_string();
+    assert!(msg.ends_with("x.txt:2:2: unknown map character 'X'; allowed: '-' horizontal track, '|' vertical track, '+' turntable, 'S' shelf with cargo, 's' empty shelf, 'D' destination, 'P' parking place, '.' or ' ' nothing"), "{msg}");
+    assert_eq!(msg.matches("x.txt").count(), 1, "{msg}");
+    let msg = Layout::from_file(&scratch("latin1.txt", b"+-+D\n|S|\xe9\nP-+.\n"))
+        .unwrap_err()
+        .to_string();
+    assert!(msg.contains("latin1.txt: invalid layout: the file is not UTF-8 text (byte 8"), "{msg}");
+    // `.TOML` is TOML whatever its case; a byte order mark and CR line ends are fine in both forms.
+    let fam = scratch(
+        "fam.TOML",
+        b"\xef\xbb\xbftables = 3\r\nplaces = 4\r\ndestinations = 2\r\n",
+    );
+    let l = Layout::from_file(&fam).unwrap();
+    assert_eq!((l.name.as_str(), l.width(), l.height()), ("fam", 8, 6));
+    let l = Layout::from_file(&scratch("cr.map", b"\xef\xbb\xbf+-+D\r|S|.\rP-+.\r")).unwrap();
+    assert_eq!(l.to_map(), TINY);
+}

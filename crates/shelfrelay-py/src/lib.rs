@@ -81,26 +81,11 @@ impl Layout {
         enter(py, || core::layout::named::get(&name)).map(Layout)
     }
 
-    /// A layout from a file: a text map (any extension but `.toml`) or a TOML file.
+    /// A layout from a file: a TOML file (`.toml`, any case) or a text map (any other name), at
+    /// most 16 MiB.
     #[staticmethod]
     fn from_file(py: Python<'_>, path: std::path::PathBuf) -> PyResult<Layout> {
-        enter(py, || {
-            let shown = path.display().to_string();
-            let text = std::fs::read_to_string(&path).map_err(|e| core::Error::Io {
-                path: shown.clone(),
-                message: e.to_string(),
-            })?;
-            let stem = path
-                .file_stem()
-                .map(|s| s.to_string_lossy().to_string())
-                .unwrap_or_default();
-            if path.extension().is_some_and(|e| e == "toml") {
-                core::layout::params::parse_toml(&stem, &shown, &text)
-            } else {
-                core::layout::map::parse_map(&stem, &shown, &text)
-            }
-        })
-        .map(Layout)
+        enter(py, || core::layout::Layout::from_file(&path)).map(Layout)
     }
 
     /// A layout from text map (`fmt="map"`) or TOML (`fmt="toml"`) text.

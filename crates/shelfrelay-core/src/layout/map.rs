@@ -6,7 +6,8 @@
 //! P  parking place (a track; its kind is taken from the tracks beside it)
 //! .  or space: nothing (wall)
 //! ```
-//! Lines starting with `#` are comments; short lines are padded with walls on the right.
+//! Lines starting with `#` are comments; short lines are padded with walls on the right. Lines may
+//! end in LF, CRLF or CR; a leading UTF-8 byte order mark is skipped.
 
 use super::{Axis, Cell, Layout, Pos};
 use crate::error::{Error, Result};
@@ -32,9 +33,14 @@ pub fn cell_char(c: Cell) -> char {
 
 /// Parses a text map into a checked [`Layout`].
 ///
-/// Arguments: `source` names the file in error messages; `text` is the map.
-/// Errors: [`Error::Parse`] with line and column for an unknown character or an empty map, and
-/// the errors of [`Layout::from_cells`].
+/// Arguments: `source` names the file in error messages; `text` is the map. A leading UTF-8 byte
+/// order mark is skipped; lines may end in LF, CRLF or CR.
+/// Errors: [`Error::Parse`] with line and column for an unknown character, an empty map or one
+/// over [`MAX_CELLS`] cells (refused before the grid is allocated), and the errors of
+/// [`Layout::from_cells`].
+///
+/// Complexity: linear in the length of `text` (two passes: the first measures the map, the
+/// second fills the grid).
 ///
 /// Example:
 /// ```
@@ -43,45 +49,48 @@ pub fn cell_char(c: Cell) -> char {
 /// assert_eq!(layout.width(), 4);
 /// ```
 pub fn parse_map(name: &str, source: &str, text: &str) -> Result<Layout> {
-    let mut rows: Vec<(usize, Vec<char>)> = Vec::new();
-    for (i, line) in text.lines().enumerate() {
-        let line = line.trim_end_matches(['\r', ' ']);
-        if line.trim_start().starts_with('#') {
-            continue;
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    // The map's rows are the lines that are not comments; blank rows at the start and end are
+    // not part of it. First pass: its size, without allocating.
+    let rows = || {
+        lines(text)
+            .enumerate()
+            .map(|(i, line)| (i + 1, line.trim_end_matches(' ')))
+            .filter(|(_, line)| !line.trim_start().starts_with('#'))
+    };
+    let (mut first, mut last, mut width) = (None, 0, 0);
+    for (row, (line_no, line)) in rows().enumerate() {
+        if !line.is_empty() {
+            first.get_or_insert((row, line_no));
+            last = row;
+            width = width.max(line.chars().count());
         }
-        rows.push((i + 1, line.chars().collect()));
     }
-    // Blank lines at the start and end are not part of the map.
-    while rows.first().is_some_and(|(_, r)| r.is_empty()) {
-        rows.remove(0);
-    }
-    while rows.last().is_some_and(|(_, r)| r.is_empty()) {
-        rows.pop();
-    }
-    if rows.is_empty() {
+    let Some((first, first_line)) = first else {
         return Err(Error::Parse {
             file: source.to_string(),
             line: 1,
             column: 1,
             message: format!("the map has no cells; a map is drawn with {LEGEND}"),
         });
-    }
-    let width = rows.iter().map(|(_, r)| r.len()).max().unwrap_or(0);
-    let height = rows.len();
+    };
+    let height = last - first + 1;
     if width.saturating_mul(height) > MAX_CELLS {
         return Err(Error::Parse {
             file: source.to_string(),
-            line: rows[0].0,
+            line: first_line,
             column: 1,
             message: format!(
                 "the map is {width} x {height} cells, more than the limit of {MAX_CELLS} cells"
             ),
         });
     }
+    // Second pass: the cells.
     let mut cells = vec![Cell::Wall; width * height];
+    let mut is_parking = vec![false; width * height];
     let mut parking_cells: Vec<Pos> = Vec::new();
-    for (y, (line_no, row)) in rows.iter().enumerate() {
-        for (x, &ch) in row.iter().enumerate() {
+    for (y, (line_no, row)) in rows().skip(first).take(height).enumerate() {
+        for (x, ch) in row.chars().enumerate() {
             let cell = match ch {
                 '.' | ' ' => Cell::Wall,
                 '-' => Cell::Track(Axis::Horizontal),
@@ -92,12 +101,13 @@ pub fn parse_map(name: &str, source: &str, text: &str) -> Result<Layout> {
                 'D' => Cell::Destination(0),
                 'P' => {
                     parking_cells.push(Pos::new(x as u32, y as u32));
+                    is_parking[y * width + x] = true;
                     Cell::Wall // decided below, once the neighbours are known
                 }
                 other => {
                     return Err(Error::Parse {
                         file: source.to_string(),
-                        line: *line_no,
+                        line: line_no,
                         column: x + 1,
                         message: format!("unknown map character {other:?}; allowed: {LEGEND}"),
                     })
@@ -108,38 +118,64 @@ pub fn parse_map(name: &str, source: &str, text: &str) -> Result<Layout> {
     }
     // A parking place is a track whose kind follows the tracks beside it: tracks on both axes make
     // it a turntable, otherwise it runs along the axis its track neighbours are on.
-    let is_parking = |x: i64, y: i64| parking_cells.contains(&Pos::new(x as u32, y as u32));
     let track_at = |x: i64, y: i64, horizontal: bool| -> bool {
         if x < 0 || y < 0 || x >= width as i64 || y >= height as i64 {
             return false;
         }
-        if is_parking(x, y) {
+        let i = y as usize * width + x as usize;
+        if is_parking[i] {
             return true;
         }
-        match cells[y as usize * width + x as usize] {
+        match cells[i] {
             Cell::Turntable => true,
             Cell::Track(Axis::Horizontal) => horizontal,
             Cell::Track(Axis::Vertical) => !horizontal,
             _ => false,
         }
     };
-    let mut kinds = Vec::new();
-    for p in &parking_cells {
-        let (x, y) = (p.x as i64, p.y as i64);
-        let h = track_at(x - 1, y, true) || track_at(x + 1, y, true);
-        let v = track_at(x, y - 1, false) || track_at(x, y + 1, false);
-        kinds.push(match (h, v) {
-            (true, true) => Cell::Turntable,
-            (false, true) => Cell::Track(Axis::Vertical),
-            _ => Cell::Track(Axis::Horizontal),
-        });
-    }
+    let kinds: Vec<Cell> = parking_cells
+        .iter()
+        .map(|p| {
+            let (x, y) = (p.x as i64, p.y as i64);
+            let h = track_at(x - 1, y, true) || track_at(x + 1, y, true);
+            let v = track_at(x, y - 1, false) || track_at(x, y + 1, false);
+            match (h, v) {
+                (true, true) => Cell::Turntable,
+                (false, true) => Cell::Track(Axis::Vertical),
+                _ => Cell::Track(Axis::Horizontal),
+            }
+        })
+        .collect();
     for (p, k) in parking_cells.iter().zip(kinds) {
         cells[p.y as usize * width + p.x as usize] = k;
     }
     // Robots use parking places from the bottom-left: left to right, bottom to top.
     parking_cells.sort_by_key(|p| (p.x, std::cmp::Reverse(p.y)));
     Layout::from_cells(name, "", width as u32, height as u32, cells, parking_cells)
+}
+
+/// The lines of `text`, each without its line end: LF, CRLF or a lone CR (as `str::lines`, which
+/// knows only LF and CRLF). A line end at the very end does not start another line.
+pub fn lines(text: &str) -> impl Iterator<Item = &str> {
+    let mut rest = (!text.is_empty()).then_some(text);
+    std::iter::from_fn(move || {
+        let s = rest?;
+        match s.find(['\r', '\n']) {
+            Some(i) => {
+                let end = if s[i..].starts_with("\r\n") {
+                    i + 2
+                } else {
+                    i + 1
+                };
+                rest = (end < s.len()).then(|| &s[end..]);
+                Some(&s[..i])
+            }
+            None => {
+                rest = None;
+                Some(s)
+            }
+        }
+    })
 }
 
 #[cfg(test)]
@@ -165,6 +201,53 @@ mod tests {
         assert_eq!(l.to_map(), again.to_map());
         assert_eq!(l.parking(), &[Pos::new(0, 2), Pos::new(2, 2)]);
         assert_eq!(l.destinations().len(), 3);
+    }
+
+    #[test]
+    fn lines_end_in_lf_crlf_or_cr() {
+        let all = |t| lines(t).collect::<Vec<_>>();
+        assert_eq!(all("a\nb\r\nc\rd"), ["a", "b", "c", "d"]);
+        assert_eq!(all("a\r\rb\r"), ["a", "", "b"]);
+        assert_eq!(all("a\n\n"), ["a", ""]);
+        assert_eq!(all(""), Vec::<&str>::new());
+    }
+
+    #[test]
+    fn a_map_with_any_line_ends_or_a_byte_order_mark_is_the_same_map() {
+        let lf = "# two tables\n+-+-+D\n|S|S|D\n|S|S|.\nPP+-+.\n";
+        let want = parse_map("m", "<s>", lf).unwrap().to_map();
+        for text in [
+            lf.replace('\n', "\r\n"),
+            lf.replace('\n', "\r"),
+            format!("\u{feff}{lf}"),
+            format!("\u{feff}{}", lf.replace('\n', "\r")),
+            format!("\r\n\r\n{lf}\n\n"),
+        ] {
+            let l = parse_map("m", "<s>", &text).unwrap_or_else(|e| panic!("{text:?}: {e}"));
+            assert_eq!(l.to_map(), want, "{text:?}");
+        }
+        // Line numbers count every kind of line end.
+        let e = parse_map("m", "m.txt", "+-+D\r|S|.\r\nP-+?\n").unwrap_err();
+        assert!(e.to_string().starts_with("m.txt:3:4:"), "{e}");
+    }
+
+    #[test]
+    fn an_empty_shelf_reached_only_from_its_left_is_refused() {
+        // The shelf at (3, 2) can take a hand-over from the alley at x = 2 but has no alley on
+        // its right to be picked from: cooperative robots used to jam on it ("4 of 5 delivered").
+        let text = "+-+-+D\n|S|S|D\n|S|s..\n|S|S|D\nPP+-+.\n";
+        let msg = parse_map("m", "<s>", text).unwrap_err().to_string();
+        assert!(msg.contains("at cell (x=3, y=2)"), "{msg}");
+        assert!(msg.contains("this empty shelf has a track only on its left"), "{msg}");
+        assert!(msg.contains("every shelf, stocked or empty, needs one there"), "{msg}");
+        // With an alley on its right (or a wall instead of the shelf) the map is fine.
+        parse_map("m", "<s>", "+-+-+-+D\n|S|S|.|D\n|S|s|.|D\n|S|S|.|D\nPP+-+-+.\n").unwrap();
+        parse_map("m", "<s>", "+-+-+D\n|S|S|D\n|S|...\n|S|S|D\nPP+-+.\n").unwrap();
+        // An empty shelf no track reaches at all.
+        let msg = parse_map("m", "<s>", "+-+D\n|S|D\nP-+.\ns...\n")
+            .unwrap_err()
+            .to_string();
+        assert!(msg.contains("(x=0, y=3): no track reaches this empty shelf"), "{msg}");
     }
 
     #[test]

@@ -10,6 +10,13 @@ pub mod params;
 
 use crate::error::{Error, Result};
 use serde::Serialize;
+use std::io::Read;
+use std::path::Path;
+
+/// Largest layout file [`Layout::from_file`] reads, in bytes (16 MiB). A map at the cell limit
+/// ([`map::MAX_CELLS`], e.g. 2000 x 2000) is about 4 MB; the cap keeps a runaway file (or
+/// `/dev/zero`) from being read into memory.
+pub const MAX_FILE_BYTES: u64 = 16 * 1024 * 1024;
 
 /// A cell position in the warehouse grid: `x` grows to the right, `y` grows downwards (row 0 is
 /// the top row of a map file).
@@ -142,6 +149,55 @@ impl Layout {
         Ok(layout)
     }
 
+    /// Reads a layout file: a TOML file when its name ends in `.toml` (any case), else a text map.
+    /// The layout is named after the file's stem unless a TOML file names it. This is the one
+    /// place a layout file is read.
+    ///
+    /// Errors: [`Error::Io`] when the file cannot be read; an [`Error::InFile`] layout error when
+    /// it has more than [`MAX_FILE_BYTES`] bytes (at most that many are read) or is not UTF-8;
+    /// the errors of [`map::parse_map`] and [`params::parse_toml`], every one naming the file.
+    pub fn from_file(path: &Path) -> Result<Layout> {
+        let shown = path.display().to_string();
+        let io = |e: std::io::Error| Error::Io {
+            path: shown.clone(),
+            message: e.to_string(),
+        };
+        let mut bytes = Vec::new();
+        std::fs::File::open(path)
+            .and_then(|f| f.take(MAX_FILE_BYTES + 1).read_to_end(&mut bytes))
+            .map_err(io)?;
+        if bytes.len() as u64 > MAX_FILE_BYTES {
+            return Err(Error::layout(
+                format!(
+                    "the file is larger than {MAX_FILE_BYTES} bytes (16 MiB), the limit for a layout file"
+                ),
+                None,
+            )
+            .in_file(&shown));
+        }
+        let text = String::from_utf8(bytes).map_err(|e| {
+            let at = e.utf8_error().valid_up_to();
+            Error::layout(
+                format!("the file is not UTF-8 text (byte {at} is not); a layout file is UTF-8"),
+                None,
+            )
+            .in_file(&shown)
+        })?;
+        let stem = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().to_string())
+            .unwrap_or_default();
+        let toml = path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("toml"));
+        let parsed = if toml {
+            params::parse_toml(&stem, &shown, &text)
+        } else {
+            map::parse_map(&stem, &shown, &text)
+        };
+        parsed.map_err(|e| e.in_file(&shown))
+    }
+
     fn set(&mut self, p: Pos, c: Cell) {
         let i = self.index(p);
         self.cells[i] = c;
@@ -160,14 +216,26 @@ impl Layout {
                 None,
             ));
         }
+        let mut taken = vec![false; self.cells.len()];
         for (i, &p) in self.parking.iter().enumerate() {
+            if p.x >= self.width || p.y >= self.height {
+                return Err(Error::layout(
+                    format!(
+                        "parking place {} at {p} is outside the {} x {} grid",
+                        i + 1,
+                        self.width,
+                        self.height
+                    ),
+                    None,
+                ));
+            }
             if !self.cell(p).is_track() {
                 return Err(Error::layout(
                     format!("parking place {} is not on a track", i + 1),
                     Some((p.x as usize, p.y as usize)),
                 ));
             }
-            if self.parking[..i].contains(&p) {
+            if std::mem::replace(&mut taken[self.index(p)], true) {
                 return Err(Error::layout(
                     "two parking places on one cell",
                     Some((p.x as usize, p.y as usize)),
@@ -215,22 +283,23 @@ impl Layout {
                             ));
                         }
                     }
-                    Cell::Shelf { stocked } => {
-                        let right = self.handling_cell(p, 1);
-                        let left = self.handling_cell(p, -1);
-                        if stocked && right.is_none() {
-                            return Err(Error::layout(
-                                "no track reaches this stocked shelf: cargo is picked from the alley on the shelf's right (x+1), which must be a vertical track or a turntable",
-                                at,
-                            ));
-                        }
-                        if right.is_none() && left.is_none() {
-                            return Err(Error::layout(
-                                "no track reaches this shelf from its left or right",
-                                at,
-                            ));
-                        }
+                    // Cargo is picked only from the alley on a shelf's right, so every shelf
+                    // needs one: an empty shelf reached only from its left would take cargo
+                    // handed over by a cooperative robot that nobody can pick up again.
+                    Cell::Shelf { stocked } if self.handling_cell(p, 1).is_none() => {
+                        let what = if stocked {
+                            "no track reaches this stocked shelf"
+                        } else if self.handling_cell(p, -1).is_some() {
+                            "this empty shelf has a track only on its left: cargo handed over onto it could never be picked up again"
+                        } else {
+                            "no track reaches this empty shelf"
+                        };
+                        return Err(Error::layout(
+                            format!("{what}; cargo is picked from the alley on a shelf's right (x+1), which must be a vertical track or a turntable, so every shelf, stocked or empty, needs one there (or draw '.' instead of the shelf)"),
+                            at,
+                        ));
                     }
+                    Cell::Shelf { .. } => {}
                     Cell::Destination(_) => {
                         if self.handling_cell(p, -1).is_none() {
                             return Err(Error::layout(
@@ -360,17 +429,13 @@ impl Layout {
 
     /// The map text of this layout (the `map` file form), parking places drawn as `P`.
     pub fn to_map(&self) -> String {
-        let mut out = String::new();
-        for y in 0..self.height {
-            for x in 0..self.width {
-                let p = Pos::new(x, y);
-                let ch = if self.parking.contains(&p) {
-                    'P'
-                } else {
-                    map::cell_char(self.cell(p))
-                };
-                out.push(ch);
-            }
+        let mut chars: Vec<char> = self.cells.iter().map(|&c| map::cell_char(c)).collect();
+        for &p in &self.parking {
+            chars[self.index(p)] = 'P';
+        }
+        let mut out = String::with_capacity(self.cells.len() + self.height as usize);
+        for row in chars.chunks(self.width as usize) {
+            out.extend(row);
             out.push('\n');
         }
         out

@@ -127,9 +127,11 @@ fn count(name: &str, v: Option<i64>, default: Option<i64>, min: i64, max: i64) -
 /// Parses a TOML layout file into a checked [`Layout`].
 ///
 /// Arguments: `default_name` is used when the file has no `name`; `source` names the file in
-/// error messages. Errors: [`Error::Parse`] for TOML syntax or unknown keys, [`Error::Parameter`]
-/// for out-of-range numbers, and the errors of [`Layout::from_cells`].
+/// error messages; a leading UTF-8 byte order mark is skipped. Errors: [`Error::Parse`] for TOML
+/// syntax or unknown keys, [`Error::Parameter`] for out-of-range numbers, and the errors of
+/// [`Layout::from_cells`].
 pub fn parse_toml(default_name: &str, source: &str, text: &str) -> Result<Layout> {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let file: LayoutFile = toml::from_str(text).map_err(|e| {
         let (line, column) = e
             .span()
@@ -244,6 +246,14 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("tables: 0 is out of range"), "{e}");
+    }
+
+    #[test]
+    fn a_byte_order_mark_is_skipped() {
+        let text = "tables = 2\r\nplaces = 3\r\ndestinations = 1\r\n";
+        let want = parse_toml("x", "<s>", text).unwrap().to_map();
+        let l = parse_toml("x", "<s>", &format!("\u{feff}{text}")).unwrap();
+        assert_eq!(l.to_map(), want);
     }
 
     #[test]
