@@ -238,16 +238,30 @@ mod tests {
         let text = "+-+-+D\n|S|S|D\n|S|s..\n|S|S|D\nPP+-+.\n";
         let msg = parse_map("m", "<s>", text).unwrap_err().to_string();
         assert!(msg.contains("at cell (x=3, y=2)"), "{msg}");
-        assert!(msg.contains("this empty shelf has a track only on its left"), "{msg}");
-        assert!(msg.contains("every shelf, stocked or empty, needs one there"), "{msg}");
+        assert!(
+            msg.contains("this empty shelf has a track only on its left"),
+            "{msg}"
+        );
+        assert!(
+            msg.contains("every shelf, stocked or empty, needs one there"),
+            "{msg}"
+        );
         // With an alley on its right (or a wall instead of the shelf) the map is fine.
-        parse_map("m", "<s>", "+-+-+-+D\n|S|S|.|D\n|S|s|.|D\n|S|S|.|D\nPP+-+-+.\n").unwrap();
+        parse_map(
+            "m",
+            "<s>",
+            "+-+-+-+D\n|S|S|.|D\n|S|s|.|D\n|S|S|.|D\nPP+-+-+.\n",
+        )
+        .unwrap();
         parse_map("m", "<s>", "+-+-+D\n|S|S|D\n|S|...\n|S|S|D\nPP+-+.\n").unwrap();
         // An empty shelf no track reaches at all.
         let msg = parse_map("m", "<s>", "+-+D\n|S|D\nP-+.\ns...\n")
             .unwrap_err()
             .to_string();
-        assert!(msg.contains("(x=0, y=3): no track reaches this empty shelf"), "{msg}");
+        assert!(
+            msg.contains("(x=0, y=3): no track reaches this empty shelf"),
+            "{msg}"
+        );
     }
 
     #[test]
