@@ -111,7 +111,8 @@ pub fn result_of(w: &world::World, config: &world::RunConfig) -> RunResult {
 }
 
 /// Runs one simulation with its trace and returns the result and the trace as JSON text
-/// (format [`trace::FORMAT`], version [`trace::VERSION`]).
+/// (format [`trace::FORMAT`], version [`trace::VERSION`]). A trace over [`trace::MAX_EVENTS`]
+/// events stops there and has a `truncated_at` field (the run itself goes on to its end).
 pub fn simulate_traced(config: &world::RunConfig) -> Result<(RunResult, String)> {
     let mut cfg = config.clone();
     cfg.trace = true;
@@ -143,7 +144,8 @@ pub fn simulate_traced(config: &world::RunConfig) -> Result<(RunResult, String)>
     let result = result_of(&w, &cfg);
     let l = &cfg.layout;
     let map: Vec<String> = l.to_map().lines().map(str::to_string).collect();
-    let trace = serde_json::json!({
+    let (events, truncated_at) = trace::split_truncated(w.events());
+    let mut trace = serde_json::json!({
         "format": trace::FORMAT,
         "version": trace::VERSION,
         "layout": {
@@ -158,8 +160,13 @@ pub fn simulate_traced(config: &world::RunConfig) -> Result<(RunResult, String)>
         "params": cfg.params.to_map(),
         "robots": starts,
         "cargo": initial,
-        "events": w.events(),
         "result": result,
     });
-    Ok((result, trace.to_string()))
+    if let Some(step) = truncated_at {
+        trace["truncated_at"] = step.into();
+    }
+    let serde_json::Value::Object(head) = trace else {
+        unreachable!("json! of an object is an object")
+    };
+    Ok((result, trace::to_json(&head, events)))
 }

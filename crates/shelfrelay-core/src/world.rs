@@ -903,15 +903,16 @@ impl World {
         r.blocked = Some(cell);
         r.stats.waits += 1;
         let t = self.state.t;
-        if let Some(tr) = &mut self.trace {
-            tr.push(Event::Wait {
+        crate::trace::record(
+            &mut self.trace,
+            Event::Wait {
                 t,
                 r: i as u32,
                 d: w,
                 x: cell.x,
                 y: cell.y,
-            });
-        }
+            },
+        );
     }
 
     /// Plans the robot's next task into its moves queue. `avoid` is the cell it found blocked
@@ -1257,16 +1258,17 @@ impl World {
 
     fn note_task(&mut self, i: usize, task: &'static str, cell: Option<Pos>, replan: bool) {
         let t = self.state.t;
-        if let Some(tr) = &mut self.trace {
-            tr.push(Event::Task {
+        crate::trace::record(
+            &mut self.trace,
+            Event::Task {
                 t,
                 r: i as u32,
                 task,
                 x: cell.map(|c| c.x),
                 y: cell.map(|c| c.y),
                 replan,
-            });
-        }
+            },
+        );
     }
 
     /// Starts an operation: a move takes the next cell at once; a pick or drop takes effect when
@@ -1295,25 +1297,27 @@ impl World {
                 self.robots[i].node = to;
                 let port =
                     matches!(self.env.layout.cell(cell), Cell::Turntable).then(|| port_name(to));
-                if let Some(tr) = &mut self.trace {
-                    tr.push(Event::Move {
+                crate::trace::record(
+                    &mut self.trace,
+                    Event::Move {
                         t,
                         r: i as u32,
                         x: cell.x,
                         y: cell.y,
                         port,
                         d: w.gf,
-                    });
-                }
+                    },
+                );
                 w.gf
             }
             Op::Straight(to) | Op::Turn(to) => {
                 self.robots[i].node = to;
                 let turn = matches!(op, Op::Turn(_));
                 let d = if turn { w.gt } else { w.gs };
-                if let Some(tr) = &mut self.trace {
-                    let port = port_name(to);
-                    tr.push(if turn {
+                let port = port_name(to);
+                crate::trace::record(
+                    &mut self.trace,
+                    if turn {
                         Event::Turn {
                             t,
                             r: i as u32,
@@ -1327,21 +1331,24 @@ impl World {
                             port,
                             d,
                         }
-                    });
-                }
+                    },
+                );
                 d
             }
             Op::Pick(c) => {
                 let d = w.handling();
-                if let (Some(tr), Place::Shelf(p)) = (&mut self.trace, self.state.cargo(c).place) {
-                    tr.push(Event::Pick {
-                        t,
-                        r: i as u32,
-                        c: c.0,
-                        x: p.x,
-                        y: p.y,
-                        d,
-                    });
+                if let Place::Shelf(p) = self.state.cargo(c).place {
+                    crate::trace::record(
+                        &mut self.trace,
+                        Event::Pick {
+                            t,
+                            r: i as u32,
+                            c: c.0,
+                            x: p.x,
+                            y: p.y,
+                            d,
+                        },
+                    );
                 }
                 d
             }
@@ -1354,8 +1361,9 @@ impl World {
                     }
                     None => unreachable!("a drop is planned with its target"),
                 };
-                if let Some(tr) = &mut self.trace {
-                    tr.push(Event::Drop {
+                crate::trace::record(
+                    &mut self.trace,
+                    Event::Drop {
                         t,
                         r: i as u32,
                         c: c.0,
@@ -1363,8 +1371,8 @@ impl World {
                         y: cell.y,
                         d,
                         into,
-                    });
-                }
+                    },
+                );
                 d
             }
         };

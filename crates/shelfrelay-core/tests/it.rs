@@ -766,7 +766,10 @@ fn layout_files_are_read_up_to_the_byte_cap() {
     let e = Layout::from_file(&path).unwrap_err();
     assert_eq!(e.kind(), "layout");
     let msg = e.to_string();
-    assert!(msg.starts_with(&format!("{}: ", path.display())) && msg.contains(&cap), "{msg}");
+    assert!(
+        msg.starts_with(&format!("{}: ", path.display())) && msg.contains(&cap),
+        "{msg}"
+    );
     // At the cap it is read and parsed.
     big.pop();
     let l = Layout::from_file(&scratch("at-cap.txt", &big)).unwrap();
@@ -776,7 +779,10 @@ fn layout_files_are_read_up_to_the_byte_cap() {
         let msg = Layout::from_file(std::path::Path::new("/dev/zero"))
             .unwrap_err()
             .to_string();
-        assert!(msg.starts_with("/dev/zero: ") && msg.contains(&cap), "{msg}");
+        assert!(
+            msg.starts_with("/dev/zero: ") && msg.contains(&cap),
+            "{msg}"
+        );
     }
 }
 
@@ -789,7 +795,10 @@ fn layout_file_errors_name_the_file_and_extensions_ignore_case() {
     assert!(msg.starts_with(&want), "{msg}");
     let bad = scratch("bad.toml", b"tables = 0\nplaces = 3\ndestinations = 1\n");
     let msg = Layout::from_file(&bad).unwrap_err().to_string();
-    let want = format!("{}: invalid parameter tables: 0 is out of range", bad.display());
+    let want = format!(
+        "{}: invalid parameter tables: 0 is out of range",
+        bad.display()
+    );
     assert!(msg.starts_with(&want), "{msg}");
     // Parse errors named the file already; they are not named twice.
     let msg = Layout::from_file(&scratch("x.txt", b"+-+D\n|X|.\n"))
@@ -800,7 +809,10 @@ fn layout_file_errors_name_the_file_and_extensions_ignore_case() {
     let msg = Layout::from_file(&scratch("latin1.txt", b"+-+D\n|S|\xe9\nP-+.\n"))
         .unwrap_err()
         .to_string();
-    assert!(msg.contains("latin1.txt: invalid layout: the file is not UTF-8 text (byte 8"), "{msg}");
+    assert!(
+        msg.contains("latin1.txt: invalid layout: the file is not UTF-8 text (byte 8"),
+        "{msg}"
+    );
     // `.TOML` is TOML whatever its case; a byte order mark and CR line ends are fine in both forms.
     let fam = scratch(
         "fam.TOML",
@@ -810,4 +822,36 @@ fn layout_file_errors_name_the_file_and_extensions_ignore_case() {
     assert_eq!((l.name.as_str(), l.width(), l.height()), ("fam", 8, 6));
     let l = Layout::from_file(&scratch("cr.map", b"\xef\xbb\xbf+-+D\r|S|.\rP-+.\r")).unwrap();
     assert_eq!(l.to_map(), TINY);
+}
+
+#[test]
+fn a_trace_over_the_event_cap_stops_and_says_where() {
+    use shelfrelay_core::{simulate_traced, trace};
+    let cfg = config("figure-4", "cooperative", 2, 3);
+    let (full_result, full) = simulate_traced(&cfg).unwrap();
+    let full: serde_json::Value = serde_json::from_str(&full).unwrap();
+    assert!(
+        full.get("truncated_at").is_none(),
+        "a trace under the cap is whole"
+    );
+    let all = full["events"].as_array().unwrap();
+    let cap = all.len() / 2;
+    let (result, cut) = trace::with_max_events(cap, || simulate_traced(&cfg)).unwrap();
+    let cut: serde_json::Value = serde_json::from_str(&cut).unwrap();
+    let kept = cut["events"].as_array().unwrap();
+    assert_eq!(
+        kept[..],
+        all[..cap],
+        "the first `cap` events, as recorded without a cap"
+    );
+    assert_eq!(
+        cut["truncated_at"], all[cap]["t"],
+        "the step of the first event left out"
+    );
+    // The run itself is not cut short: the same result, in the trace too.
+    assert_eq!(
+        serde_json::to_string(&result).unwrap(),
+        serde_json::to_string(&full_result).unwrap()
+    );
+    assert_eq!(cut["result"], full["result"]);
 }
