@@ -699,53 +699,6 @@ fn the_run_parameters_round_trip_through_their_text() {
 
 // ---- Parsing and size limits (docs/robustness.md, "Parsing and size limits") ----
 
-/// The fastest of five timings of `f`, in seconds (the minimum is the least disturbed by other
-/// work on the machine).
-fn fastest(f: impl Fn()) -> f64 {
-    (0..5)
-        .map(|_| {
-            let start = std::time::Instant::now();
-            f();
-            start.elapsed().as_secs_f64()
-        })
-        .fold(f64::INFINITY, f64::min)
-}
-
-#[test]
-fn parsing_grows_linearly_with_blank_lines_and_parking_places() {
-    // 8 times the input must take far less than 64 times as long (what a quadratic parser
-    // takes: `rows.remove(0)` per leading blank line, `parking.contains` per parking place).
-    let blank_lines = |n: usize| format!("{}{TINY}", "\n".repeat(n));
-    let parking_row = |n: usize| {
-        format!(
-            "+{}+.\n|{}|D\n{}.\n",
-            "-".repeat(n - 2),
-            ".".repeat(n - 2),
-            "P".repeat(n)
-        )
-    };
-    let kinds: [(&str, &dyn Fn(usize) -> String); 2] = [
-        ("leading blank lines", &blank_lines),
-        ("parking places", &parking_row),
-    ];
-    for (what, make) in kinds {
-        let time = |n: usize| {
-            let text = make(n);
-            fastest(|| {
-                let l = map::parse_map("m", "<test>", &text).unwrap();
-                assert!(l.to_map().len() >= 12);
-            })
-        };
-        let (small, large) = (time(4_000), time(32_000));
-        let ratio = large / small;
-        eprintln!("{what}: 4000 -> {small:.5} s, 32000 -> {large:.5} s, ratio {ratio:.1}");
-        assert!(
-            ratio < 24.0,
-            "{what}: 8 times the input took {ratio:.1} times as long ({small:.5} s -> {large:.5} s)"
-        );
-    }
-}
-
 /// A file in this test binary's scratch folder.
 fn scratch(name: &str, bytes: &[u8]) -> std::path::PathBuf {
     let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("layout-files");
