@@ -84,3 +84,16 @@ def test_the_toml_extension_is_read_in_any_case(tmp_path, monkeypatch):
     # A bare file name with an upper-case extension is a file, not a shipped layout's name.
     monkeypatch.chdir(tmp_path)
     assert shelfrelay.simulate("fam.TOML", "individual", 1, seed=1).finished
+
+
+def test_a_sweep_reads_layout_files_through_the_cap_and_in_any_case(tmp_path):
+    # The sweep's layout spec ships the file's text to workers: the core reads (and caps) the file
+    # before Python reads its text, and `.TOML` is TOML there too.
+    from shelfrelay.experiments.grid import make_grid
+
+    with pytest.raises(LayoutError, match=rf"^layouts: /dev/zero: invalid layout: the file is {CAP_RE}"):
+        make_grid(["/dev/zero"], ["individual"], [1], [1])
+    f = tmp_path / "fam.TOML"
+    f.write_text('name = "fam"\ntables = 3\nplaces = 4\ndestinations = 2\n')
+    grid = make_grid([str(f)], ["individual"], [1], [1])
+    assert grid.layouts[0].fmt == "toml"

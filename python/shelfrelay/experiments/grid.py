@@ -130,30 +130,32 @@ def resolve_layout_spec(layout: str | os.PathLike[str], base_dir: Path | None = 
         isinstance(layout, os.PathLike)
         or os.sep in label
         or "/" in label
-        or label.endswith((".toml", ".txt", ".map"))
+        or label.lower().endswith((".toml", ".txt", ".map"))
     )
     if label in names and not looks_like_path:
         lay = Layout.named(label)
         return LayoutSpec(label=label, name=label, parking=len(lay.parking))
     if path.is_dir():
         raise LayoutError(f"layout file {path} is a directory; allowed: a map or TOML file")
-    if not looks_like_path and not path.is_file():
+    if not looks_like_path and not path.exists():
         raise UnknownNameError(
             f'unknown layout "{label}"; valid layouts are: {", ".join(names)} (or a map/TOML file)'
         )
-    if not path.is_file():
+    if not path.exists():
         raise LayoutError(f"layout file {path} does not exist")
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as e:
-        raise LayoutError(f"cannot read layout file {path}: {e}") from None
-    fmt = "toml" if path.suffix == ".toml" else "map"
+    # The core reads the file first: it caps the bytes read (a layout file is at most 16 MiB), so
+    # `/dev/zero` or a huge file is refused before this process holds its text.
     try:
         lay = Layout.from_file(path)
     except LayoutError:
         raise
     except ShelfrelayError as e:
         raise LayoutError(str(e)) from None
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as e:
+        raise LayoutError(f"cannot read layout file {path}: {e}") from None
+    fmt = "toml" if path.suffix.lower() == ".toml" else "map"
     return LayoutSpec(label=label, text=text, fmt=fmt, layout_name=lay.name, parking=len(lay.parking))
 
 
