@@ -77,3 +77,19 @@ def test_module_entry_point_runs():
     )
     assert out.returncode == 0, out.stderr
     assert "all 25 cargo delivered" in out.stdout
+
+
+def test_run_says_when_its_trace_was_cut(tmp_path, capsys):
+    # A one-lane gridlock (crates/shelfrelay-core/tests/it.rs) run on with the jam check off makes
+    # more than 1,000,000 events: the trace stops there and the summary says at which step.
+    lane = tmp_path / "jam.txt"
+    lane.write_text("S|D\nS|D\nS|D\n.P.\n.P.\n.P.\n")
+    out = tmp_path / "t.json"
+    argv = ["run", "--layout", str(lane), "--robots", "2", "--strategy", "individual", "--seed", "5",
+            "--param", "parking=depot", "--param", "jam_steps=0", "--param", "max_steps=1000000",
+            "--trace", str(out)]
+    assert main(argv) == 3
+    trace = json.loads(out.read_text())
+    assert len(trace["events"]) == 1_000_000
+    cut = trace["truncated_at"]
+    assert f"the trace stops at step {cut} of 1000000" in capsys.readouterr().out

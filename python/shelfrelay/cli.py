@@ -119,6 +119,10 @@ def cmd_run(args: argparse.Namespace) -> int:
         echo(summary(r))
         if args.trace is not None:
             echo(f"\ntrace written to {args.trace} (view it with: shelfrelay view {args.trace})")
+            cut = (r.trace or {}).get("truncated_at")
+            if cut is not None:
+                echo(f"the trace stops at step {cut} of {r.steps}: a trace holds at most 1,000,000 "
+                     "events (docs/trace.md)")
     return 0 if r.finished else 3
 
 
