@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from shelfrelay.exceptions import ShelfrelayError
-from shelfrelay.viewer import STATIC_DIR, check_trace, load_trace
+from shelfrelay.viewer import STATIC_DIR, load_trace, parse_trace
 
 __all__ = ["build_html", "export_html"]
 
@@ -43,19 +43,17 @@ def _json_for_script(text: str) -> str:
 def build_html(trace: str | dict[str, Any]) -> str:
     """The self-contained page for one trace (its JSON text or its parsed dict).
 
-    The trace is checked first (format, version, keys), so a bad trace fails here with a message
-    instead of in the browser.
+    The trace is checked first, by the page's own rules (:func:`shelfrelay.viewer.parse_trace`),
+    so a trace the page would refuse fails here with a message instead of in the browser.
     """
     if isinstance(trace, str):
-        try:
-            data = json.loads(trace)
-        except json.JSONDecodeError as e:
-            raise ShelfrelayError(f"the trace is not valid JSON: {e.msg}") from None
-        check_trace(data)
         text = trace
     else:
-        check_trace(trace)
-        text = json.dumps(trace, separators=(",", ":"))
+        try:
+            text = json.dumps(trace, separators=(",", ":"), allow_nan=False)
+        except (TypeError, ValueError) as e:
+            raise ShelfrelayError(f"the trace cannot be written as JSON: {e}") from None
+    parse_trace(text)
     return _render(text)
 
 

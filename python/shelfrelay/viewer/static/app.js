@@ -41,114 +41,180 @@
   })() : null;
 
   // ------------------------------------------------------------------ checking a trace
+  //
+  // The same rules as check_trace in shelfrelay/viewer/__init__.py (tests/test_viewer_traces.py
+  // runs one corpus through both): every field the page uses or shows is checked before anything
+  // is drawn, and every string the page shows goes into the document as text, never as HTML.
 
   /** An error in a trace's content; its message says what and where. */
   class TraceError extends Error {}
 
-  const isInt = (v) => typeof v === "number" && Number.isInteger(v);
-  const PORTS = { N: 0, E: 1, S: 2, W: 3 };
+  // Deepest nesting of lists and objects (a real trace has 4 levels).
+  const MAX_DEPTH = 32;
+  // Largest step a trace may name (t, d, result.steps): sums stay exact in a double.
+  const MAX_STEP = 1e15;
+  // Largest layout, in cells (the simulator's own limit).
+  const MAX_CELLS = 4000000;
+  const SEED_MAX = 18446744073709551615;
+  const STRATEGIES = ["individual", "cooperative", "adaptive"];
+  const MAP_ROW = /^[-|+SsDP. ]*$/;
+  const TASK_NAME = /^[A-Z][A-Z0-9_]{0,39}$/;
+  const PORTS = new Map([["N", 0], ["E", 1], ["S", 2], ["W", 3]]);
   const PORT_NAMES = ["N", "E", "S", "W"];
   // The fields every event kind needs (besides e, t, r).
-  const EVENT_FIELDS = {
-    move: ["x", "y", "d"],
-    straight: ["d"],
-    turn: ["d"],
-    pick: ["c", "x", "y", "d"],
-    drop: ["c", "x", "y", "d", "into"],
-    wait: ["x", "y", "d"],
-    task: ["task"],
+  const EVENT_FIELDS = new Map([
+    ["move", ["x", "y", "d"]],
+    ["straight", ["d"]],
+    ["turn", ["d"]],
+    ["pick", ["c", "x", "y", "d"]],
+    ["drop", ["c", "x", "y", "d", "into"]],
+    ["wait", ["x", "y", "d"]],
+    ["task", ["task"]],
+  ]);
+
+  const isObj = (v) => v !== null && typeof v === "object" && !Array.isArray(v);
+  const has = (o, k) => Object.prototype.hasOwnProperty.call(o, k);
+  const isInt = (v) => typeof v === "number" && Number.isInteger(v);
+  const whole = (v, lo, hi) => isInt(v) && v >= lo && v <= hi;
+  const portCode = (p) => (typeof p === "string" && PORTS.has(p) ? PORTS.get(p) : -1);
+  const show = (v) => {
+    const s = JSON.stringify(v);
+    return s === undefined ? String(v) : s.length <= 120 ? s : s.slice(0, 120) + "...";
   };
 
+  /** Whether lists/objects nest more than MAX_DEPTH levels (the top one is level 1). */
+  function tooDeep(data) {
+    const stack = data !== null && typeof data === "object" ? [[data, 1]] : [];
+    while (stack.length) {
+      const [v, depth] = stack.pop();
+      if (depth > MAX_DEPTH) return true;
+      for (const c of Array.isArray(v) ? v : Object.values(v)) {
+        if (c !== null && typeof c === "object") stack.push([c, depth + 1]);
+      }
+    }
+    return false;
+  }
+
   /**
-   * Checks a parsed trace (format, version, layout, robots, cargo, every event) and throws a
-   * TraceError naming the first problem. Returns the number of events of unknown kinds (skipped).
+   * Checks a parsed trace (format, version, layout, robots, cargo, every event, and the seed,
+   * parameters and result shown in the panel) and throws a TraceError naming the first problem.
+   * Returns the number of events of unknown kinds (skipped).
    */
   function checkTrace(t) {
-    if (t === null || typeof t !== "object" || Array.isArray(t)) {
-      throw new TraceError("not a shelfrelay trace: expected a JSON object, found " +
+    const bad = (m) => new TraceError(m);
+    if (!isObj(t)) {
+      throw bad("not a shelfrelay trace: expected a JSON object, found " +
         (Array.isArray(t) ? "an array" : t === null ? "null" : typeof t));
     }
     if (t.format !== TRACE_FORMAT) {
-      throw new TraceError("not a shelfrelay trace: format is " + JSON.stringify(t.format) +
-        ', expected "' + TRACE_FORMAT + '"');
+      throw bad("not a shelfrelay trace: format is " + show(t.format) + ', expected "' + TRACE_FORMAT + '"');
     }
     if (t.version !== TRACE_VERSION) {
-      throw new TraceError("unsupported trace version " + JSON.stringify(t.version) +
-        ": this viewer reads version " + TRACE_VERSION + " only");
+      throw bad("unsupported trace version " + show(t.version) + ": this viewer reads version " + TRACE_VERSION + " only");
     }
     for (const k of ["layout", "robots", "cargo", "events"]) {
-      if (!(k in t)) throw new TraceError('the trace is incomplete: missing key "' + k + '"');
+      if (!has(t, k)) throw bad('the trace is incomplete: missing key "' + k + '"');
     }
     const L = t.layout;
-    if (L === null || typeof L !== "object") throw new TraceError('"layout" is not an object');
+    if (!isObj(L)) throw bad('"layout" is not an object');
     for (const k of ["width", "height", "map", "destinations"]) {
-      if (!(k in L)) throw new TraceError('the trace is incomplete: layout is missing "' + k + '"');
+      if (!has(L, k)) throw bad('the trace is incomplete: layout is missing "' + k + '"');
     }
-    if (!isInt(L.width) || !isInt(L.height) || L.width < 1 || L.height < 1) {
-      throw new TraceError("layout width/height must be positive whole numbers, found " +
-        JSON.stringify(L.width) + " x " + JSON.stringify(L.height));
+    const w = L.width, h = L.height;
+    if (!whole(w, 1, MAX_CELLS) || !whole(h, 1, MAX_CELLS) || w * h > MAX_CELLS) {
+      throw bad("layout width and height must be whole numbers from 1 with at most " + MAX_CELLS +
+        " cells, found " + show(w) + " x " + show(h));
     }
-    if (!Array.isArray(L.map) || L.map.length !== L.height) {
-      throw new TraceError("layout.map must be a list of " + L.height + " rows, found " +
-        (Array.isArray(L.map) ? L.map.length + " rows" : typeof L.map));
+    if (L.name != null && typeof L.name !== "string") throw bad("layout.name must be a string, found " + show(L.name));
+    if (!Array.isArray(L.map) || L.map.length !== h) {
+      throw bad("layout.map must be a list of " + h + " rows, found " + show(L.map).slice(0, 40));
     }
     L.map.forEach((row, y) => {
-      if (typeof row !== "string" || row.length !== L.width) {
-        throw new TraceError("layout.map row " + y + " must be " + L.width + " characters, found " +
-          (typeof row === "string" ? row.length + " characters" : typeof row));
+      if (typeof row !== "string" || row.length !== w || !MAP_ROW.test(row)) {
+        throw bad("layout.map row " + y + " must be " + w +
+          " characters of the map legend (- | + S s D P . space), found " + show(row));
       }
     });
-    const inside = (x, y) => isInt(x) && isInt(y) && x >= 0 && y >= 0 && x < L.width && y < L.height;
-    if (!Array.isArray(L.destinations)) throw new TraceError("layout.destinations is not a list");
+    const cell = (x, y) => whole(x, 0, w - 1) && whole(y, 0, h - 1);
+    if (!Array.isArray(L.destinations)) throw bad("layout.destinations is not a list");
     L.destinations.forEach((d, k) => {
-      if (!Array.isArray(d) || !inside(d[0], d[1])) {
-        throw new TraceError("layout.destinations[" + k + "] is not a cell of the layout: " + JSON.stringify(d));
+      if (!Array.isArray(d) || d.length !== 2 || !cell(d[0], d[1])) {
+        throw bad("layout.destinations[" + k + "] is not a cell [x, y] of the layout: " + show(d));
       }
     });
-    for (const k of ["robots", "cargo", "events"]) {
-      if (!Array.isArray(t[k])) throw new TraceError('"' + k + '" is not a list');
+    if (t.seed != null && !whole(t.seed, 0, SEED_MAX)) {
+      throw bad("seed must be a whole number from 0 to 2^64 - 1, found " + show(t.seed));
     }
-    if (t.robots.length === 0) throw new TraceError("the trace has no robots");
+    if (t.params != null) {
+      if (!isObj(t.params)) throw bad("params is not an object");
+      for (const [k, v] of Object.entries(t.params)) {
+        if (!(typeof v === "string" || typeof v === "boolean" || (typeof v === "number" && Number.isFinite(v)))) {
+          throw bad("params." + k + " must be a number, a string or true/false, found " + show(v));
+        }
+      }
+    }
+    const res = t.result;
+    if (res != null) {
+      if (!isObj(res)) throw bad("result is not an object");
+      if (res.steps != null && !whole(res.steps, 0, MAX_STEP)) {
+        throw bad("result.steps must be a whole number from 0 to " + MAX_STEP + ", found " + show(res.steps));
+      }
+      for (const k of ["reason", "outcome"]) {
+        if (res[k] != null && typeof res[k] !== "string") throw bad("result." + k + " must be a string, found " + show(res[k]));
+      }
+      if (res.finished != null && typeof res.finished !== "boolean") {
+        throw bad("result.finished must be true or false, found " + show(res.finished));
+      }
+    }
+    for (const k of ["robots", "cargo", "events"]) {
+      if (!Array.isArray(t[k])) throw bad('"' + k + '" is not a list');
+    }
+    if (t.robots.length === 0) throw bad("the trace has no robots");
     t.robots.forEach((r, i) => {
-      if (r === null || typeof r !== "object" || !inside(r.x, r.y)) {
-        throw new TraceError("robots[" + i + "] has no start cell inside the layout: " + JSON.stringify(r));
+      if (!isObj(r) || !cell(r.x, r.y)) throw bad("robots[" + i + "] has no start cell inside the layout: " + show(r));
+      if (r.port != null && portCode(r.port) < 0) throw bad("robots[" + i + "].port must be N, E, S, W or null, found " + show(r.port));
+      if (r.strategy != null && !STRATEGIES.includes(r.strategy)) {
+        throw bad("robots[" + i + "].strategy must be one of " + STRATEGIES.join(", ") + ", found " + show(r.strategy));
       }
     });
-    const nd = L.destinations.length;
+    const nr = t.robots.length, nc = t.cargo.length, nd = L.destinations.length;
     t.cargo.forEach((c, i) => {
-      if (c === null || typeof c !== "object" || !inside(c.x, c.y) || !isInt(c.to) || c.to < 0 || c.to >= nd) {
-        throw new TraceError("cargo[" + i + "] needs a shelf cell x, y and a destination 'to' from 0 to " +
-          (nd - 1) + ": " + JSON.stringify(c));
+      if (!isObj(c) || !cell(c.x, c.y) || !whole(c.to, 0, nd - 1)) {
+        throw bad("cargo[" + i + "] needs a shelf cell x, y and a destination 'to' from 0 to " + (nd - 1) + ": " + show(c));
       }
     });
-    const nr = t.robots.length, nc = t.cargo.length;
     let last = 1, unknown = 0;
     const events = t.events;
     for (let i = 0; i < events.length; i++) {
       const ev = events[i];
-      const where = () => "event " + i + " " + JSON.stringify(ev).slice(0, 120);
-      if (ev === null || typeof ev !== "object") throw new TraceError(where() + " is not an object");
-      if (!isInt(ev.t) || ev.t < 1) throw new TraceError(where() + ': "t" must be a step from 1');
-      if (!isInt(ev.r) || ev.r < 0 || ev.r >= nr) throw new TraceError(where() + ': "r" must be a robot from 0 to ' + (nr - 1));
-      if (ev.t < last) throw new TraceError(where() + " is out of order: step " + ev.t + " after step " + last);
+      const where = () => "event " + i + " " + show(ev);
+      if (!isObj(ev)) throw bad(where() + " is not an object");
+      if (!whole(ev.t, 1, MAX_STEP)) throw bad(where() + ': "t" must be a step from 1 to ' + MAX_STEP);
+      if (!whole(ev.r, 0, nr - 1)) throw bad(where() + ': "r" must be a robot from 0 to ' + (nr - 1));
+      if (ev.t < last) throw bad(where() + " is out of order: step " + ev.t + " after step " + last);
       last = ev.t;
-      const need = EVENT_FIELDS[ev.e];
+      if (typeof ev.e !== "string") throw bad(where() + ': "e" (the event kind) must be a string');
+      const need = EVENT_FIELDS.get(ev.e);
       if (!need) {
-        if (typeof ev.e !== "string") throw new TraceError(where() + ': "e" (the event kind) is missing');
         unknown++;
         continue;
       }
       for (const f of need) {
-        if (!(f in ev)) throw new TraceError(where() + ': a "' + ev.e + '" event needs "' + f + '"');
+        if (ev[f] == null) throw bad(where() + ': a "' + ev.e + '" event needs "' + f + '"');
       }
-      if ("d" in ev && (!isInt(ev.d) || ev.d < 0)) throw new TraceError(where() + ': "d" must be a whole number of steps');
-      if ("x" in ev && !inside(ev.x, ev.y)) throw new TraceError(where() + ": cell is outside the layout");
-      if ("c" in ev && (!isInt(ev.c) || ev.c < 0 || ev.c >= nc)) throw new TraceError(where() + ': "c" must be a cargo from 0 to ' + (nc - 1));
+      if (need.includes("d") && !whole(ev.d, 0, MAX_STEP)) throw bad(where() + ': "d" must be a whole number of steps');
+      if (need.includes("x") && !cell(ev.x, ev.y)) throw bad(where() + ": cell is outside the layout");
+      if (need.includes("c") && !whole(ev.c, 0, nc - 1)) throw bad(where() + ': "c" must be a cargo from 0 to ' + (nc - 1));
       if (ev.e === "drop" && ev.into !== "shelf" && ev.into !== "destination") {
-        throw new TraceError(where() + ': "into" must be "shelf" or "destination"');
+        throw bad(where() + ': "into" must be "shelf" or "destination"');
       }
-      if ((ev.e === "move" || ev.e === "straight" || ev.e === "turn") && ev.port != null && !(ev.port in PORTS)) {
-        throw new TraceError(where() + ': "port" must be N, E, S, W or null');
+      if ((ev.e === "move" || ev.e === "straight" || ev.e === "turn") && ev.port != null && portCode(ev.port) < 0) {
+        throw bad(where() + ': "port" must be N, E, S, W or null');
+      }
+      if (ev.e === "task") {
+        if (typeof ev.task !== "string" || !TASK_NAME.test(ev.task)) throw bad(where() + ': "task" must be a task name such as GOTO_PICK');
+        if (!(ev.x == null && ev.y == null) && !cell(ev.x, ev.y)) throw bad(where() + ": the task's cell is outside the layout");
+        if (ev.replan != null && typeof ev.replan !== "boolean") throw bad(where() + ': "replan" must be true or false');
       }
     }
     return unknown;
@@ -162,6 +228,7 @@
     } catch (e) {
       throw new TraceError("not valid JSON (a truncated file?): " + e.message);
     }
+    if (tooDeep(t)) throw new TraceError("nested too deeply: more than " + MAX_DEPTH + " levels of lists and objects");
     const unknown = checkTrace(t);
     return { trace: t, unknown };
   }
@@ -210,9 +277,11 @@
       let maxStep = 0;
       const res = this.trace.result;
       if (res && isInt(res.steps)) maxStep = res.steps;
-      // Count effects per step, then place them in creation order (a stable counting sort).
-      let n = 0;
-      const timeOf = [], evOf = [], kindOf = [];
+      // Effects in the order they apply: by step, and within a step in event order with an
+      // event's own effect before its cargo effect. The events are in step order already; the
+      // cargo effects (at t + d - 1) are sorted apart and merged in. Nothing is allocated per
+      // step, so a trace whose last step is 10^12 costs what its events cost.
+      const mainT = [], mainI = [], mainK = [], late = [];
       for (let i = 0; i < events.length; i++) {
         const ev = events[i];
         let kind;
@@ -224,31 +293,37 @@
           case "task": kind = FX_TASK; this.taskCode(ev.task); break;
           default: continue;
         }
-        timeOf.push(ev.t); evOf.push(i); kindOf.push(kind); n++;
+        mainT.push(ev.t); mainI.push(i); mainK.push(kind);
         const end = ev.d ? ev.t + ev.d - 1 : ev.t;
         if (end > maxStep) maxStep = end;
-        if (ev.e === "pick" || ev.e === "drop") {
-          timeOf.push(Math.max(ev.t, end)); evOf.push(i); kindOf.push(ev.e === "pick" ? FX_PICKED : FX_DROPPED); n++;
-        }
+        if (ev.e === "pick" || ev.e === "drop") late.push([end, i, ev.e === "pick" ? FX_PICKED : FX_DROPPED]);
       }
+      late.sort((a, b) => a[0] - b[0] || a[1] - b[1]);
       this.maxStep = maxStep;
-      const start = new Int32Array(maxStep + 2);
-      for (let k = 0; k < n; k++) start[timeOf[k] + 1]++;
-      for (let s = 1; s < start.length; s++) start[s] += start[s - 1];
-      const fill = start.slice();
+      const na = mainT.length, n = na + late.length;
       this.fxEvent = new Int32Array(n);
       this.fxKind = new Uint8Array(n);
-      this.fxTime = new Int32Array(n);
-      for (let k = 0; k < n; k++) {
-        const pos = fill[timeOf[k]]++;
-        this.fxEvent[pos] = evOf[k];
-        this.fxKind[pos] = kindOf[k];
-        this.fxTime[pos] = timeOf[k];
+      this.fxTime = new Float64Array(n);
+      for (let k = 0, a = 0, b = 0; k < n; k++) {
+        const l = late[b];
+        if (a < na && (!l || mainT[a] < l[0] || (mainT[a] === l[0] && mainI[a] <= l[1]))) {
+          this.fxTime[k] = mainT[a]; this.fxEvent[k] = mainI[a]; this.fxKind[k] = mainK[a]; a++;
+        } else {
+          this.fxTime[k] = l[0]; this.fxEvent[k] = l[1]; this.fxKind[k] = l[2]; b++;
+        }
       }
       this.nfx = n;
-      // stepEnd[s] = index of the first effect after step s.
-      this.stepEnd = new Int32Array(maxStep + 1);
-      for (let s = 0; s <= maxStep; s++) this.stepEnd[s] = start[s + 1];
+    }
+
+    /** The index of the first effect after step s (binary search over the effects' steps). */
+    effectsUpTo(s) {
+      let lo = 0, hi = this.nfx;
+      while (lo < hi) {
+        const mid = (lo + hi) >>> 1;
+        if (this.fxTime[mid] <= s) lo = mid + 1;
+        else hi = mid;
+      }
+      return lo;
     }
 
     /** The state before the first step. */
@@ -261,11 +336,11 @@
         rload: new Int32Array(nr).fill(-1),
         rtask: new Int32Array(nr).fill(-1), rtx: new Int32Array(nr), rty: new Int32Array(nr),
         rreplan: new Uint8Array(nr),
-        rmoves: new Int32Array(nr), rwaits: new Int32Array(nr), rwaitSteps: new Int32Array(nr),
-        rwaitT: new Int32Array(nr), rwaitEnd: new Int32Array(nr).fill(-1),
+        rmoves: new Int32Array(nr), rwaits: new Int32Array(nr), rwaitSteps: new Float64Array(nr),
+        rwaitT: new Float64Array(nr), rwaitEnd: new Float64Array(nr).fill(-1),
         rwx: new Int32Array(nr), rwy: new Int32Array(nr),
         rbusyDone: new Float64Array(nr), remptyDone: new Float64Array(nr),
-        ropT: new Int32Array(nr), ropD: new Int32Array(nr), ropEmpty: new Uint8Array(nr),
+        ropT: new Float64Array(nr), ropD: new Float64Array(nr), ropEmpty: new Uint8Array(nr),
         cstate: new Uint8Array(nc), cx: new Int32Array(nc), cy: new Int32Array(nc),
         crobot: new Int32Array(nc).fill(-1), chand: new Int32Array(nc),
         ddelivered: new Int32Array(this.nd),
@@ -273,7 +348,7 @@
       };
       this.trace.robots.forEach((r, i) => {
         st.rx[i] = r.x; st.ry[i] = r.y;
-        st.rport[i] = r.port in PORTS ? PORTS[r.port] : -1;
+        st.rport[i] = portCode(r.port);
       });
       this.trace.cargo.forEach((c, i) => {
         st.cx[i] = c.x; st.cy[i] = c.y;
@@ -293,18 +368,18 @@
     /** Applies every effect up to and including step `s` to `st` (st.step <= s). */
     advance(st, s) {
       const events = this.trace.events;
-      const end = this.stepEnd[Math.min(s, this.maxStep)];
+      const end = this.effectsUpTo(s);
       for (let k = st.fx; k < end; k++) {
         const ev = events[this.fxEvent[k]];
         const r = ev.r;
         switch (this.fxKind[k]) {
           case FX_MOVE:
             st.rx[r] = ev.x; st.ry[r] = ev.y;
-            st.rport[r] = ev.port in PORTS ? PORTS[ev.port] : -1;
+            st.rport[r] = portCode(ev.port);
             this.startOp(st, r, ev);
             break;
           case FX_ROTATE:
-            if (ev.port in PORTS) st.rport[r] = PORTS[ev.port];
+            if (portCode(ev.port) >= 0) st.rport[r] = portCode(ev.port);
             this.startOp(st, r, ev);
             break;
           case FX_OP:
@@ -376,7 +451,7 @@
 
     /** Moves the state `st` to step `s` (forward from st, or from the nearest snapshot). */
     seek(st, s) {
-      s = Math.max(0, Math.min(this.maxStep, s | 0));
+      s = Math.max(0, Math.min(this.maxStep, Math.floor(s) || 0));
       const j = Math.floor(s / this.interval);
       if (st && st.step <= s && st.step >= j * this.interval) {
         this.advance(st, s);
@@ -513,6 +588,9 @@
     /** The layout at one pixel per cell (used when cells are smaller than 3 px). */
     buildBase() {
       const r = this.replay, map = r.trace.layout.map;
+      this.base = null;
+      // A canvas side is at most 32,767 px in Chromium; a longer layout is drawn without it.
+      if (r.width > 16384 || r.height > 16384) return;
       const c = document.createElement("canvas");
       c.width = r.width; c.height = r.height;
       const g = c.getContext("2d");
@@ -545,7 +623,7 @@
       g.fillRect(this.ox, this.oy, r.width * s, r.height * s);
       if (s < 3) {
         g.imageSmoothingEnabled = false;
-        g.drawImage(this.base, this.ox, this.oy, r.width * s, r.height * s);
+        if (this.base) g.drawImage(this.base, this.ox, this.oy, r.width * s, r.height * s);
         this.staticDirty = false;
         return;
       }
@@ -796,20 +874,22 @@
     app.playing = true;
     app.acc = 0;
     app.lastTime = performance.now();
-    ui.play.innerHTML = ICON_PAUSE;
+    ui.play.replaceChildren(ICON_PAUSE);
     ui.play.setAttribute("aria-pressed", "true");
   }
 
   function pause() {
     app.playing = false;
-    ui.play.innerHTML = ICON_PLAY;
+    ui.play.replaceChildren(ICON_PLAY);
     ui.play.setAttribute("aria-pressed", "false");
     app.panelDirty = true;
   }
 
-  const svgIcon = (d) => '<svg viewBox="0 0 16 16" width="14" height="14" aria-hidden="true"><path d="' + d + '" fill="currentColor"/></svg>';
-  const ICON_PLAY = svgIcon("M4 2v12l10-6z");
-  const ICON_PAUSE = svgIcon("M3 2h4v12H3zM9 2h4v12H9z");
+  // The play button's icons: the page's own play icon, and a copy of it drawn as a pause icon
+  // (elements, not HTML strings: the page never parses HTML).
+  const ICON_PLAY = ui.play.querySelector("svg");
+  const ICON_PAUSE = ICON_PLAY.cloneNode(true);
+  ICON_PAUSE.querySelector("path").setAttribute("d", "M3 2h4v12H3zM9 2h4v12H9z");
   const togglePlay = () => (app.playing ? pause() : play());
 
   /** Steps per second of the speed control ("max" plays the whole run in about 3 s). */
@@ -863,11 +943,17 @@
     app.rows = [];
     for (let i = 0; i < r.nr; i++) {
       const tr = document.createElement("tr");
-      const strat = t.robots[i].strategy ? String(t.robots[i].strategy) : "";
-      tr.innerHTML = '<td title="' + strat + '"><i class="dot"></i>R' + (i + 1) +
-        '</td><td class="task"></td><td></td><td class="num"></td><td class="num"></td>';
+      const cells = ["", "task", "", "num", "num"].map((cls) => {
+        const td = tr.insertCell();
+        if (cls) td.className = cls;
+        return td;
+      });
+      const dot = document.createElement("i");
+      dot.className = "dot";
+      cells[0].append(dot, "R" + (i + 1));
+      cells[0].title = t.robots[i].strategy || "";
       tbody.appendChild(tr);
-      app.rows.push({ tr, dot: tr.querySelector(".dot"), cells: tr.querySelectorAll("td") });
+      app.rows.push({ tr, dot, cells });
     }
     const params = $("params");
     params.textContent = "";
@@ -880,7 +966,7 @@
     };
     const L = t.layout;
     addRow("layout", (L.name || "?") + " (" + L.width + " \u00d7 " + L.height + ")");
-    addRow("seed", String(t.seed));
+    addRow("seed", t.seed != null ? String(t.seed) : "\u2013");
     const strategies = [...new Set(t.robots.map((x) => x.strategy).filter(Boolean))];
     addRow("robots", r.nr + (strategies.length ? " (" + strategies.join(", ") + ")" : ""));
     addRow("cargo", String(r.nc));
@@ -1062,7 +1148,13 @@
     const f = ui.traceFile.files[0];
     if (!f) return;
     try {
-      const text = await readFile(f);
+      let text;
+      try {
+        // As the command line reads a trace: UTF-8, a byte order mark allowed, nothing replaced.
+        text = new TextDecoder("utf-8", { fatal: true }).decode(await f.arrayBuffer());
+      } catch (e) {
+        throw new Error("it is not UTF-8 text (is it a trace?)");
+      }
       openTraceText(text, f.name);
     } catch (e) {
       showMessage("Cannot open " + f.name + ": " + e.message, "error");
@@ -1235,6 +1327,18 @@
     cellCenter: (x, y) => view.cellCenter(x, y),
     loaded: () => !!app.replay,
     standaloneHtml: () => (app.traceText ? standaloneHtml(app.traceText) : Promise.resolve(null)),
+    /** null if the page would play trace `text`, else the message saying why not. */
+    checkTraceText: (text) => {
+      try {
+        parseTrace(text);
+        return null;
+      } catch (e) {
+        if (e instanceof TraceError) return e.message;
+        throw e;
+      }
+    },
+    /** What the loaded replay holds: effects, snapshots and the snapshot interval (in steps). */
+    replayInfo: () => (app.replay ? { effects: app.replay.nfx, snapshots: app.replay.snapshots.length, interval: app.replay.interval } : null),
   };
 
   // ---- start
