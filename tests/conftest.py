@@ -65,13 +65,15 @@ class ViewerProcess:
     url: str
 
 
-def start_viewer(*args: str, timeout: float = 15.0) -> ViewerProcess:
-    """Starts ``shelfrelay view --no-browser --port 0 ARGS`` and reads ``serving on URL``."""
+def start_viewer(*args: str, timeout: float = 15.0, **popen: Any) -> ViewerProcess:
+    """Starts ``shelfrelay view --no-browser --port 0 ARGS`` and reads ``serving on URL``
+    (``popen``: more arguments for ``subprocess.Popen``, e.g. ``preexec_fn``)."""
     proc = subprocess.Popen(
         [sys.executable, "-m", "shelfrelay.cli", "view", "--no-browser", "--port", "0", *args],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        **popen,
     )
     assert proc.stdout is not None
     sel = selectors.DefaultSelector()

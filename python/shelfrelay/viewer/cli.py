@@ -14,7 +14,7 @@ from pathlib import Path
 from shelfrelay.exceptions import ParameterError
 from shelfrelay.viewer import load_trace
 from shelfrelay.viewer.export import export_html
-from shelfrelay.viewer.server import MAX_CELLS, MAX_ROBOTS, MAX_STEPS, make_server
+from shelfrelay.viewer.server import IO_TIMEOUT, MAX_CELLS, MAX_ROBOTS, MAX_STEPS, make_server
 
 __all__ = ["cmd_export_html", "cmd_view", "register"]
 
@@ -65,8 +65,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "Start a small local web server on 127.0.0.1 and open the viewer page: choose a layout, "
             "strategy, robots and seed and press Run, or replay TRACE (written by "
             "`shelfrelay run --trace`). The server refuses runs with more than "
-            f"{MAX_ROBOTS} robots or layouts over {MAX_CELLS} cells, and caps max_steps at "
-            f"{MAX_STEPS}. Stop it with Ctrl+C."
+            f"{MAX_ROBOTS} robots or layouts over {MAX_CELLS} cells, caps max_steps at "
+            f"{MAX_STEPS}, and closes connections idle for {IO_TIMEOUT:.0f} s. Stop it with Ctrl+C."
         ),
     )
     view.add_argument("trace", nargs="?", metavar="TRACE.json", help="a trace file to open (optional)")

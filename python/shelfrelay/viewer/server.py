@@ -11,30 +11,42 @@ Endpoints:
   ``trace=True`` and answers the trace.
 
 A bad request gets a 4xx answer ``{"error": message}``; any other failure a 500 with the same
-shape. Every request is handled in its own thread (``ThreadingHTTPServer``) and no exception ends
-the server.
+shape. Every connection is handled in its own thread (``ThreadingHTTPServer``) and no exception
+ends the server. What bounds it: :data:`IO_TIMEOUT` for a client to send a whole request or take a
+whole answer (idle and stalled connections are closed), :data:`MAX_CONNECTIONS` connections at
+once, :data:`MAX_CONCURRENT` simulations at once, and :data:`MAX_PENDING` bytes of finished answers
+not yet taken by their clients.
 """
 
 from __future__ import annotations
 
+import contextlib
+import errno
 import json
-import mimetypes
+import re
+import socket
 import sys
 import threading
+import time
 import traceback
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
+from collections.abc import Iterator
+from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 from urllib.parse import urlsplit
 
 import shelfrelay
 from shelfrelay import _core
 from shelfrelay.exceptions import InternalError, ShelfrelayError
-from shelfrelay.viewer import STATIC_DIR
+from shelfrelay.viewer import STATIC_DIR, parse_json
 
 __all__ = [
+    "IO_TIMEOUT",
     "MAX_BODY",
     "MAX_CELLS",
     "MAX_CONCURRENT",
+    "MAX_CONNECTIONS",
+    "MAX_PENDING",
     "MAX_ROBOTS",
     "MAX_ROBOT_STEPS",
     "MAX_STEPS",
@@ -61,10 +73,27 @@ MAX_CONCURRENT = 2
 MAX_WAITING = 32
 #: Seconds a request waits for a slot before a 503.
 SLOT_WAIT = 60.0
+#: Seconds a client has to send a whole request (headers and body, counted from the end of the
+#: previous answer or from connecting) and to take a whole answer; then the connection is closed.
+IO_TIMEOUT = 20.0
+#: Connections open at once (each holds a thread). A new one beyond closes the connection that
+#: waits longest for its client, or is answered 503 if every one is running a simulation.
+MAX_CONNECTIONS = 64
+#: Bytes of finished answers their clients have not taken yet; while over, simulations get a 503.
+MAX_PENDING = 256_000_000
 # A too-large body is read and dropped up to this size (so the client gets the 413), then the
 # connection is closed.
 _DRAIN_LIMIT = 16_000_000
 _SEED_MAX = 2**64 - 1
+_HOST = re.compile(r"(?:127\.0\.0\.1|localhost|\[::1\])(?::[0-9]{1,5})?")
+_LENGTH = re.compile(r"[0-9]{1,15}")
+# The files GET /static/NAME serves: only these names, looked up, never joined into a path.
+_STATIC_TYPES = {
+    ".js": "text/javascript; charset=utf-8",
+    ".css": "text/css; charset=utf-8",
+    ".html": "text/html; charset=utf-8",
+}
+_STATIC_FILES = {p.name: p for p in STATIC_DIR.iterdir() if p.is_file() and p.suffix in _STATIC_TYPES}
 
 
 class RequestError(Exception):
@@ -88,34 +117,44 @@ def _int_field(body: dict[str, Any], key: str, default: int | None, lo: int, hi:
     return v
 
 
-_slots = threading.BoundedSemaphore(MAX_CONCURRENT)
+# The threads every simulation runs on. Always the same ones: the memory a run frees stays in
+# its thread's malloc arena, so the next run there reuses it (with a thread per request, each
+# request's thread kept its own ~1 GB of freed memory and the server grew past 6 GB).
+_pool = ThreadPoolExecutor(max_workers=MAX_CONCURRENT, thread_name_prefix="shelfrelay-sim")
 _waiting_lock = threading.Lock()
 _waiting = 0
 
 
-def _run_in_slot(fn: Any) -> Any:
-    """Runs ``fn`` when one of the :data:`MAX_CONCURRENT` simulation slots is free: memory stays
-    bounded however many requests arrive; a request that cannot get a slot gets a 503."""
+def _run_in_slot(fn: Any, admit: Any = None) -> Any:
+    """Runs ``fn`` on one of the :data:`MAX_CONCURRENT` simulation threads: memory stays bounded
+    however many requests arrive; a request that cannot get a thread in time gets a 503.
+    ``admit`` (if given) runs when the thread is there and may refuse the run by raising."""
     global _waiting
     with _waiting_lock:
         if _waiting >= MAX_WAITING:
             raise RequestError(503, f"the server is busy ({MAX_WAITING} simulations waiting); try again")
         _waiting += 1
+    started = threading.Event()
+
+    def job() -> Any:
+        started.set()
+        if admit is not None:
+            admit()
+        return fn()
+
     try:
-        got = _slots.acquire(timeout=SLOT_WAIT)
+        future = _pool.submit(job)
+        if not started.wait(SLOT_WAIT) and future.cancel():
+            raise RequestError(503, f"the server is busy: no simulation slot in {SLOT_WAIT:.0f} s; try again")
     finally:
         with _waiting_lock:
             _waiting -= 1
-    if not got:
-        raise RequestError(503, f"the server is busy: no simulation slot in {SLOT_WAIT:.0f} s; try again")
-    try:
-        return fn()
-    finally:
-        _slots.release()
+    return future.result()
 
 
-def simulate_request(body: Any) -> str:
-    """Runs the simulation a ``POST /api/simulate`` body asks for and returns its trace JSON.
+def simulate_request(body: Any, admit: Any = None) -> bytes:
+    """Runs the simulation a ``POST /api/simulate`` body asks for and returns its trace JSON
+    (UTF-8). ``admit`` runs when a simulation slot is free and may refuse the run by raising.
 
     Raises:
         RequestError: the body is not a valid request (400) or the simulation would be too big.
@@ -163,15 +202,16 @@ def simulate_request(body: Any) -> str:
             f"= {cells} cells, the limit is {MAX_CELLS}",
         )
     max_steps = min(MAX_STEPS, MAX_ROBOT_STEPS // robots)
-    result = _run_in_slot(
-        lambda: shelfrelay.simulate(
-            layout=layout, strategy=strategy, robots=robots, seed=seed, trace=True,
-            max_steps=max_steps,
+
+    def run() -> bytes:
+        result = shelfrelay.simulate(
+            layout=layout, strategy=strategy, robots=robots, seed=seed, trace=True, max_steps=max_steps
         )
-    )
-    if result.trace_json is None:
-        raise InternalError("the simulation returned no trace although one was asked for")
-    return result.trace_json
+        if result.trace_json is None:
+            raise InternalError("the simulation returned no trace although one was asked for")
+        return result.trace_json.encode("utf-8")
+
+    return _run_in_slot(run, admit)
 
 
 def layouts_info() -> list[dict[str, Any]]:
@@ -193,8 +233,32 @@ def layouts_info() -> list[dict[str, Any]]:
     return out
 
 
+def _clip(text: str, n: int = 80) -> str:
+    """``text`` quoted for a message: control characters escaped, at most ``n`` characters."""
+    return json.dumps(text[:n] + ("..." if len(text) > n else ""))
+
+
+def _hang_up(conn: socket.socket) -> None:
+    """Ends a connection another thread is blocked on: its read sees the end, its write fails."""
+    try:
+        conn.shutdown(socket.SHUT_RDWR)
+    except OSError:
+        pass
+
+
+def _fd_limit() -> int | None:
+    """The soft limit of open files of this process (None: no limit, or not known here)."""
+    try:
+        import resource
+    except ImportError:  # not on this platform
+        return None
+    soft = resource.getrlimit(resource.RLIMIT_NOFILE)[0]
+    return None if soft == resource.RLIM_INFINITY else soft
+
+
 class ViewerServer(ThreadingHTTPServer):
-    """The HTTP server, holding the trace given on the command line (if any)."""
+    """The HTTP server, holding the trace given on the command line (if any), and what bounds
+    it: a deadline for each open connection and the bytes of answers not yet taken."""
 
     daemon_threads = True
     # The listen backlog: socketserver's default of 5 resets connections under a burst of clients.
@@ -206,10 +270,23 @@ class ViewerServer(ThreadingHTTPServer):
         trace_text: str | None = None,
         trace_name: str | None = None,
         verbose: bool = False,
+        io_timeout: float = IO_TIMEOUT,
+        max_connections: int = MAX_CONNECTIONS,
+        max_pending: int = MAX_PENDING,
     ) -> None:
-        self.trace_text = trace_text
+        self.trace_bytes = trace_text.encode("utf-8") if trace_text is not None else None
         self.trace_name = trace_name
         self.verbose = verbose
+        self.io_timeout = io_timeout
+        # Each connection holds one file descriptor: stay well inside the process's limit, so
+        # accept() never fails with "Too many open files".
+        limit = _fd_limit()
+        self.max_connections = max_connections if limit is None else max(4, min(max_connections, (limit - 16) // 2))
+        self.max_pending = max_pending
+        self.pending = 0
+        self._lock = threading.Lock()
+        # Every open connection and when its client's time is up (None: the server is working).
+        self._deadlines: dict[socket.socket, float | None] = {}
         super().__init__(address, Handler)
 
     @property
@@ -217,6 +294,84 @@ class ViewerServer(ThreadingHTTPServer):
         """The page's address, ``http://127.0.0.1:PORT/``."""
         host, port = self.server_address[:2]
         return f"http://{host}:{port}/"
+
+    def watch(self, conn: socket.socket, seconds: float | None) -> None:
+        """Gives the client of ``conn`` ``seconds`` from now (None: no limit while the server
+        works for it); a connection already ended stays ended."""
+        with self._lock:
+            if conn in self._deadlines:
+                self._deadlines[conn] = None if seconds is None else time.monotonic() + seconds
+
+    @contextlib.contextmanager
+    def holding(self, nbytes: int) -> Iterator[None]:
+        """Counts an answer of ``nbytes`` in :attr:`pending` while it is being sent."""
+        with self._lock:
+            self.pending += nbytes
+        try:
+            yield
+        finally:
+            with self._lock:
+                self.pending -= nbytes
+
+    def process_request(self, request: Any, client_address: Any) -> None:
+        """Starts the thread of a new connection, within :attr:`max_connections`: beyond it, the
+        connection that has waited longest for its client is closed, or, if every one is being
+        worked for, the new one is answered 503 at once."""
+        victim = None
+        with self._lock:
+            full = len(self._deadlines) >= self.max_connections
+            if full:
+                waiting = [(d, c) for c, d in self._deadlines.items() if d is not None]
+                if waiting:
+                    victim = min(waiting, key=lambda dc: dc[0])[1]
+                    del self._deadlines[victim]
+                    full = False
+            if not full:
+                self._deadlines[request] = time.monotonic() + self.io_timeout
+        if victim is not None:
+            _hang_up(victim)
+        if full:
+            try:
+                request.setblocking(False)
+                request.send(_BUSY)
+            except OSError:
+                pass
+            self.shutdown_request(request)
+            return
+        super().process_request(request, client_address)
+
+    def shutdown_request(self, request: Any) -> None:
+        """Closes a connection and forgets it."""
+        with self._lock:
+            self._deadlines.pop(request, None)
+        super().shutdown_request(request)
+
+    def service_actions(self) -> None:
+        """Ends the connections whose client ran out of time (``serve_forever`` calls this at
+        least twice a second)."""
+        now = time.monotonic()
+        with self._lock:
+            late = [c for c, d in self._deadlines.items() if d is not None and d < now]
+            for c in late:
+                del self._deadlines[c]
+        for c in late:
+            _hang_up(c)
+
+    def get_request(self) -> Any:
+        """Accepts a connection; out of file descriptors, waits a little instead of spinning."""
+        try:
+            return super().get_request()
+        except OSError as e:
+            if e.errno in (errno.EMFILE, errno.ENFILE):
+                time.sleep(0.1)
+            raise
+
+
+_BUSY_BODY = json.dumps({"error": "the server is busy: too many connections; try again"}).encode()
+_BUSY = (
+    b"HTTP/1.1 503 Service Unavailable\r\nContent-Type: application/json; charset=utf-8\r\n"
+    b"Content-Length: " + str(len(_BUSY_BODY)).encode() + b"\r\nConnection: close\r\n\r\n" + _BUSY_BODY
+)
 
 
 class Handler(BaseHTTPRequestHandler):
@@ -234,7 +389,8 @@ class Handler(BaseHTTPRequestHandler):
             super().log_message(format, *args)
 
     def send_bytes(self, status: int, data: bytes, content_type: str, extra: dict[str, str] | None = None) -> None:
-        """Sends one complete answer."""
+        """Sends one complete answer; the client has ``io_timeout`` seconds to take it."""
+        self.server.watch(self.connection, self.server.io_timeout)
         self.send_response(status)
         self.send_header("Content-Type", content_type)
         self.send_header("Content-Length", str(len(data)))
@@ -255,7 +411,8 @@ class Handler(BaseHTTPRequestHandler):
         self.send_json(status, {"error": message})
 
     def guarded(self, fn: Any) -> None:
-        """Runs one endpoint; turns every exception into a JSON error answer."""
+        """Runs one endpoint; turns every exception into a JSON error answer. Then the client has
+        ``io_timeout`` seconds for its next request."""
         try:
             self.check_host()
             fn()
@@ -265,11 +422,13 @@ class Handler(BaseHTTPRequestHandler):
             self.reply_error(500, f"internal error: {e}")
         except ShelfrelayError as e:
             self.reply_error(400, str(e))
-        except (BrokenPipeError, ConnectionResetError):
+        except (ConnectionError, TimeoutError):
             self.close_connection = True
         except Exception as e:  # noqa: BLE001 (the server must survive any failure)
             traceback.print_exc(file=sys.stderr)
-            self.reply_error(500, f"internal error: {type(e).__name__}: {e}")
+            self.reply_error(500, f"internal error ({type(e).__name__}); the server's terminal shows the details")
+        finally:
+            self.server.watch(self.connection, self.server.io_timeout)
 
     def reply_error(self, status: int, message: str) -> None:
         """Sends an error answer (then closes the connection: an unread body may follow) unless
@@ -281,26 +440,32 @@ class Handler(BaseHTTPRequestHandler):
             self.close_connection = True
 
     def check_host(self) -> None:
-        """Refuses requests for another host name (a DNS-rebinding page cannot reach us)."""
-        host = (self.headers.get("Host") or "").strip().lower()
-        name = host.rsplit(":", 1)[0] if not host.startswith("[") else host.split("]")[0] + "]"
-        if name not in ("127.0.0.1", "localhost", "[::1]", ""):
-            raise RequestError(403, f"this server answers requests for 127.0.0.1 only, not {host!r}")
+        """Refuses requests for another host name (a DNS-rebinding page cannot reach us): exactly
+        one Host header, naming 127.0.0.1, localhost or [::1] with an optional port."""
+        hosts = self.headers.get_all("Host") or []
+        if len(hosts) != 1:
+            raise RequestError(400, f"the request needs exactly one Host header, it has {len(hosts)}")
+        host = hosts[0].strip().lower()
+        if not host:
+            raise RequestError(400, "the Host header is empty")
+        if not _HOST.fullmatch(host):
+            raise RequestError(
+                403, f"this server answers requests for 127.0.0.1, localhost and [::1] only, not {_clip(host)}"
+            )
 
     def read_body(self) -> bytes:
-        """The request body, at most :data:`MAX_BODY` bytes (413 beyond, 411 without a length)."""
-        length_text = self.headers.get("Content-Length")
-        if self.headers.get("Transfer-Encoding", "").lower() == "chunked" or length_text is None:
+        """The request body, at most :data:`MAX_BODY` bytes: exactly one Content-Length of digits
+        0-9 (411 without one, 400 for anything else, 413 beyond the limit)."""
+        lengths = self.headers.get_all("Content-Length") or []
+        if "Transfer-Encoding" in self.headers or not lengths:
             self.close_connection = True
-            raise RequestError(411, "the request needs a Content-Length header")
-        try:
-            length = int(length_text)
-        except ValueError:
+            raise RequestError(411, "the request needs a Content-Length header (and no Transfer-Encoding)")
+        text = lengths[0].strip()
+        if len(lengths) > 1 or not _LENGTH.fullmatch(text):
             self.close_connection = True
-            raise RequestError(400, f"bad Content-Length {length_text!r}") from None
-        if length < 0:
-            self.close_connection = True
-            raise RequestError(400, f"bad Content-Length {length_text!r}")
+            shown = ", ".join(_clip(v, 20) for v in lengths)
+            raise RequestError(400, f"bad Content-Length {shown}: give one, a whole number of bytes in digits 0-9")
+        length = int(text)
         if length > MAX_BODY:
             self.close_connection = True
             left = min(length, _DRAIN_LIMIT)
@@ -312,7 +477,36 @@ class Handler(BaseHTTPRequestHandler):
             raise RequestError(
                 413, f"the request body is too large: {length} bytes, the limit is {MAX_BODY}"
             )
-        return self.rfile.read(length)
+        raw = self.rfile.read(length)
+        if len(raw) < length:
+            self.close_connection = True
+            raise ConnectionResetError("the client sent less than its Content-Length")
+        return raw
+
+    def client_gone(self) -> bool:
+        """Whether the client has closed its connection (looked at without waiting or reading)."""
+        flags = getattr(socket, "MSG_DONTWAIT", None)
+        if flags is None:
+            return False
+        try:
+            return self.connection.recv(1, socket.MSG_PEEK | flags) == b""
+        except BlockingIOError:
+            return False
+        except OSError:
+            return True
+
+    def admit(self) -> None:
+        """Lets a simulation run only while its client is there and the answers waiting for
+        their clients stay under ``max_pending`` bytes (503 otherwise)."""
+        if self.client_gone():
+            raise ConnectionResetError("the client went away before its simulation ran")
+        srv = self.server
+        if srv.pending >= srv.max_pending:
+            raise RequestError(
+                503,
+                f"the server is busy: {srv.pending // 1_000_000} MB of answers wait for their clients "
+                f"(the limit is {srv.max_pending // 1_000_000} MB); try again",
+            )
 
     # -- endpoints
 
@@ -341,6 +535,9 @@ class Handler(BaseHTTPRequestHandler):
 
     def get(self) -> None:
         """Serves the page, its assets, the layout list and the command line's trace."""
+        if self.headers.get("Content-Length", "0").strip() != "0" or "Transfer-Encoding" in self.headers:
+            # A body this request does not read must not be taken for the next request.
+            self.close_connection = True
         path = urlsplit(self.path).path
         if path in ("/", "/index.html"):
             self.send_static("index.html")
@@ -359,49 +556,48 @@ class Handler(BaseHTTPRequestHandler):
                         "max_robot_steps": MAX_ROBOT_STEPS,
                         "max_body": MAX_BODY,
                     },
-                    "trace": self.server.trace_text is not None,
+                    "trace": self.server.trace_bytes is not None,
                     "trace_name": self.server.trace_name,
                     "version": shelfrelay.__version__,
                 },
             )
         elif path == "/api/trace":
-            if self.server.trace_text is None:
+            if self.server.trace_bytes is None:
                 raise RequestError(404, "no trace was given on the command line (shelfrelay view TRACE.json)")
-            self.send_bytes(200, self.server.trace_text.encode("utf-8"), "application/json; charset=utf-8")
+            self.send_bytes(200, self.server.trace_bytes, "application/json; charset=utf-8")
         elif path == "/api/simulate":
             raise RequestError(405, "use POST for /api/simulate")
         else:
-            raise RequestError(404, f"no such page: {path}")
+            raise RequestError(404, f"no such page: {_clip(path)}")
 
     def post(self) -> None:
         """Runs a simulation (``/api/simulate``)."""
         path = urlsplit(self.path).path
         if path != "/api/simulate":
             self.read_body()
-            raise RequestError(404, f"no such endpoint: POST {path}")
+            raise RequestError(404, f"no such endpoint: POST {_clip(path)}")
         raw = self.read_body()
+        self.server.watch(self.connection, None)  # the request is in: no deadline while we work
         ctype = (self.headers.get("Content-Type") or "").split(";")[0].strip().lower()
         if ctype != "application/json":
             # Other pages' forms cannot send application/json without asking first (CORS).
-            raise RequestError(415, f"the body must be JSON (Content-Type application/json), not {ctype or 'none'!r}")
+            raise RequestError(415, f"the body must be JSON (Content-Type application/json), not {_clip(ctype or 'none')}")
         try:
-            body = json.loads(raw.decode("utf-8"))
-        except (UnicodeDecodeError, json.JSONDecodeError) as e:
-            raise RequestError(400, f"the request body is not valid JSON: {e}") from None
-        trace = simulate_request(body)
-        self.send_bytes(200, trace.encode("utf-8"), "application/json; charset=utf-8")
+            text = raw.decode("utf-8")
+        except UnicodeDecodeError:
+            raise RequestError(400, "the request body is not valid JSON: it is not UTF-8 text") from None
+        data = simulate_request(parse_json(text, "the request body"), admit=self.admit)
+        if self.client_gone():
+            raise ConnectionResetError("the client went away during its simulation")
+        with self.server.holding(len(data)):
+            self.send_bytes(200, data, "application/json; charset=utf-8")
 
     def send_static(self, name: str) -> None:
-        """One file of ``static/`` (nothing outside it)."""
-        target = (STATIC_DIR / name).resolve()
-        if target.parent != STATIC_DIR or not target.is_file():
-            raise RequestError(404, f"no such file: {name}")
-        ctype = {
-            ".js": "text/javascript; charset=utf-8",
-            ".css": "text/css; charset=utf-8",
-            ".html": "text/html; charset=utf-8",
-        }.get(target.suffix) or mimetypes.guess_type(target.name)[0] or "application/octet-stream"
-        self.send_bytes(200, target.read_bytes(), ctype)
+        """One file of ``static/``, looked up by its name (nothing else is served)."""
+        path = _STATIC_FILES.get(name)
+        if path is None:
+            raise RequestError(404, f"no such file: {_clip(name)}")
+        self.send_bytes(200, path.read_bytes(), _STATIC_TYPES[path.suffix])
 
 
 def make_server(
@@ -410,14 +606,19 @@ def make_server(
     trace_name: str | None = None,
     host: str = "127.0.0.1",
     verbose: bool = False,
+    **limits: Any,
 ) -> ViewerServer:
     """A viewer server listening on ``host:port`` (port 0: a free port); call ``serve_forever``.
+    ``limits`` may set ``io_timeout``, ``max_connections`` and ``max_pending`` (see
+    :class:`ViewerServer`; the defaults are this module's constants).
 
     Raises:
         ShelfrelayError: the port cannot be used (in use, or not allowed).
     """
     try:
-        return ViewerServer((host, port), trace_text=trace_text, trace_name=trace_name, verbose=verbose)
+        return ViewerServer(
+            (host, port), trace_text=trace_text, trace_name=trace_name, verbose=verbose, **limits
+        )
     except OSError as e:
         raise ShelfrelayError(
             f"cannot listen on {host}:{port}: {e.strerror or e}; choose another --port (0 picks a free one)"
