@@ -9,6 +9,7 @@ import json
 import os
 import resource
 import socket
+import struct
 import threading
 import time
 from collections.abc import Iterator
@@ -215,7 +216,8 @@ def test_answers_of_a_client_that_never_reads_are_bounded_and_dropped(live: Any)
 
 def test_a_low_open_files_limit_does_not_stop_the_server() -> None:
     """At ``ulimit -n 64``, 200 idle connections: the server keeps answering, prints no
-    "Too many open files" and does not spin (its CPU time stays a small part of the time)."""
+    "Too many open files" and does not spin (its CPU time stays a small part of the time); the
+    connections reset at the end print no traceback either."""
     hard = resource.getrlimit(resource.RLIMIT_NOFILE)[1]
     v = start_viewer(preexec_fn=lambda: resource.setrlimit(resource.RLIMIT_NOFILE, (64, hard)))
     port = int(v.url.rsplit(":", 1)[1].strip("/"))
@@ -230,8 +232,10 @@ def test_a_low_open_files_limit_does_not_stop_the_server() -> None:
         share = (cpu_seconds(v.proc.pid) - cpu0) / (time.monotonic() - t0)
         assert share < 0.2, f"the server used {share:.0%} of a core with idle connections open"
     finally:
-        for s in conns:
+        for s in conns:  # reset, not closed: the server's reads fail with ECONNRESET
+            s.setsockopt(socket.SOL_SOCKET, socket.SO_LINGER, struct.pack("ii", 1, 0))
             s.close()
+        time.sleep(0.5)
         v.proc.terminate()
         _, err = v.proc.communicate(timeout=10)
     assert "Too many open files" not in err and "Traceback" not in err, err[-2000:]

@@ -357,6 +357,11 @@ class ViewerServer(ThreadingHTTPServer):
         for c in late:
             _hang_up(c)
 
+    def handle_error(self, request: Any, client_address: Any) -> None:
+        """A client that resets its connection is no error of the server: no traceback."""
+        if not isinstance(sys.exc_info()[1], (ConnectionError, TimeoutError)):
+            super().handle_error(request, client_address)
+
     def get_request(self) -> Any:
         """Accepts a connection; out of file descriptors, waits a little instead of spinning."""
         try:
