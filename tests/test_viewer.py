@@ -365,3 +365,20 @@ def test_view_with_trace_and_download_html(small_trace: Path, tmp_path: Path, ch
     finally:
         context.close()
         stop_viewer(v)
+
+
+def test_a_truncated_trace_says_where_it_stops(viewer_url: str, viewer_page: Any, paper1_run: Any) -> None:
+    # docs/trace.md: a trace cut at the event cap carries `truncated_at`; the page says so.
+    trace = json.loads(paper1_run.trace_json)
+    cut = trace["events"][60]["t"]
+    trace["events"] = [e for e in trace["events"] if e["t"] < cut]
+    trace["truncated_at"] = cut
+    page, _ = viewer_page
+    page.goto(viewer_url)
+    page.wait_for_selector("#layout option", state="attached")
+    data = json.dumps(trace).encode()
+    page.set_input_files("#trace-file", files=[{"name": "cut.json", "mimeType": "application/json", "buffer": data}])
+    want = f"This trace stops at step {cut} of {paper1_run.steps}"
+    page.wait_for_function(
+        "(t) => document.getElementById('message').textContent.includes(t)", arg=want, timeout=5_000
+    )
