@@ -5,7 +5,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 export PATH := $(CURDIR)/$(VENV)/bin:$(PATH)
 
-.PHONY: all setup setup-test reproduce test test-rust test-python chromium bench fmt lint
+.PHONY: all setup setup-test reproduce test test-rust test-python chromium bench fmt lint wheel
 
 all: test
 
@@ -13,9 +13,10 @@ $(PY):
 	python3 -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
 
-# The package, built from the Rust core with maturin (editable: Python edits are live).
+# The package, built from the Rust core with maturin (editable: Python edits are live), with the
+# report extra (matplotlib) that the figures of reproduce and sweep need.
 setup: $(PY)
-	$(PY) -m pip install -q -e .
+	$(PY) -m pip install -q -e ".[report]"
 
 # The package with the test tools (pytest, hypothesis, playwright, dask).
 setup-test: $(PY)
@@ -45,3 +46,13 @@ bench: setup
 
 fmt:
 	cargo fmt --all
+
+# A wheel for other machines, tagged manylinux2014 (the tag package indexes accept), linked with zig
+# from the ziglang package so no manylinux image is needed; checks the tag and the LICENSE inside.
+wheel: $(PY)
+	$(PY) -m pip install -q "maturin>=1.9.4,<2.0" ziglang
+	rm -rf dist
+	$(VENV)/bin/maturin build --release --compatibility manylinux2014 --zig -o dist
+	$(PY) -c "import glob, sys, zipfile; w = glob.glob('dist/*.whl'); \
+	  ok = len(w) == 1 and 'manylinux2014_x86_64' in w[0] and any(n.endswith('LICENSE') for n in zipfile.ZipFile(w[0]).namelist()); \
+	  print('wheel:', *w); sys.exit(0 if ok else 'the wheel is not one manylinux2014 wheel with its LICENSE')"

@@ -7,6 +7,8 @@ import html
 import re
 import statistics
 import struct
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -248,3 +250,22 @@ def test_reproduce_help_describes_the_command(capsys: pytest.CaptureFixture[str]
     for word in ("--layouts", "--strategies", "--robots", "--seeds", "--param", "--jobs", "--backend",
                  "--scheduler", "--resume", "--out", "out/reproduce", "max_steps"):
         assert word in text
+
+
+def test_without_matplotlib_runs_work_and_figures_name_the_extra(tmp_path):
+    # matplotlib is the `report` extra: simulate and run do without it; reproduce says what to
+    # install before it runs anything (nothing is written).
+    code = (
+        "import sys; sys.modules['matplotlib'] = None\n"
+        "import shelfrelay\n"
+        "from shelfrelay.cli import main\n"
+        "assert shelfrelay.simulate('paper-1', 'individual', 1, seed=1).finished\n"
+        f"sys.exit(main(['reproduce', '--seeds', '1', '--out', {str(tmp_path / 'r')!r}]))\n"
+    )
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert p.returncode == 2, p.stderr
+    assert p.stderr.strip() == (
+        "shelfrelay: error: the figures of reproduce and sweep need matplotlib, which is not "
+        "installed; install the report extra: pip install 'shelfrelay[report]'"
+    )
+    assert not (tmp_path / "r").exists()

@@ -180,6 +180,9 @@ def run_experiment(
     from shelfrelay import __version__
     from shelfrelay.report import write_report
 
+    from shelfrelay.report.plots import require_plotting
+
+    require_plotting()  # before the first run, not after the last
     t0 = time.perf_counter()
     jobs = check_backend(backend, jobs, scheduler)
     with output_lock(check_output_dir(out)) as d:

@@ -15,6 +15,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from shelfrelay.exceptions import ShelfrelayError
 from shelfrelay.experiments.grid import display_name, short_strategy
 from shelfrelay.report.stats import mean_ci
 from shelfrelay.report.table import METRICS, Metric, param_columns_of
@@ -74,10 +75,27 @@ def metric_figure(
     return out
 
 
+def require_plotting() -> None:
+    """Checks that matplotlib, which the figures need, is installed (the ``shelfrelay[report]``
+    extra); ``simulate`` and ``run`` do not need it.
+
+    Raises:
+        ShelfrelayError: naming the extra to install.
+    """
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        raise ShelfrelayError(
+            "the figures of reproduce and sweep need matplotlib, which is not installed; install "
+            "the report extra: pip install 'shelfrelay[report]'"
+        ) from None
+
+
 def draw(
     rows: Sequence[dict[str, Any]], metric: Metric, suptitle: str = "", paper: PaperValues | None = None
 ) -> Any:
     """The matplotlib ``Figure`` of :func:`metric_figure` (not written anywhere)."""
+    require_plotting()
     import matplotlib
 
     matplotlib.use("Agg")
