@@ -213,3 +213,17 @@ def test_the_typed_stub_names_everything_the_native_module_has():
     missing = [n for n in dir(_core) if not n.startswith("__") and not re.search(rf"\b{n}\b", stub)]
     assert missing == []
     assert (Path(shelfrelay.__file__).parent / "py.typed").exists()
+
+
+def test_layouts_pickle_and_copy_as_their_map():
+    import copy
+    import pickle
+
+    for lay in (Layout.named("paper-2"), Layout.from_text(TINY, name="tiny")):
+        back = pickle.loads(pickle.dumps(lay))
+        assert (back.name, back.description, back.to_map()) == (lay.name, lay.description, lay.to_map())
+        assert back.parking == lay.parking and back.destinations == lay.destinations
+        assert copy.deepcopy(lay).to_map() == lay.to_map()
+        a = shelfrelay.simulate(lay, "cooperative", 1, seed=4)
+        b = shelfrelay.simulate(back, "cooperative", 1, seed=4)
+        assert a.to_dict() == b.to_dict()

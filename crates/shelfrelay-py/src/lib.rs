@@ -221,6 +221,31 @@ impl Layout {
         self.0.to_map()
     }
 
+    /// Pickling (`pickle`, `copy`, multiprocessing, Dask): a layout travels as its map text,
+    /// name and description, and is checked again when it is rebuilt.
+    fn __reduce__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyAny>, (String, String, String))> {
+        let restore = py.get_type::<Layout>().getattr("_restore")?;
+        Ok((
+            restore,
+            (
+                self.0.to_map(),
+                self.0.name.clone(),
+                self.0.description.clone(),
+            ),
+        ))
+    }
+
+    /// Rebuilds a pickled layout (see `__reduce__`).
+    #[staticmethod]
+    fn _restore(py: Python<'_>, map: String, name: String, description: String) -> PyResult<Layout> {
+        let mut layout = enter(py, || core::layout::map::parse_map(&name, "<pickle>", &map))?;
+        layout.description = description;
+        Ok(Layout(layout))
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "Layout(name={:?}, width={}, height={})",
