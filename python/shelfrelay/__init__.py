@@ -3,7 +3,9 @@
 Robots change direction only on turntables and move cargo from shelves to drop-off destinations
 with no communication and no central planner, using the *individual* strategy (each robot delivers
 the nearest cargo itself) or the *cooperative* bucket brigade (a robot keeps to one alley and
-shifts cargo from the shelf on its left to the shelf on its right). See ``docs/model.md``.
+shifts cargo from the shelf on its left to the shelf on its right), the paper's two, or the
+*adaptive* strategy its conclusion asks for (a robot switches between them on the collisions it
+observes). See ``docs/model.md``.
 
 >>> import shelfrelay
 >>> r = shelfrelay.simulate(layout="paper-1", strategy="cooperative", robots=4, seed=1)
@@ -48,7 +50,7 @@ def layouts() -> list[str]:
 
 
 def strategies() -> list[str]:
-    """The strategy tags: ``individual`` and ``cooperative``."""
+    """The strategy tags: ``individual``, ``cooperative`` and ``adaptive``."""
     return _core.strategy_names()
 
 

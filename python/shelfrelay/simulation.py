@@ -244,7 +244,8 @@ def simulate(
 
     Args:
         layout: a shipped layout name, a map/TOML file path, or a :class:`Layout`.
-        strategy: ``"individual"`` or ``"cooperative"`` for every robot, or one tag per robot.
+        strategy: ``"individual"``, ``"cooperative"`` or ``"adaptive"`` for every robot, or one tag
+            per robot (a mixed fleet: a list, or tags separated by commas).
         robots: number of robots (at least 1, at most the layout's parking places).
         seed: the seed of the run's random numbers (cargo destinations, waits), 0 to 2**64-1.
         trace: also record the event trace (``result.trace``) for the viewer.
