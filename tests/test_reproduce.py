@@ -137,6 +137,23 @@ def test_default_reproduce_table_equals_csv(full: tuple[Path, str]) -> None:
     assert re.search(r"\| 4 \| \d+ ± \d+ \(n=10\) \|", text)
 
 
+def test_summary_csv_holds_each_cells_mean_sd_and_interval(full: tuple[Path, str]) -> None:
+    out, _ = full
+    rows = read_csv(out / "results.csv")
+    summary = read_csv(out / "summary.csv")
+    assert len(summary) == 20  # 2 layouts x 2 strategies x 5 robot counts
+    for s in summary:
+        runs = [r for r in rows if (r["layout"], r["strategy"], r["robots"]) == (s["layout"], s["strategy"], s["robots"])]
+        assert int(s["runs"]) == len(runs) == 10 and int(s["n"]) == 10 and s["unfinished"] == "0"
+        vals = [float(r["T_total"]) for r in runs]
+        mean, sd = statistics.fmean(vals), statistics.stdev(vals)
+        half = 2.2621571627409915 * sd / len(vals) ** 0.5  # t_{0.975, 9}
+        assert float(s["T_total_mean"]) == pytest.approx(mean)
+        assert float(s["T_total_sd"]) == pytest.approx(sd)
+        assert float(s["T_total_ci_low"]) == pytest.approx(mean - half, rel=1e-6)
+        assert float(s["T_total_ci_high"]) == pytest.approx(mean + half, rel=1e-6)
+
+
 def test_default_reproduce_figures_are_pngs_of_the_expected_size(full: tuple[Path, str]) -> None:
     out, _ = full
     for name in FIGURES:
@@ -233,7 +250,7 @@ def test_step_budget_gives_unfinished_rows_not_a_crash(tmp_path: Path, capsys: p
     assert all(r["steps"] == "50" and "step budget" in r["reason"] for r in rows)
     check_table_against_csv(out)
     table = (out / "table.md").read_text(encoding="utf-8")
-    assert "- (n=0)" in table and "Ind 2/2, Coop 2/2" in table
+    assert "- (n=0)" in table and "Ind 2/2 (2 step budget), Coop 2/2 (2 step budget)" in table
     page = (out / "report.html").read_text(encoding="utf-8")
     assert "16 unfinished run(s)" in page
     assert "did not finish: step budget of 50 steps ran out" in page

@@ -62,6 +62,7 @@ METRIC_COLUMNS = [
     "TRtotal",
     "EU",
     "TR_moves",
+    "TR_busy",
     "moves",
     "waits",
     "wait_steps",
@@ -85,6 +86,7 @@ _METRIC_KEYS = {
     "TRtotal": "tr_total",
     "EU": "eu",
     "TR_moves": "tr_moves",
+    "TR_busy": "tr_busy",
     "moves": "moves",
     "waits": "waits",
     "wait_steps": "wait_steps",
@@ -96,7 +98,7 @@ _METRIC_KEYS = {
 _INT = {"run", "robots", "seed", "TRtotal", "moves", "waits", "wait_steps", "replans", "withdrawals",
         "handovers", "deliveries", "delivered", "cargo", "robots_working", "steps"}
 _OPT_INT = {"T_total", "T_parked"}
-_FLOAT = {"TR", "EU", "TR_moves"}
+_FLOAT = {"TR", "EU", "TR_moves", "TR_busy"}
 
 ProgressFn = Callable[[int], None]
 

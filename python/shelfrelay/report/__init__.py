@@ -14,7 +14,15 @@ from typing import Any
 from shelfrelay.report.findings import Finding, check_findings
 from shelfrelay.report.paper import CONTRADICTIONS, Cell, Targets, compare, paper_values, targets
 from shelfrelay.report.plots import PAPER_FIGURES, SWEEP_FIGURES, write_figures
-from shelfrelay.report.table import Section, comparison_sections, paper_markdown, sections, to_markdown, to_rich
+from shelfrelay.report.table import (
+    Section,
+    comparison_sections,
+    paper_markdown,
+    sections,
+    summary_rows,
+    to_markdown,
+    to_rich,
+)
 
 __all__ = [
     "Cell",
@@ -27,11 +35,13 @@ __all__ = [
     "comparison_sections",
     "paper_values",
     "sections",
+    "summary_rows",
     "targets",
     "to_markdown",
     "to_rich",
     "unfinished_runs",
     "write_report",
+    "write_summary_csv",
 ]
 
 
@@ -62,6 +72,21 @@ def unfinished_runs(rows: Sequence[dict[str, Any]], params: Sequence[str] = ()) 
     return out
 
 
+def write_summary_csv(path: Path, rows: Sequence[dict[str, Any]], params: Sequence[str]) -> Path:
+    """Writes :func:`~.table.summary_rows` as ``summary.csv`` (empty cells where a value is
+    missing: no finished run, or one run and so no standard deviation or interval)."""
+    import csv
+
+    summary = summary_rows(rows, params)
+    with path.open("w", newline="", encoding="utf-8") as f:
+        if summary:
+            w = csv.DictWriter(f, fieldnames=list(summary[0]))
+            w.writeheader()
+            for r in summary:
+                w.writerow({k: "" if v is None else v for k, v in r.items()})
+    return path
+
+
 def write_report(
     out_dir: str | Path,
     rows: Sequence[dict[str, Any]],
@@ -75,7 +100,7 @@ def write_report(
     six_robot_rows: Sequence[dict[str, Any]] = (),
     notes: Sequence[str] = (),
 ) -> Report:
-    """Writes ``table.md``, the four figures and ``report.html`` into ``out_dir``.
+    """Writes ``table.md``, ``summary.csv``, the four figures and ``report.html`` into ``out_dir``.
 
     The reproduce report (``paper``) also puts every cell beside the paper's Table 3 (ours with a
     95% CI, the paper's value, the deviation), the targets, the findings (each decided by a test)
@@ -106,6 +131,7 @@ def write_report(
         text += "\n" + paper_markdown(cells, goals)
     table_md = out / "table.md"
     table_md.write_text(text, encoding="utf-8")
+    write_summary_csv(out / "summary.csv", rows, params)
     names = PAPER_FIGURES if paper else SWEEP_FIGURES
     figures = write_figures(rows, out, names, paper=paper_values() if paper else None)
     captions = [f"{names[c][1] or c}: {c} against the number of robots" for c in names]

@@ -84,6 +84,46 @@ def format_cell(s: Stat, decimals: int) -> str:
     return f"{s.mean:.{decimals}f} ± {s.sd:.{decimals}f} (n={s.n})"
 
 
+#: How an unfinished run's ``outcome`` reads in a table.
+OUTCOME_WORDS = {"jam": "jam", "step_budget": "step budget"}
+
+
+def outcomes_of(unfinished: Sequence[dict[str, Any]]) -> str:
+    """`` (2 jam, 1 step budget)`` for some unfinished runs, ``""`` for none."""
+    counts: dict[str, int] = {}
+    for r in unfinished:
+        word = OUTCOME_WORDS.get(str(r.get("outcome")), str(r.get("outcome")))
+        counts[word] = counts.get(word, 0) + 1
+    return f" ({', '.join(f'{n} {w}' for w, n in counts.items())})" if counts else ""
+
+
+def summary_rows(rows: Sequence[dict[str, Any]], params: Sequence[str] | None = None) -> list[dict[str, Any]]:
+    """One row per (layout, parameter setting, strategy, robots): the runs, the finished runs, and
+    for each metric of the table the mean, the sample standard deviation and the 95% confidence
+    interval of the mean over the finished runs (``summary.csv``)."""
+    from shelfrelay.report.stats import mean_ci
+
+    pcols = param_columns_of(rows, params)
+    groups: dict[tuple[Any, ...], list[dict[str, Any]]] = {}
+    for r in rows:
+        groups.setdefault((r["layout"], *(r[p] for p in pcols), r["strategy"], r["robots"]), []).append(r)
+    out = []
+    for key, runs in groups.items():
+        done = [r for r in runs if r["finished"]]
+        row: dict[str, Any] = {"layout": key[0], **dict(zip(pcols, key[1:-2], strict=True)),
+                               "strategy": key[-2], "robots": key[-1], "runs": len(runs), "n": len(done),
+                               "unfinished": len(runs) - len(done)}
+        for m in METRICS:
+            vals = [float(r[m.column]) for r in done]
+            ci = mean_ci(vals)
+            row[f"{m.column}_mean"] = ci.mean
+            row[f"{m.column}_sd"] = statistics.stdev(vals) if len(vals) > 1 else None
+            row[f"{m.column}_ci_low"] = ci.low
+            row[f"{m.column}_ci_high"] = ci.high
+        out.append(row)
+    return out
+
+
 def param_columns_of(rows: Sequence[dict[str, Any]], known: Sequence[str] | None = None) -> list[str]:
     """The parameter columns of result rows (every column that is not an id or a metric)."""
     from shelfrelay.experiments.runner import ID_COLUMNS, METRIC_COLUMNS
@@ -139,9 +179,9 @@ def sections(rows: Sequence[dict[str, Any]], params: Sequence[str] | None = None
             parts = []
             for s in strategies:
                 runs = [r for r in grows if r["robots"] == rn and r["strategy"] == s]
-                bad = sum(1 for r in runs if not r["finished"])
-                total_unfinished += bad
-                parts.append(f"{short_strategy(s)} {bad}/{len(runs)}")
+                bad = [r for r in runs if not r["finished"]]
+                total_unfinished += len(bad)
+                parts.append(f"{short_strategy(s)} {len(bad)}/{len(runs)}{outcomes_of(bad)}")
             cells.append(", ".join(parts))
             body.append(cells)
         heading = display_name(layout)
@@ -149,8 +189,9 @@ def sections(rows: Sequence[dict[str, Any]], params: Sequence[str] | None = None
             heading += ", " + ", ".join(f"{k}={v}" for k, v in setting.items())
         note = (
             "Each cell: mean ± sample standard deviation (n = number of finished runs). "
-            "Unfinished runs (step budget ran out) are excluded from the means and counted in the "
-            f"'unfinished' column (unfinished/all runs): {total_unfinished} unfinished in this table."
+            "Unfinished runs (a jam, or the step budget ran out) are excluded from the means and "
+            "counted in the 'unfinished' column (unfinished/all runs, with their outcomes): "
+            f"{total_unfinished} unfinished in this table."
         )
         out.append(Section(heading, header, body, note, layout, setting))
     return out
