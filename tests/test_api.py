@@ -227,3 +227,32 @@ def test_layouts_pickle_and_copy_as_their_map():
         a = shelfrelay.simulate(lay, "cooperative", 1, seed=4)
         b = shelfrelay.simulate(back, "cooperative", 1, seed=4)
         assert a.to_dict() == b.to_dict()
+
+
+def test_frames_of_a_run_and_a_sweep():
+    pd = pytest.importorskip("pandas")
+    r = shelfrelay.simulate("paper-1", "cooperative", 3, seed=2)
+    f = r.to_frame()
+    assert isinstance(f, pd.DataFrame) and len(f) == 3
+    assert list(f["picks"]) == [s["picks"] for s in r.robot_stats]
+    df = shelfrelay.sweep(layouts="figure-4", strategies="individual", robots=[1, 2], seeds=2, as_frame=True)
+    assert list(df["robots"]) == [1, 1, 2, 2] and df["T_total"].notna().all()
+
+
+def test_frames_without_pandas_name_the_extra():
+    code = (
+        "import sys; sys.modules['pandas'] = None\n"
+        "import shelfrelay\n"
+        "try:\n"
+        "    shelfrelay.simulate('figure-4', 'individual', 1, seed=1).to_frame()\n"
+        "except shelfrelay.ShelfrelayError as e:\n"
+        "    print(e)\n"
+    )
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60).stdout
+    assert out.strip() == (
+        "RunResult.to_frame() needs pandas, which is not installed; install the frames extra: "
+        "pip install 'shelfrelay[frames]'"
+    )

@@ -102,11 +102,10 @@ def test_python_sweep_returns_rows_in_grid_order() -> None:
 
 
 def test_as_frame_without_pandas_is_a_clear_error(monkeypatch: pytest.MonkeyPatch) -> None:
-    import importlib.util
+    import sys
 
-    real = importlib.util.find_spec
-    monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "pandas" else real(name, *a))
-    with pytest.raises(ShelfrelayError, match=r"as_frame=True needs pandas.*pip install pandas"):
+    monkeypatch.setitem(sys.modules, "pandas", None)  # import pandas raises ImportError
+    with pytest.raises(ShelfrelayError, match=r"sweep\(as_frame=True\) needs pandas.*shelfrelay\[frames\]"):
         shelfrelay.sweep(layouts=["paper-1"], robots=1, seeds=1, as_frame=True)
 
 

@@ -11,13 +11,14 @@ from typing import Any
 
 from shelfrelay import _core
 from shelfrelay._core import Layout
-from shelfrelay.exceptions import ParameterError
+from shelfrelay.exceptions import ParameterError, ShelfrelayError
 
 __all__ = [
     "RunResult",
     "check_robots",
     "check_text",
     "param_pairs",
+    "require_pandas",
     "resolve_layout",
     "resolve_strategies",
     "shown",
@@ -227,6 +228,29 @@ class RunResult:
             for k in self.__dataclass_fields__
             if k != "trace_json"
         }
+
+    def to_frame(self) -> Any:
+        """The per-robot counters (``robot_stats``) as a pandas ``DataFrame``, one row per robot
+        (the ``shelfrelay[frames]`` extra).
+
+        Raises:
+            ShelfrelayError: pandas is not installed, naming the extra.
+        """
+        pd = require_pandas("RunResult.to_frame()")
+        return pd.DataFrame(self.robot_stats)
+
+
+def require_pandas(what: str) -> Any:
+    """The ``pandas`` module, or a :class:`ShelfrelayError` naming the ``frames`` extra that
+    ``what`` needs."""
+    try:
+        import pandas
+    except ImportError:
+        raise ShelfrelayError(
+            f"{what} needs pandas, which is not installed; install the frames extra: "
+            "pip install 'shelfrelay[frames]'"
+        ) from None
+    return pandas
 
 
 def simulate(

@@ -12,7 +12,6 @@ report (what ``shelfrelay reproduce`` and ``shelfrelay sweep`` do).
 
 from __future__ import annotations
 
-import importlib.util
 import os
 from collections.abc import Callable, Mapping, Sequence
 from contextlib import ExitStack
@@ -21,7 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from shelfrelay import _core
-from shelfrelay.exceptions import ShelfrelayError
+from shelfrelay.simulation import require_pandas
 from shelfrelay.experiments.grid import (
     DEFAULT_LAYOUTS,
     DEFAULT_ROBOTS,
@@ -95,8 +94,8 @@ def sweep(
     Raises:
         UnknownNameError, ParameterError, LayoutError: bad input, before any run starts.
     """
-    if as_frame and importlib.util.find_spec("pandas") is None:
-        raise ShelfrelayError("as_frame=True needs pandas, which is not installed: pip install pandas")
+    if as_frame:
+        require_pandas("sweep(as_frame=True)")
     grid = make_grid(layouts, strategies, robots, seeds, params)
     jobs = check_backend(backend, jobs, scheduler)
     results = None
@@ -107,9 +106,7 @@ def sweep(
             stack.callback(results.close)
         rows = run_grid(grid, jobs=jobs, backend=backend, scheduler=scheduler, results=results)
     if as_frame:
-        import pandas as pd
-
-        return pd.DataFrame(rows, columns=columns_for(grid))
+        return require_pandas("sweep(as_frame=True)").DataFrame(rows, columns=columns_for(grid))
     return rows
 
 
