@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import http.client
 import json
+import re
 import threading
 from collections.abc import Iterator
 from pathlib import Path
@@ -14,7 +15,7 @@ import pytest
 import shelfrelay
 from conftest import start_viewer, stop_viewer
 from shelfrelay import cli
-from shelfrelay.viewer import check_trace, load_trace
+from shelfrelay.viewer import SCRIPTS, STATIC_DIR, check_trace, load_trace
 from shelfrelay.viewer.export import build_html
 from shelfrelay.viewer.server import MAX_BODY, make_server
 
@@ -365,3 +366,32 @@ def test_view_with_trace_and_download_html(small_trace: Path, tmp_path: Path, ch
     finally:
         context.close()
         stop_viewer(v)
+
+
+def test_the_page_loads_its_scripts_in_order_and_each_is_served(server: str) -> None:
+    conn = http.client.HTTPConnection(server, timeout=10)
+    conn.request("GET", "/")
+    page = conn.getresponse().read().decode()
+    assert re.findall(r'<script src="([^"]*)"></script>', page) == [f"static/{name}" for name in SCRIPTS]
+    for name in SCRIPTS:
+        conn.request("GET", f"/static/{name}")
+        resp = conn.getresponse()
+        body = resp.read()
+        assert resp.status == 200 and resp.getheader("Content-Type").startswith("text/javascript"), name
+        assert body == (STATIC_DIR / name).read_bytes()
+    conn.close()
+
+
+def test_download_html_gives_the_file_export_html_writes(small_trace: Path, chromium: Any) -> None:
+    text, _ = load_trace(small_trace)
+    srv = make_server(port=0, trace_text=text, trace_name=small_trace.name)
+    threading.Thread(target=srv.serve_forever, daemon=True).start()
+    page = chromium.new_page()
+    try:
+        page.goto(srv.url)
+        wait_loaded(page)
+        assert page.evaluate("window.shelfrelay.standaloneHtml()") == build_html(text)
+    finally:
+        page.close()
+        srv.shutdown()
+        srv.server_close()

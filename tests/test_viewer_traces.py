@@ -14,7 +14,7 @@ import pytest
 import shelfrelay
 from conftest import start_viewer, stop_viewer
 from shelfrelay import _core, cli
-from shelfrelay.viewer import STATIC_DIR, parse_trace
+from shelfrelay.viewer import SCRIPTS, STATIC_DIR, parse_trace
 from shelfrelay.viewer.export import _render
 from trace_corpus import EVIL_REFUSED, PAYLOAD, corpus, evil_but_valid
 
@@ -60,14 +60,19 @@ def test_page_checker_judges_the_corpus_as_python_does(base: dict[str, Any], vie
     assert console.errors == []
 
 
+def page_scripts() -> str:
+    """The text of every script of the page (``static/*.js``, in their order)."""
+    return "\n".join((STATIC_DIR / name).read_text() for name in SCRIPTS)
+
+
 def test_every_strategy_of_the_simulator_is_known_to_the_page() -> None:
-    js = (STATIC_DIR / "app.js").read_text()
+    js = page_scripts()
     listed = json.loads(re.search(r"const STRATEGIES = (\[.*?\]);", js).group(1))
     assert listed == _core.strategy_names()
 
 
 def test_no_html_is_parsed_from_strings_in_the_page() -> None:
-    js = (STATIC_DIR / "app.js").read_text()
+    js = page_scripts()
     for sink in ("innerHTML", "insertAdjacentHTML", "document.write", "createContextualFragment"):
         assert sink not in js, sink
     assert not re.search(r"outerHTML\s*=[^=]", js)

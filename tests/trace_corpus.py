@@ -1,5 +1,5 @@
 """A corpus of good and bad traces that the Python checker (``shelfrelay.viewer.parse_trace``) and
-the page's checker (``checkTrace`` in ``static/app.js``) must judge alike.
+the page's checker (``checkTrace`` in ``static/trace.js``) must judge alike.
 
 Each case is built from a real trace (``base``) by one change; ``good`` says whether both checkers
 must accept it. Cases given as text test what only text can say (NaN, a byte order mark, deep

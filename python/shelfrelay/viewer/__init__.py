@@ -5,7 +5,7 @@
 :func:`shelfrelay.viewer.export.export_html`. The page itself (``static/``) is plain JavaScript that
 loads nothing from the internet. This module holds what both need: reading and checking a trace.
 
-The checks here are the page's (``checkTrace`` in ``static/app.js``), rule for rule, so a trace the
+The checks here are the page's (``checkTrace`` in ``static/trace.js``), rule for rule, so a trace the
 command line accepts is one the page plays, and a trace it refuses is one the page refuses;
 ``tests/test_viewer_traces.py`` runs one corpus of good and bad traces through both. Numbers are
 judged as JavaScript reads them: as doubles (``1.0`` is the whole number 1, a 400-digit number is a
@@ -27,6 +27,7 @@ from shelfrelay.exceptions import ShelfrelayError
 __all__ = [
     "MAX_DEPTH",
     "MAX_STEP",
+    "SCRIPTS",
     "STATIC_DIR",
     "TRACE_FORMAT",
     "TRACE_VERSION",
@@ -38,6 +39,9 @@ __all__ = [
 
 #: Where the page's assets live inside the package.
 STATIC_DIR = Path(__file__).resolve().parent / "static"
+#: The page's scripts, in the order they load (``static/index.html`` lists them so, one a line):
+#: checking a trace, the replay, the canvas view, the page. They share ``window.shelfrelay``.
+SCRIPTS = ("trace.js", "replay.js", "view.js", "app.js")
 #: The trace format and version the viewer reads (``docs/trace.md``).
 TRACE_FORMAT = "shelfrelay-trace"
 TRACE_VERSION = 1
@@ -47,7 +51,7 @@ MAX_DEPTH = 32
 MAX_STEP = 10**15
 #: Largest layout of a trace, in cells (the simulator's own limit).
 MAX_CELLS = 4_000_000
-#: The strategies a robot of a trace may have: the simulator's (app.js lists the same).
+#: The strategies a robot of a trace may have: the simulator's (trace.js lists the same).
 STRATEGIES = tuple(_core.strategy_names())
 
 _LONG_DIGITS = re.compile(r"[0-9]{4001}")
@@ -55,7 +59,7 @@ _MAP_ROW = re.compile(r"[-|+SsDP. ]*")
 _TASK = re.compile(r"[A-Z][A-Z0-9_]{0,39}")
 _PORTS = ("N", "E", "S", "W")
 _SEED_MAX = float(2**64 - 1)
-# The fields every event kind needs (besides e, t, r), as in app.js.
+# The fields every event kind needs (besides e, t, r), as in trace.js.
 _EVENT_FIELDS = {
     "move": ("x", "y", "d"),
     "straight": ("d",),
@@ -146,7 +150,7 @@ def check_trace(data: Any, source: str = "the trace") -> dict[str, Any]:
     """Checks that ``data`` (a parsed trace) is a ``shelfrelay-trace`` version 1 the page plays.
 
     Every field the page uses or shows is checked, by the same rules as ``checkTrace`` in
-    ``static/app.js``: the layout (size, map rows drawn with the legend, destination cells), the
+    ``static/trace.js``: the layout (size, map rows drawn with the legend, destination cells), the
     robots (start cells, sides, known strategies), the cargo (cells, destinations), every event
     (kind, step, robot, cell, cargo, duration, in step order) and the seed, parameters and result
     shown beside the map. Events of unknown kinds are allowed (the page skips them).

@@ -1,8 +1,9 @@
 """``shelfrelay export-html``: one self-contained HTML file that replays a trace without a server.
 
-The page template (``static/index.html``) has three markers; the stylesheet, the script and the
-trace are put in their place. The page's own "Download HTML" button (``standaloneHtml`` in
-``static/app.js``) follows the same rules, so both give the same kind of file.
+The page template (``static/index.html``) has three markers; the stylesheet, the page's scripts
+(:data:`shelfrelay.viewer.SCRIPTS`, joined in their order into one script) and the trace are put in
+their place. The page's own "Download HTML" button (``standaloneHtml`` in ``static/app.js``)
+follows the same rules, so both give the same file.
 """
 
 from __future__ import annotations
@@ -14,12 +15,13 @@ from pathlib import Path
 from typing import Any
 
 from shelfrelay.exceptions import ShelfrelayError
-from shelfrelay.viewer import STATIC_DIR, load_trace, parse_trace
+from shelfrelay.viewer import SCRIPTS, STATIC_DIR, load_trace, parse_trace
 
 __all__ = ["build_html", "export_html"]
 
 CSS_MARKER = '<link rel="stylesheet" href="static/style.css">'
-JS_MARKER = '<script src="static/app.js"></script>'
+# The script tags of the page, one a line, replaced by one inline script.
+JS_MARKER = "\n".join(f'<script src="static/{name}"></script>' for name in SCRIPTS)
 TRACE_MARKER = "<!-- shelfrelay:trace -->"
 
 
@@ -61,7 +63,8 @@ def _render(text: str) -> str:
     """The page with the stylesheet, the script and the (already checked) trace text inlined."""
     page = _asset("index.html")
     css = re.sub(r"</style", r"<\\/style", _asset("style.css"), flags=re.IGNORECASE)
-    js = re.sub(r"</script", r"<\\/script", _asset("app.js"), flags=re.IGNORECASE)
+    js = "\n".join(_asset(name) for name in SCRIPTS)
+    js = re.sub(r"</script", r"<\\/script", js, flags=re.IGNORECASE)
     parts = {
         CSS_MARKER: f'<style id="sr-style">\n{css}\n</style>',
         TRACE_MARKER: (

@@ -38,7 +38,7 @@ from urllib.parse import urlsplit
 import shelfrelay
 from shelfrelay import _core
 from shelfrelay.exceptions import InternalError, ShelfrelayError
-from shelfrelay.viewer import STATIC_DIR, parse_json
+from shelfrelay.viewer import SCRIPTS, STATIC_DIR, parse_json
 
 __all__ = [
     "IO_TIMEOUT",
@@ -93,7 +93,7 @@ _STATIC_TYPES = {
     ".css": "text/css; charset=utf-8",
     ".html": "text/html; charset=utf-8",
 }
-_STATIC_FILES = {p.name: p for p in STATIC_DIR.iterdir() if p.is_file() and p.suffix in _STATIC_TYPES}
+_STATIC_FILES = {name: STATIC_DIR / name for name in ("index.html", "style.css", *SCRIPTS)}
 
 
 class RequestError(Exception):

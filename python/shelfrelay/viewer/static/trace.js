@@ -1,0 +1,209 @@
+/* shelfrelay viewer, part 1 of 4 (trace.js): checking a trace (docs/trace.md).
+ *
+ * checkTrace and parseTrace refuse what the page cannot read, saying what and where, by the same
+ * rules as check_trace in shelfrelay/viewer/__init__.py. The viewer is four classic scripts that
+ * share the object window.shelfrelay, loaded in this order: trace.js, replay.js, view.js, app.js
+ * (static/index.html); `shelfrelay export-html` inlines them, in that order, into one script. No
+ * build step and nothing loaded from the internet, so an exported page also works from file://.
+ */
+(function (sr) {
+  "use strict";
+  const TRACE_FORMAT = "shelfrelay-trace";
+  const TRACE_VERSION = 1;
+
+  // The same rules as check_trace in shelfrelay/viewer/__init__.py (tests/test_viewer_traces.py
+  // runs one corpus through both): every field the page uses or shows is checked before anything
+  // is drawn, and every string the page shows goes into the document as text, never as HTML.
+
+  /** An error in a trace's content; its message says what and where. */
+  class TraceError extends Error {}
+
+  // Deepest nesting of lists and objects (a real trace has 4 levels).
+  const MAX_DEPTH = 32;
+  // Largest step a trace may name (t, d, result.steps): sums stay exact in a double.
+  const MAX_STEP = 1e15;
+  // Largest layout, in cells (the simulator's own limit).
+  const MAX_CELLS = 4000000;
+  const SEED_MAX = 18446744073709551615;
+  const STRATEGIES = ["individual", "cooperative", "adaptive"];
+  const MAP_ROW = /^[-|+SsDP. ]*$/;
+  const TASK_NAME = /^[A-Z][A-Z0-9_]{0,39}$/;
+  const PORTS = new Map([["N", 0], ["E", 1], ["S", 2], ["W", 3]]);
+  const PORT_NAMES = ["N", "E", "S", "W"];
+  // The fields every event kind needs (besides e, t, r).
+  const EVENT_FIELDS = new Map([
+    ["move", ["x", "y", "d"]],
+    ["straight", ["d"]],
+    ["turn", ["d"]],
+    ["pick", ["c", "x", "y", "d"]],
+    ["drop", ["c", "x", "y", "d", "into"]],
+    ["wait", ["x", "y", "d"]],
+    ["task", ["task"]],
+  ]);
+
+  const isObj = (v) => v !== null && typeof v === "object" && !Array.isArray(v);
+  const has = (o, k) => Object.prototype.hasOwnProperty.call(o, k);
+  const isInt = (v) => typeof v === "number" && Number.isInteger(v);
+  const whole = (v, lo, hi) => isInt(v) && v >= lo && v <= hi;
+  const portCode = (p) => (typeof p === "string" && PORTS.has(p) ? PORTS.get(p) : -1);
+  const show = (v) => {
+    const s = JSON.stringify(v);
+    return s === undefined ? String(v) : s.length <= 120 ? s : s.slice(0, 120) + "...";
+  };
+
+  /** Whether lists/objects nest more than MAX_DEPTH levels (the top one is level 1). */
+  function tooDeep(data) {
+    const stack = data !== null && typeof data === "object" ? [[data, 1]] : [];
+    while (stack.length) {
+      const [v, depth] = stack.pop();
+      if (depth > MAX_DEPTH) return true;
+      for (const c of Array.isArray(v) ? v : Object.values(v)) {
+        if (c !== null && typeof c === "object") stack.push([c, depth + 1]);
+      }
+    }
+    return false;
+  }
+
+  /**
+   * Checks a parsed trace (format, version, layout, robots, cargo, every event, and the seed,
+   * parameters and result shown in the panel) and throws a TraceError naming the first problem.
+   * Returns the number of events of unknown kinds (skipped).
+   */
+  function checkTrace(t) {
+    const bad = (m) => new TraceError(m);
+    if (!isObj(t)) {
+      throw bad("not a shelfrelay trace: expected a JSON object, found " +
+        (Array.isArray(t) ? "an array" : t === null ? "null" : typeof t));
+    }
+    if (t.format !== TRACE_FORMAT) {
+      throw bad("not a shelfrelay trace: format is " + show(t.format) + ', expected "' + TRACE_FORMAT + '"');
+    }
+    if (t.version !== TRACE_VERSION) {
+      throw bad("unsupported trace version " + show(t.version) + ": this viewer reads version " + TRACE_VERSION + " only");
+    }
+    for (const k of ["layout", "robots", "cargo", "events"]) {
+      if (!has(t, k)) throw bad('the trace is incomplete: missing key "' + k + '"');
+    }
+    if (t.truncated_at !== undefined && t.truncated_at !== null && !whole(t.truncated_at, 0, MAX_STEP)) {
+      throw bad("truncated_at must be a step from 0 to " + MAX_STEP + ", found " + show(t.truncated_at));
+    }
+    const L = t.layout;
+    if (!isObj(L)) throw bad('"layout" is not an object');
+    for (const k of ["width", "height", "map", "destinations"]) {
+      if (!has(L, k)) throw bad('the trace is incomplete: layout is missing "' + k + '"');
+    }
+    const w = L.width, h = L.height;
+    if (!whole(w, 1, MAX_CELLS) || !whole(h, 1, MAX_CELLS) || w * h > MAX_CELLS) {
+      throw bad("layout width and height must be whole numbers from 1 with at most " + MAX_CELLS +
+        " cells, found " + show(w) + " x " + show(h));
+    }
+    if (L.name != null && typeof L.name !== "string") throw bad("layout.name must be a string, found " + show(L.name));
+    if (!Array.isArray(L.map) || L.map.length !== h) {
+      throw bad("layout.map must be a list of " + h + " rows, found " + show(L.map).slice(0, 40));
+    }
+    L.map.forEach((row, y) => {
+      if (typeof row !== "string" || row.length !== w || !MAP_ROW.test(row)) {
+        throw bad("layout.map row " + y + " must be " + w +
+          " characters of the map legend (- | + S s D P . space), found " + show(row));
+      }
+    });
+    const cell = (x, y) => whole(x, 0, w - 1) && whole(y, 0, h - 1);
+    if (!Array.isArray(L.destinations)) throw bad("layout.destinations is not a list");
+    L.destinations.forEach((d, k) => {
+      if (!Array.isArray(d) || d.length !== 2 || !cell(d[0], d[1])) {
+        throw bad("layout.destinations[" + k + "] is not a cell [x, y] of the layout: " + show(d));
+      }
+    });
+    if (t.seed != null && !whole(t.seed, 0, SEED_MAX)) {
+      throw bad("seed must be a whole number from 0 to 2^64 - 1, found " + show(t.seed));
+    }
+    if (t.params != null) {
+      if (!isObj(t.params)) throw bad("params is not an object");
+      for (const [k, v] of Object.entries(t.params)) {
+        if (!(typeof v === "string" || typeof v === "boolean" || (typeof v === "number" && Number.isFinite(v)))) {
+          throw bad("params." + k + " must be a number, a string or true/false, found " + show(v));
+        }
+      }
+    }
+    const res = t.result;
+    if (res != null) {
+      if (!isObj(res)) throw bad("result is not an object");
+      if (res.steps != null && !whole(res.steps, 0, MAX_STEP)) {
+        throw bad("result.steps must be a whole number from 0 to " + MAX_STEP + ", found " + show(res.steps));
+      }
+      for (const k of ["reason", "outcome"]) {
+        if (res[k] != null && typeof res[k] !== "string") throw bad("result." + k + " must be a string, found " + show(res[k]));
+      }
+      if (res.finished != null && typeof res.finished !== "boolean") {
+        throw bad("result.finished must be true or false, found " + show(res.finished));
+      }
+    }
+    for (const k of ["robots", "cargo", "events"]) {
+      if (!Array.isArray(t[k])) throw bad('"' + k + '" is not a list');
+    }
+    if (t.robots.length === 0) throw bad("the trace has no robots");
+    t.robots.forEach((r, i) => {
+      if (!isObj(r) || !cell(r.x, r.y)) throw bad("robots[" + i + "] has no start cell inside the layout: " + show(r));
+      if (r.port != null && portCode(r.port) < 0) throw bad("robots[" + i + "].port must be N, E, S, W or null, found " + show(r.port));
+      if (r.strategy != null && !STRATEGIES.includes(r.strategy)) {
+        throw bad("robots[" + i + "].strategy must be one of " + STRATEGIES.join(", ") + ", found " + show(r.strategy));
+      }
+    });
+    const nr = t.robots.length, nc = t.cargo.length, nd = L.destinations.length;
+    t.cargo.forEach((c, i) => {
+      if (!isObj(c) || !cell(c.x, c.y) || !whole(c.to, 0, nd - 1)) {
+        throw bad("cargo[" + i + "] needs a shelf cell x, y and a destination 'to' from 0 to " + (nd - 1) + ": " + show(c));
+      }
+    });
+    let last = 1, unknown = 0;
+    const events = t.events;
+    for (let i = 0; i < events.length; i++) {
+      const ev = events[i];
+      const where = () => "event " + i + " " + show(ev);
+      if (!isObj(ev)) throw bad(where() + " is not an object");
+      if (!whole(ev.t, 1, MAX_STEP)) throw bad(where() + ': "t" must be a step from 1 to ' + MAX_STEP);
+      if (!whole(ev.r, 0, nr - 1)) throw bad(where() + ': "r" must be a robot from 0 to ' + (nr - 1));
+      if (ev.t < last) throw bad(where() + " is out of order: step " + ev.t + " after step " + last);
+      last = ev.t;
+      if (typeof ev.e !== "string") throw bad(where() + ': "e" (the event kind) must be a string');
+      const need = EVENT_FIELDS.get(ev.e);
+      if (!need) {
+        unknown++;
+        continue;
+      }
+      for (const f of need) {
+        if (ev[f] == null) throw bad(where() + ': a "' + ev.e + '" event needs "' + f + '"');
+      }
+      if (need.includes("d") && !whole(ev.d, 0, MAX_STEP)) throw bad(where() + ': "d" must be a whole number of steps');
+      if (need.includes("x") && !cell(ev.x, ev.y)) throw bad(where() + ": cell is outside the layout");
+      if (need.includes("c") && !whole(ev.c, 0, nc - 1)) throw bad(where() + ': "c" must be a cargo from 0 to ' + (nc - 1));
+      if (ev.e === "drop" && ev.into !== "shelf" && ev.into !== "destination") {
+        throw bad(where() + ': "into" must be "shelf" or "destination"');
+      }
+      if ((ev.e === "move" || ev.e === "straight" || ev.e === "turn") && ev.port != null && portCode(ev.port) < 0) {
+        throw bad(where() + ': "port" must be N, E, S, W or null');
+      }
+      if (ev.e === "task") {
+        if (typeof ev.task !== "string" || !TASK_NAME.test(ev.task)) throw bad(where() + ': "task" must be a task name such as GOTO_PICK');
+        if (!(ev.x == null && ev.y == null) && !cell(ev.x, ev.y)) throw bad(where() + ": the task's cell is outside the layout");
+        if (ev.replan != null && typeof ev.replan !== "boolean") throw bad(where() + ': "replan" must be true or false');
+      }
+    }
+    return unknown;
+  }
+
+  /** Parses trace text and checks it; throws a TraceError that says what was wrong. */
+  function parseTrace(text) {
+    let t;
+    try {
+      t = JSON.parse(text);
+    } catch (e) {
+      throw new TraceError("not valid JSON (a truncated file?): " + e.message);
+    }
+    if (tooDeep(t)) throw new TraceError("nested too deeply: more than " + MAX_DEPTH + " levels of lists and objects");
+    const unknown = checkTrace(t);
+    return { trace: t, unknown };
+  }
+
+  sr.trace = { TraceError, checkTrace, parseTrace, isInt, portCode, PORT_NAMES };
+})(window.shelfrelay = window.shelfrelay || {});

@@ -1,0 +1,337 @@
+/* shelfrelay viewer, part 3 of 4 (view.js): the canvas view of a replay's state.
+ *
+ * View holds the canvas and its zoom/pan transform and draws the warehouse (tracks, turntables,
+ * shelves, destinations, parking), the cargo and the robots of one state.
+ */
+(function (sr) {
+  "use strict";
+
+  const { C_SHELF } = sr.replay;
+
+  const COLORS = {
+    bg: "#f6f6f2",
+    track: "#111111",
+    turntableHub: "#f6f6f2",
+    shelf: "#f5c518",
+    cargo: "#d7263d",
+    dest: "#7b2cbf",
+    parking: "#c9ccd3",
+    robot: "#1f5bd8",
+    robotLoaded: "#ff5fb4",
+    waiting: "#ff8c00",
+    handover: "#ffffff",
+  };
+
+  /** The canvas, its zoom/pan transform (CSS px per cell, offset) and the drawing of a state. */
+  class View {
+    constructor(canvas) {
+      this.canvas = canvas;
+      this.ctx = canvas.getContext("2d");
+      this.scale = 20;
+      this.ox = 0;
+      this.oy = 0;
+      this.replay = null;
+      this.base = null; // layout at one pixel per cell, for far zoomed-out views
+      this.staticLayer = document.createElement("canvas");
+      this.staticDirty = true;
+      this.cssW = 1;
+      this.cssH = 1;
+      this.dpr = 1;
+      this.fitted = true;
+      this.resize();
+    }
+
+    setReplay(replay) {
+      this.replay = replay;
+      this.buildBase();
+      this.fit();
+    }
+
+    resize() {
+      const rect = this.canvas.getBoundingClientRect();
+      this.dpr = window.devicePixelRatio || 1;
+      this.cssW = Math.max(1, rect.width);
+      this.cssH = Math.max(1, rect.height);
+      const w = Math.round(this.cssW * this.dpr), h = Math.round(this.cssH * this.dpr);
+      if (this.canvas.width !== w || this.canvas.height !== h) {
+        this.canvas.width = w; this.canvas.height = h;
+        this.staticLayer.width = w; this.staticLayer.height = h;
+      }
+      this.staticDirty = true;
+    }
+
+    /** Scales the warehouse to fit the canvas and centres it. */
+    fit() {
+      if (!this.replay) return;
+      const pad = 12;
+      const s = Math.min((this.cssW - 2 * pad) / this.replay.width, (this.cssH - 2 * pad) / this.replay.height);
+      this.scale = Math.max(0.05, s);
+      this.minScale = this.scale / 4;
+      this.ox = (this.cssW - this.scale * this.replay.width) / 2;
+      this.oy = (this.cssH - this.scale * this.replay.height) / 2;
+      this.fitted = true;
+      this.staticDirty = true;
+    }
+
+    /** Zooms by `factor` keeping the canvas point (px, py) still. */
+    zoom(factor, px, py) {
+      const s = Math.max(this.minScale || 0.05, Math.min(160, this.scale * factor));
+      const f = s / this.scale;
+      this.ox = px - (px - this.ox) * f;
+      this.oy = py - (py - this.oy) * f;
+      this.scale = s;
+      this.fitted = false;
+      this.clamp();
+      this.staticDirty = true;
+    }
+
+    pan(dx, dy) {
+      this.ox += dx; this.oy += dy;
+      this.fitted = false;
+      this.clamp();
+      this.staticDirty = true;
+    }
+
+    /** Keeps part of the warehouse in view, so zooming or dragging cannot lose it. */
+    clamp() {
+      if (!this.replay) return;
+      const w = this.replay.width * this.scale, h = this.replay.height * this.scale;
+      const mx = Math.min(60, w / 2), my = Math.min(60, h / 2);
+      this.ox = Math.min(this.cssW - mx, Math.max(mx - w, this.ox));
+      this.oy = Math.min(this.cssH - my, Math.max(my - h, this.oy));
+    }
+
+    /** The canvas point (CSS px) at the centre of cell (x, y). */
+    cellCenter(x, y) {
+      return [this.ox + (x + 0.5) * this.scale, this.oy + (y + 0.5) * this.scale];
+    }
+
+    visibleRange() {
+      const r = this.replay, s = this.scale;
+      return [
+        Math.max(0, Math.floor(-this.ox / s)), Math.max(0, Math.floor(-this.oy / s)),
+        Math.min(r.width - 1, Math.ceil((this.cssW - this.ox) / s)),
+        Math.min(r.height - 1, Math.ceil((this.cssH - this.oy) / s)),
+      ];
+    }
+
+    /** The layout at one pixel per cell (used when cells are smaller than 3 px). */
+    buildBase() {
+      const r = this.replay, map = r.trace.layout.map;
+      this.base = null;
+      // A canvas side is at most 32,767 px in Chromium; a longer layout is drawn without it.
+      if (r.width > 16384 || r.height > 16384) return;
+      const c = document.createElement("canvas");
+      c.width = r.width; c.height = r.height;
+      const g = c.getContext("2d");
+      const img = g.createImageData(r.width, r.height);
+      const rgb = (hex) => [parseInt(hex.slice(1, 3), 16), parseInt(hex.slice(3, 5), 16), parseInt(hex.slice(5, 7), 16)];
+      const col = {
+        "-": rgb(COLORS.track), "|": rgb(COLORS.track), "+": rgb(COLORS.track),
+        S: rgb(COLORS.shelf), s: rgb(COLORS.shelf), D: rgb(COLORS.dest), P: rgb(COLORS.parking),
+      };
+      const bg = rgb(COLORS.bg);
+      for (let y = 0; y < r.height; y++) {
+        const row = map[y];
+        for (let x = 0; x < r.width; x++) {
+          const v = col[row[x]] || bg, o = 4 * (y * r.width + x);
+          img.data[o] = v[0]; img.data[o + 1] = v[1]; img.data[o + 2] = v[2]; img.data[o + 3] = 255;
+        }
+      }
+      g.putImageData(img, 0, 0);
+      this.base = c;
+    }
+
+    /** Draws tracks, turntables, shelves, destinations and parking (redrawn on zoom/pan). */
+    drawStatic() {
+      const g = this.staticLayer.getContext("2d");
+      const r = this.replay, s = this.scale, map = r.trace.layout.map;
+      g.setTransform(this.dpr, 0, 0, this.dpr, 0, 0);
+      g.fillStyle = "#e9e9e4";
+      g.fillRect(0, 0, this.cssW, this.cssH);
+      g.fillStyle = COLORS.bg;
+      g.fillRect(this.ox, this.oy, r.width * s, r.height * s);
+      if (s < 3) {
+        g.imageSmoothingEnabled = false;
+        if (this.base) g.drawImage(this.base, this.ox, this.oy, r.width * s, r.height * s);
+        this.staticDirty = false;
+        return;
+      }
+      const [x0, y0, x1, y1] = this.visibleRange();
+      const tw = Math.max(1, s * 0.16);
+      const at = (x, y) => (x >= 0 && y >= 0 && x < r.width && y < r.height ? map[y][x] : ".");
+      const connH = (ch) => ch === "-" || ch === "+" || ch === "P";
+      const connV = (ch) => ch === "|" || ch === "+" || ch === "P";
+      g.textAlign = "center";
+      g.textBaseline = "middle";
+      for (let y = y0; y <= y1; y++) {
+        const row = map[y];
+        for (let x = x0; x <= x1; x++) {
+          const ch = row[x];
+          const px = this.ox + x * s, py = this.oy + y * s, cx = px + s / 2, cy = py + s / 2;
+          switch (ch) {
+            case "-":
+              g.fillStyle = COLORS.track;
+              g.fillRect(px - 0.5, cy - tw / 2, s + 1, tw);
+              break;
+            case "|":
+              g.fillStyle = COLORS.track;
+              g.fillRect(cx - tw / 2, py - 0.5, tw, s + 1);
+              break;
+            case "+":
+            case "P": {
+              if (ch === "P") {
+                g.fillStyle = COLORS.parking;
+                g.fillRect(px + 0.5, py + 0.5, s - 1, s - 1);
+              }
+              g.fillStyle = COLORS.track;
+              if (connH(at(x - 1, y))) g.fillRect(px, cy - tw / 2, s / 2, tw);
+              if (connH(at(x + 1, y))) g.fillRect(cx, cy - tw / 2, s / 2, tw);
+              if (connV(at(x, y - 1))) g.fillRect(cx - tw / 2, py, tw, s / 2);
+              if (connV(at(x, y + 1))) g.fillRect(cx - tw / 2, cy, tw, s / 2);
+              if (ch === "+") {
+                g.beginPath();
+                g.arc(cx, cy, s * 0.36, 0, 2 * Math.PI);
+                g.fill();
+                if (s >= 6) {
+                  g.fillStyle = COLORS.turntableHub;
+                  g.beginPath();
+                  g.arc(cx, cy, s * 0.2, 0, 2 * Math.PI);
+                  g.fill();
+                }
+              } else if (s >= 16) {
+                g.fillStyle = "#7d818b";
+                g.font = Math.round(s * 0.26) + "px sans-serif";
+                g.fillText("P", px + s * 0.2, py + s * 0.22);
+              }
+              break;
+            }
+            case "S":
+            case "s":
+              g.fillStyle = COLORS.shelf;
+              g.fillRect(px + s * 0.05, py + s * 0.05, s * 0.9, s * 0.9);
+              break;
+            case "D": {
+              g.fillStyle = COLORS.dest;
+              g.fillRect(px + s * 0.05, py + s * 0.05, s * 0.9, s * 0.9);
+              const k = r.destIndex.get(y * r.width + x);
+              if (s >= 11 && k !== undefined) {
+                g.fillStyle = "#fff";
+                g.font = "bold " + Math.round(s * (k >= 9 ? 0.34 : 0.42)) + "px sans-serif";
+                g.fillText("D" + (k + 1), cx, s >= 26 ? cy - s * 0.12 : cy);
+              }
+              break;
+            }
+            default:
+              break;
+          }
+        }
+      }
+      this.staticDirty = false;
+    }
+
+    /** Draws the state: the static layer, then cargo, delivered counts and robots. */
+    draw(st) {
+      const g = this.ctx;
+      g.setTransform(1, 0, 0, 1, 0, 0);
+      if (!this.replay) {
+        g.clearRect(0, 0, this.canvas.width, this.canvas.height);
+        return;
+      }
+      if (this.staticDirty) this.drawStatic();
+      g.drawImage(this.staticLayer, 0, 0);
+      g.setTransform(this.dpr, 0, 0, this.dpr, 0, 0);
+      const r = this.replay, s = this.scale;
+      const [x0, y0, x1, y1] = this.visibleRange();
+      const cargo = r.trace.cargo;
+      g.textAlign = "center";
+      g.textBaseline = "middle";
+      // Cargo on shelves: red with its destination number; a hand-over gets a white frame and corner.
+      const inset = s >= 6 ? s * 0.16 : 0;
+      const fontPx = Math.round(s * 0.42);
+      if (s >= 12) g.font = "bold " + fontPx + "px sans-serif";
+      for (let c = 0; c < r.nc; c++) {
+        if (st.cstate[c] !== C_SHELF) continue;
+        const x = st.cx[c], y = st.cy[c];
+        if (x < x0 || x > x1 || y < y0 || y > y1) continue;
+        const px = this.ox + x * s, py = this.oy + y * s;
+        g.fillStyle = COLORS.cargo;
+        g.fillRect(px + inset, py + inset, s - 2 * inset, s - 2 * inset);
+        if (st.chand[c] > 0) {
+          if (s >= 6) {
+            g.strokeStyle = COLORS.handover;
+            g.lineWidth = Math.max(1.5, s * 0.08);
+            g.strokeRect(px + inset, py + inset, s - 2 * inset, s - 2 * inset);
+            g.fillStyle = "#111";
+            g.beginPath();
+            g.moveTo(px + inset, py + inset);
+            g.lineTo(px + inset + s * 0.28, py + inset);
+            g.lineTo(px + inset, py + inset + s * 0.28);
+            g.closePath();
+            g.fill();
+          } else {
+            g.fillStyle = COLORS.handover;
+            g.fillRect(px + s * 0.3, py + s * 0.3, s * 0.4, s * 0.4);
+          }
+        }
+        if (s >= 12) {
+          g.fillStyle = "#fff";
+          g.fillText(String(cargo[c].to + 1), px + s / 2, py + s / 2 + 0.5);
+        }
+      }
+      // Delivered cargo counted on each destination.
+      if (s >= 26) {
+        g.font = Math.round(s * 0.26) + "px sans-serif";
+        g.fillStyle = "#fff";
+        r.trace.layout.destinations.forEach((d, k) => {
+          if (d[0] < x0 || d[0] > x1 || d[1] < y0 || d[1] > y1) return;
+          const [cx, cy] = this.cellCenter(d[0], d[1]);
+          g.fillText("\u00d7" + st.ddelivered[k], cx, cy + s * 0.24);
+        });
+      }
+      // Robots: blue, pink with cargo, an orange ring while waiting, their id, the side they face.
+      const rad = Math.max(2.5, s * 0.42);
+      for (let i = 0; i < r.nr; i++) {
+        const x = st.rx[i], y = st.ry[i];
+        if (x < x0 - 1 || x > x1 + 1 || y < y0 - 1 || y > y1 + 1) continue;
+        const [cx, cy] = this.cellCenter(x, y);
+        const loaded = st.rload[i] >= 0;
+        if (r.isWaiting(st, i)) {
+          g.strokeStyle = COLORS.waiting;
+          g.lineWidth = Math.max(2, s * 0.12);
+          g.beginPath();
+          g.arc(cx, cy, rad + g.lineWidth / 2, 0, 2 * Math.PI);
+          g.stroke();
+        }
+        g.fillStyle = loaded ? COLORS.robotLoaded : COLORS.robot;
+        g.beginPath();
+        g.arc(cx, cy, rad, 0, 2 * Math.PI);
+        g.fill();
+        if (s >= 12 && st.rport[i] >= 0) {
+          const a = [-Math.PI / 2, 0, Math.PI / 2, Math.PI][st.rport[i]];
+          g.fillStyle = loaded ? "#5a0630" : "#fff";
+          g.beginPath();
+          g.arc(cx + Math.cos(a) * rad * 0.72, cy + Math.sin(a) * rad * 0.72, Math.max(1.5, s * 0.06), 0, 2 * Math.PI);
+          g.fill();
+        }
+        if (s >= 14) {
+          const label = "R" + (i + 1);
+          g.font = "bold " + Math.round(s * (label.length > 3 ? 0.24 : 0.3)) + "px sans-serif";
+          g.fillStyle = loaded ? "#3a0020" : "#fff";
+          g.fillText(label, cx, cy + 0.5);
+        }
+        if (loaded && s >= 20) {
+          // The carried cargo as a small red badge with its destination number.
+          const b = s * 0.3, bx = cx + rad * 0.45, by = cy - rad - b * 0.25;
+          g.fillStyle = COLORS.cargo;
+          g.fillRect(bx, by, b, b);
+          g.fillStyle = "#fff";
+          g.font = "bold " + Math.round(b * 0.8) + "px sans-serif";
+          g.fillText(String(cargo[st.rload[i]].to + 1), bx + b / 2, by + b / 2 + 0.5);
+        }
+      }
+    }
+  }
+
+  sr.view = { View };
+})(window.shelfrelay = window.shelfrelay || {});
