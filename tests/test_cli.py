@@ -93,3 +93,22 @@ def test_run_says_when_its_trace_was_cut(tmp_path, capsys):
     assert len(trace["events"]) == 1_000_000
     cut = trace["truncated_at"]
     assert f"the trace stops at step {cut} of 1000000" in capsys.readouterr().out
+
+
+def test_a_shared_option_means_the_same_in_every_subcommand(capsys):
+    sub = next(a for a in build_parser()._actions if a.dest == "command").choices
+    users = {"--jobs": ["reproduce", "sweep", "readings", "bench"], "--seeds": ["reproduce", "readings"],
+             "--out": ["reproduce", "sweep", "readings"], "--param": ["run", "reproduce"]}
+    for option, names in users.items():
+        actions = [sub[n]._option_string_actions[option] for n in names]
+        assert len({(a.type, a.metavar, a.nargs, type(a)) for a in actions}) == 1, option
+        assert all(a.help for a in actions), option
+    assert sub["reproduce"]._option_string_actions["--seeds"].help == sub["readings"]._option_string_actions["--seeds"].help
+    for argv in (["reproduce"], ["sweep", "s.toml"], ["readings"], ["bench"]):
+        with pytest.raises(SystemExit) as e:
+            main([*argv, "--jobs", "x"])
+        assert e.value.code == 2
+        assert "argument --jobs: 'x' is not a whole number" in capsys.readouterr().err, argv
+    with pytest.raises(SystemExit) as e:
+        main(["view", "--port", "x"])
+    assert e.value.code == 2 and "argument --port: 'x' is not a whole number" in capsys.readouterr().err

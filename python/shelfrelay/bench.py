@@ -32,6 +32,7 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from shelfrelay import _core
+from shelfrelay._options import add_jobs
 from shelfrelay.exceptions import ShelfrelayError
 
 __all__ = ["Case", "cases", "measure", "register", "run_bench"]
@@ -365,8 +366,6 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 def register(subparsers: Any) -> None:
     """Adds the ``bench`` subcommand."""
-    from shelfrelay.cli import whole_number
-
     p = subparsers.add_parser(
         "bench",
         help="measure speed and memory, and how they grow with the warehouse",
@@ -374,10 +373,6 @@ def register(subparsers: Any) -> None:
     )
     p.add_argument("--quick", action="store_true", help="a short version (a few seconds)")
     p.add_argument("--json", metavar="FILE", help="also write the results as JSON")
-    p.add_argument(
-        "--jobs",
-        type=whole_number,
-        default=min(2, os.cpu_count() or 1),
-        help="threads for the parallel paper grid case (default: 2, or 1 on one CPU)",
-    )
+    add_jobs(p, default=min(2, os.cpu_count() or 1),
+             help="threads for the parallel paper grid case (default: 2, or 1 on one CPU)")
     p.set_defaults(func=cmd_bench)

@@ -2,7 +2,9 @@
 
 Subcommands: ``run`` (one simulation), ``layouts`` (the shipped layouts), and the subcommands the
 experiments, viewer and benchmark modules register (``reproduce``, ``sweep``, ``readings``,
-``view``, ``export-html``, ``bench``). No simulation logic lives here.
+``view``, ``export-html``, ``bench``). The options several of them share (``--param``, ``--seeds``,
+``--jobs``, ``--out``) are declared and parsed in ``shelfrelay._options``. No simulation logic
+lives here.
 """
 
 from __future__ import annotations
@@ -16,42 +18,12 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from shelfrelay import _core
-from shelfrelay.exceptions import ParameterError, ShelfrelayError
-from shelfrelay.simulation import RunResult, resolve_layout, shown, simulate
+from shelfrelay._options import add_param, params_help, parse_params, whole_number
+from shelfrelay.exceptions import ShelfrelayError
+from shelfrelay.simulation import RunResult, resolve_layout, simulate
 
 # Modules that add their own subcommands with a `register(subparsers)` function.
 PLUGINS = ["shelfrelay.experiments.cli", "shelfrelay.experiments.readings", "shelfrelay.viewer.cli", "shelfrelay.bench"]
-
-
-def whole_number(text: str) -> int:
-    """An ``argparse`` type: a whole number. A long bad value is not echoed whole, and a number of
-    more than 100 digits is refused before it is converted (its range is checked later)."""
-    digits = text.strip().lstrip("+-")
-    if len(digits) > 100 and digits.isdigit():
-        raise argparse.ArgumentTypeError(f"{shown(text)} is too large")
-    try:
-        return int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{shown(text)} is not a whole number") from None
-
-
-def parse_params(items: Sequence[str] | None) -> dict[str, str]:
-    """``["gt=22", "max_steps=1000"]`` -> ``{"gt": "22", ...}``; names and values are checked by
-    the core (an unknown name lists the valid ones)."""
-    out: dict[str, str] = {}
-    for item in items or []:
-        name, sep, value = item.partition("=")
-        if not sep or not name.strip():
-            raise ParameterError(f"invalid --param {item!r}; write NAME=VALUE, for example gt=22")
-        out[name.strip()] = value.strip()
-    _core.check_params(list(out.items()))
-    return out
-
-
-def params_help() -> str:
-    """The parameter list for ``--help``."""
-    lines = [f"  {n} (default {d}): {h}" for n, d, h in _core.param_info()]
-    return "model parameters (--param NAME=VALUE):\n" + "\n".join(lines)
 
 
 #: What TR counts under each ``tr_count`` reading (docs/model.md), for the run summary.
@@ -168,7 +140,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--robots", type=whole_number, default=4, help="number of robots (default 4)")
     run.add_argument("--seed", type=whole_number, default=1, help="seed of the run (default 1)")
     run.add_argument("--max-steps", type=whole_number, default=None, help="step budget (default 1000000)")
-    run.add_argument("--param", action="append", metavar="NAME=VALUE", help="set a model parameter (repeatable)")
+    add_param(run)
     run.add_argument("--json", action="store_true", help="print the full result as JSON")
     run.add_argument("--trace", metavar="FILE", help="write the event trace (JSON) for the viewer")
     run.set_defaults(func=cmd_run)

@@ -14,6 +14,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
+from shelfrelay._options import add_jobs, add_out, add_param, add_seeds, params_help, parse_params
 from shelfrelay.exceptions import ParameterError
 from shelfrelay.experiments.grid import (
     DEFAULT_LAYOUTS,
@@ -28,11 +29,10 @@ __all__ = ["cmd_reproduce", "cmd_sweep", "progress_bar", "register"]
 
 
 def _add_common(p: argparse.ArgumentParser, default_out: str) -> None:
-    from shelfrelay.cli import whole_number
-
-    p.add_argument("--out", default=default_out, metavar="DIR", help=f"output directory (default {default_out})")
-    p.add_argument("--jobs", type=whole_number, default=None, metavar="N",
-                   help=f"parallel workers (default: all cores, here {default_jobs()})")
+    """The options ``reproduce`` and ``sweep`` share: where to write, how many workers, on which
+    backend, and what to do with an existing ``results.csv``."""
+    add_out(p, default_out)
+    add_jobs(p)
     p.add_argument("--backend", choices=BACKENDS, default="local",
                    help="local: threads on this machine (default); dask: tasks on a Dask scheduler")
     p.add_argument("--scheduler", metavar="ADDRESS",
@@ -48,8 +48,6 @@ def _add_common(p: argparse.ArgumentParser, default_out: str) -> None:
 
 def register(subparsers: Any) -> None:
     """Adds the ``reproduce`` and ``sweep`` subcommands to the ``shelfrelay`` parser."""
-    from shelfrelay.cli import params_help
-
     rep = subparsers.add_parser(
         "reproduce",
         help="run the paper's experiment and write results.csv, table.md, figures and report.html",
@@ -74,10 +72,8 @@ def register(subparsers: Any) -> None:
                      help="strategies, comma-separated (default individual,cooperative)")
     rep.add_argument("--robots", default="1-5", metavar="SPEC",
                      help="robot counts: a range 1-8 or a list 1,2,5 (default 1-5)")
-    rep.add_argument("--seeds", default="10", metavar="N",
-                     help="number of seeds: runs use seeds 1..N (default 10); a list 1,5,9 also works")
-    rep.add_argument("--param", action="append", metavar="NAME=VALUE",
-                     help="set a model parameter for every run (repeatable)")
+    add_seeds(rep)
+    add_param(rep, help="set a model parameter for every run (repeatable)")
     _add_common(rep, "out/reproduce")
     rep.set_defaults(func=cmd_reproduce)
 
@@ -206,8 +202,6 @@ def _execute(args: argparse.Namespace, grid: Grid, paper: bool) -> int:
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
     """``shelfrelay reproduce``: the paper's experiment (every dimension overridable)."""
-    from shelfrelay.cli import parse_params
-
     params = parse_params(args.param)
     grid = make_grid(
         layouts=args.layouts,

@@ -27,6 +27,7 @@ from pathlib import Path
 from typing import Any
 
 from shelfrelay._core import Layout
+from shelfrelay._options import add_jobs, add_out, add_seeds
 from shelfrelay.exceptions import ParameterError
 from shelfrelay.experiments.grid import (
     DEFAULT_LAYOUTS,
@@ -393,13 +394,11 @@ def register(subparsers: Any) -> None:
             for name in dict.fromkeys(a.reading for a in READINGS)),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("--seeds", default="10", metavar="N",
-                   help="number of seeds: runs use seeds 1..N (default 10); a range 11-20 or a list 1,5,9 also works")
+    add_seeds(p)
     p.add_argument("--only", metavar="A,B",
                    help="run only these readings (comma-separated names, see below; the defaults always run)")
-    p.add_argument("--jobs", type=int, default=None, metavar="N",
-                   help=f"parallel workers (default: all cores, here {default_jobs()})")
-    p.add_argument("--out", default="out/readings", metavar="DIR", help="output directory (default out/readings)")
+    add_jobs(p)
+    add_out(p, "out/readings")
     p.set_defaults(func=cmd_readings)
 
 

@@ -11,6 +11,7 @@ import sys
 import webbrowser
 from pathlib import Path
 
+from shelfrelay._options import whole_number
 from shelfrelay.exceptions import ParameterError
 from shelfrelay.viewer import load_trace
 from shelfrelay.viewer.export import export_html
@@ -71,7 +72,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     view.add_argument("trace", nargs="?", metavar="TRACE.json", help="a trace file to open (optional)")
     view.add_argument(
-        "--port", type=int, default=DEFAULT_PORT,
+        "--port", type=whole_number, default=DEFAULT_PORT,
         help=f"port to listen on (default {DEFAULT_PORT}; 0 picks a free port)",
     )
     view.add_argument("--no-browser", action="store_true", help="do not open a browser, only print the address")

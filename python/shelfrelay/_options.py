@@ -1,0 +1,88 @@
+"""The options several ``shelfrelay`` subcommands share, declared and parsed in one place.
+
+Each ``add_*`` function adds one option to a subcommand's parser with its help text (what it is
+for, its default, the values allowed); the parsing and checking of its value is here too, so a
+value means the same and is refused with the same one-line message in every subcommand. Which
+subcommand uses which option:
+
+* ``--param NAME=VALUE`` (:func:`add_param`, :func:`parse_params`, :func:`params_help`): ``run``,
+  ``reproduce``;
+* ``--seeds N`` (:func:`add_seeds`; parsed by :func:`shelfrelay.experiments.grid.parse_seeds`):
+  ``reproduce``, ``readings``;
+* ``--jobs N`` (:func:`add_jobs`): ``reproduce``, ``sweep``, ``readings``, ``bench``;
+* ``--out DIR`` (:func:`add_out`): ``reproduce``, ``sweep``, ``readings``.
+
+Options only one subcommand has stay in its module (``run``'s ``--layout`` in ``cli.py``, the
+backend options of ``reproduce`` and ``sweep`` in ``experiments/cli.py``).
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Sequence
+
+from shelfrelay import _core
+from shelfrelay.exceptions import ParameterError
+from shelfrelay.simulation import shown
+
+__all__ = ["add_jobs", "add_out", "add_param", "add_seeds", "params_help", "parse_params", "whole_number"]
+
+
+def whole_number(text: str) -> int:
+    """An ``argparse`` type: a whole number. A long bad value is not echoed whole, and a number of
+    more than 100 digits is refused before it is converted (its range is checked later)."""
+    digits = text.strip().lstrip("+-")
+    if len(digits) > 100 and digits.isdigit():
+        raise argparse.ArgumentTypeError(f"{shown(text)} is too large")
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{shown(text)} is not a whole number") from None
+
+
+def add_param(p: argparse.ArgumentParser, help: str = "set a model parameter (repeatable)") -> None:
+    """``--param NAME=VALUE``, repeatable; read it with :func:`parse_params` and list the
+    parameters in the subcommand's epilog with :func:`params_help`."""
+    p.add_argument("--param", action="append", metavar="NAME=VALUE", help=help)
+
+
+def parse_params(items: Sequence[str] | None) -> dict[str, str]:
+    """``["gt=22", "max_steps=1000"]`` -> ``{"gt": "22", ...}``; names and values are checked by
+    the core (an unknown name lists the valid ones)."""
+    out: dict[str, str] = {}
+    for item in items or []:
+        name, sep, value = item.partition("=")
+        if not sep or not name.strip():
+            raise ParameterError(f"invalid --param {item!r}; write NAME=VALUE, for example gt=22")
+        out[name.strip()] = value.strip()
+    _core.check_params(list(out.items()))
+    return out
+
+
+def params_help() -> str:
+    """The parameter list for ``--help``."""
+    lines = [f"  {n} (default {d}): {h}" for n, d, h in _core.param_info()]
+    return "model parameters (--param NAME=VALUE):\n" + "\n".join(lines)
+
+
+def add_seeds(p: argparse.ArgumentParser) -> None:
+    """``--seeds N``: the seeds of every run of a grid, as text for
+    :func:`shelfrelay.experiments.grid.parse_seeds` (a count, a range or a list)."""
+    p.add_argument("--seeds", default="10", metavar="N",
+                   help="number of seeds: runs use seeds 1..N (default 10); a range 11-20 or a list "
+                        "1,5,9 also works")
+
+
+def add_jobs(p: argparse.ArgumentParser, default: int | None = None, help: str | None = None) -> None:
+    """``--jobs N``: parallel workers, a whole number (checked to be 1 or more by the command:
+    :func:`shelfrelay.experiments.runner.check_backend`). ``None`` means every core."""
+    if help is None:
+        from shelfrelay.experiments.runner import default_jobs
+
+        help = f"parallel workers (default: all cores, here {default_jobs()})"
+    p.add_argument("--jobs", type=whole_number, default=default, metavar="N", help=help)
+
+
+def add_out(p: argparse.ArgumentParser, default: str) -> None:
+    """``--out DIR``: the output directory of a command that writes several files."""
+    p.add_argument("--out", default=default, metavar="DIR", help=f"output directory (default {default})")
