@@ -24,7 +24,7 @@ import tomllib
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from shelfrelay._core import Layout
 from shelfrelay._options import add_jobs, add_out, add_seeds
@@ -47,6 +47,9 @@ from shelfrelay.experiments.runner import (
     default_jobs,
     run_grid,
 )
+
+if TYPE_CHECKING:
+    from shelfrelay.report.paper import Targets
 
 __all__ = [
     "PAPER_2_SEVEN",
@@ -148,24 +151,16 @@ READINGS: list[Alternative] = [
 
 @dataclass(frozen=True)
 class ReadingRow:
-    """One row of the sensitivity table: an alternative (or the defaults) and its measures."""
+    """One row of the sensitivity table: an alternative (or the defaults), its fit with the paper
+    (the same :class:`~shelfrelay.report.paper.Targets` ``reproduce`` prints), and the keys of the
+    paper's findings that hold, of ``findings`` checked."""
 
     reading: str
     alternative: str
     changes: str
-    t_total_15: int
-    t_total_cells: int
-    one_t_total_5: int
-    one_t_total_cells: int
-    one_tr_5: int
-    one_tr_cells: int
-    mad_t_total: float | None
-    jams: int
-    unfinished: int
-    runs: int
-    findings_hold: int
-    findings: int
+    targets: Targets
     holding: tuple[str, ...]
+    findings: int
 
 
 def _layout_spec(label: str, text: str) -> LayoutSpec:
@@ -194,12 +189,9 @@ def _evaluate(alt: Alternative, name: str, label: str, changes: str, rows: list[
     if alt.metric != "T_total":
         rows = [{**r, "T_total": r[alt.metric]} for r in rows]
         six = [{**r, "T_total": r[alt.metric]} for r in six]
-    t = targets(rows, compare(rows, ["T_total", "TR"]))
     found = check_findings(rows, six)
     holding = tuple(f.key for f in found if f.status == HOLDS)
-    return ReadingRow(name, label, changes, t.t_total_15, t.t_total_cells, t.one_t_total_5, t.one_t_total_cells,
-                      t.one_tr_5, t.one_tr_cells, t.mad_t_total, t.jams, t.unfinished, t.runs,
-                      len(holding), len(found), holding)
+    return ReadingRow(name, label, changes, targets(rows, compare(rows, ["T_total", "TR"])), holding, len(found))
 
 
 def select(only: Sequence[str] | None) -> list[Alternative]:
@@ -310,17 +302,19 @@ CSV_COLUMNS = [
 
 
 def _csv_row(r: ReadingRow) -> list[str]:
-    mad = "" if r.mad_t_total is None else f"{r.mad_t_total:.2f}"
-    return [r.reading, r.alternative, r.changes, str(r.t_total_15), str(r.t_total_cells), str(r.one_t_total_5),
-            str(r.one_t_total_cells), str(r.one_tr_5), str(r.one_tr_cells), mad, str(r.jams), str(r.unfinished),
-            str(r.runs), str(r.findings_hold), str(r.findings), " ".join(r.holding)]
+    t = r.targets
+    mad = "" if t.mad_t_total is None else f"{t.mad_t_total:.2f}"
+    return [r.reading, r.alternative, r.changes, str(t.t_total_15), str(t.t_total_cells), str(t.one_t_total_5),
+            str(t.one_t_total_cells), str(t.one_tr_5), str(t.one_tr_cells), mad, str(t.jams), str(t.unfinished),
+            str(t.runs), str(len(r.holding)), str(r.findings), " ".join(r.holding)]
 
 
 def _cells(r: ReadingRow) -> list[str]:
     """The short cells of a row: the targets as x/N, the MAD, jams/unfinished, findings x/N."""
-    mad = "-" if r.mad_t_total is None else f"{r.mad_t_total:.{0 if r.mad_t_total >= 100 else 1}f}%"
-    return [f"{r.t_total_15}/{r.t_total_cells}", f"{r.one_t_total_5}/{r.one_t_total_cells}",
-            f"{r.one_tr_5}/{r.one_tr_cells}", mad, f"{r.jams}/{r.unfinished}", f"{r.findings_hold}/{r.findings}"]
+    t = r.targets
+    mad = "-" if t.mad_t_total is None else f"{t.mad_t_total:.{0 if t.mad_t_total >= 100 else 1}f}%"
+    return [f"{t.t_total_15}/{t.t_total_cells}", f"{t.one_t_total_5}/{t.one_t_total_cells}",
+            f"{t.one_tr_5}/{t.one_tr_cells}", mad, f"{t.jams}/{t.unfinished}", f"{len(r.holding)}/{r.findings}"]
 
 
 SHORT_HEADER = ["T≤15%", "T1≤5%", "TR1≤5%", "MAD T", "jam/unf", "holds"]
