@@ -17,6 +17,7 @@
 //! ```
 
 pub mod config;
+pub mod env;
 pub mod error;
 pub mod graph;
 pub mod layout;

@@ -1,9 +1,10 @@
 //! The world `W = {R, T, S, C, D}` and its one `step()`: the only code that changes a simulation.
 
 use crate::config::{AfterWait, Params, Parking};
+pub use crate::env::{Alley, Env};
 use crate::error::{Error, Result};
 use crate::graph::planner::{Path, Planner};
-use crate::graph::{EdgeKind, Graph, Node, Port};
+use crate::graph::{EdgeKind, Node, Port};
 use crate::layout::{Cell, Layout, Pos};
 use crate::metrics::{Metrics, RobotStats};
 use crate::strategy::{self, Ctx, DropTarget, Strategy};
@@ -57,131 +58,6 @@ pub struct Cargo {
     pub place: Place,
     /// The robot that has taken this order (reserved it), if any.
     pub taken_by: Option<RobotId>,
-}
-
-/// An alley: a column of track from which robots handle the shelves beside it.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct Alley {
-    /// Its column `xa`.
-    pub x: u32,
-    /// Shelves at `xa - 1` a robot in this alley picks from, top to bottom.
-    pub left: Vec<Pos>,
-    /// Shelves at `xa + 1` a robot in this alley drops onto, top to bottom.
-    pub right: Vec<Pos>,
-    /// Destinations at `xa + 1` a robot in this alley drops into.
-    pub dests: Vec<u32>,
-}
-
-/// What does not change during a run: the layout, its graph, the parameters, the alleys.
-#[derive(Debug, Clone)]
-pub struct Env {
-    pub layout: Layout,
-    pub graph: Graph,
-    pub params: Params,
-    /// Alleys, left to right.
-    pub alleys: Vec<Alley>,
-    /// For each node slot: 1 + the cell index of the shelf a robot there picks from, or 0.
-    pick_from: Vec<u32>,
-    /// For each cell: whether it is a parking place.
-    is_parking: Vec<bool>,
-    /// For each cell: the alley whose `left` (`right`) list holds the shelf there, or `u32::MAX`
-    /// (a shelf is on the left of at most one alley and on the right of at most one).
-    left_of: Vec<u32>,
-    right_of: Vec<u32>,
-}
-
-impl Env {
-    /// Builds the graph and the alleys of a layout.
-    pub fn new(layout: Layout, params: Params) -> Env {
-        let graph = Graph::new(&layout, params.weights);
-        let mut pick_from = vec![0u32; graph.node_slots()];
-        for &s in layout.shelves() {
-            for n in graph.handling_nodes(&layout, s, 1, params.turntable_handling_any) {
-                pick_from[n.0 as usize] = layout.index(s) as u32 + 1;
-            }
-        }
-        let mut alleys: Vec<Alley> = Vec::new();
-        for x in 0..layout.width() {
-            let mut a = Alley {
-                x,
-                left: vec![],
-                right: vec![],
-                dests: vec![],
-            };
-            for y in 0..layout.height() {
-                let here = Pos::new(x, y);
-                if !layout.cell(here).can_face_vertical() {
-                    continue;
-                }
-                if x > 0 {
-                    let l = Pos::new(x - 1, y);
-                    if matches!(layout.cell(l), Cell::Shelf { .. }) {
-                        a.left.push(l);
-                    }
-                }
-                if x + 1 < layout.width() {
-                    let r = Pos::new(x + 1, y);
-                    match layout.cell(r) {
-                        Cell::Shelf { .. } => a.right.push(r),
-                        Cell::Destination(d) => a.dests.push(d),
-                        _ => {}
-                    }
-                }
-            }
-            if !(a.left.is_empty() && a.right.is_empty() && a.dests.is_empty()) {
-                alleys.push(a);
-            }
-        }
-        let mut is_parking = vec![false; layout.len()];
-        for &p in layout.parking() {
-            is_parking[layout.index(p)] = true;
-        }
-        let (mut left_of, mut right_of) =
-            (vec![u32::MAX; layout.len()], vec![u32::MAX; layout.len()]);
-        for (i, a) in alleys.iter().enumerate() {
-            for &p in &a.left {
-                left_of[layout.index(p)] = i as u32;
-            }
-            for &p in &a.right {
-                right_of[layout.index(p)] = i as u32;
-            }
-        }
-        Env {
-            layout,
-            graph,
-            params,
-            alleys,
-            pick_from,
-            is_parking,
-            left_of,
-            right_of,
-        }
-    }
-
-    /// The nodes from which a robot picks the cargo of the shelf at `p` (the alley on its right).
-    pub fn pick_nodes(&self, p: Pos) -> Vec<Node> {
-        self.handling_nodes(p, 1)
-    }
-
-    /// The nodes from which a robot handles the shelf or destination at `p` standing at
-    /// x + `side`, under this run's `turntable_handling` reading.
-    pub fn handling_nodes(&self, p: Pos, side: i64) -> Vec<Node> {
-        self.graph
-            .handling_nodes(&self.layout, p, side, self.params.turntable_handling_any)
-    }
-
-    /// The shelf a robot on node `n` picks from (the shelf on its left, facing along y).
-    pub fn pick_shelf(&self, n: Node) -> Option<Pos> {
-        match self.pick_from[n.0 as usize] {
-            0 => None,
-            i => Some(self.layout.pos(i as usize - 1)),
-        }
-    }
-
-    /// Whether cell `p` is a parking place.
-    pub fn is_parking(&self, p: Pos) -> bool {
-        self.is_parking[self.layout.index(p)]
-    }
 }
 
 /// What changes during a run and every robot can see: the global orders list and the occupancy of
@@ -313,12 +189,11 @@ impl State {
         self.shelf[pi] = c;
         let x = p.x as usize;
         self.counts.column[x] = (self.counts.column[x] as i64 + delta) as u32;
-        let (l, r) = (env.left_of[pi], env.right_of[pi]);
-        if l != u32::MAX {
-            self.counts.left[l as usize] = (self.counts.left[l as usize] as i64 + delta) as u32;
+        if let Some(l) = env.alley_left_of(pi) {
+            self.counts.left[l] = (self.counts.left[l] as i64 + delta) as u32;
         }
-        if r != u32::MAX {
-            self.counts.right[r as usize] = (self.counts.right[r as usize] as i64 + delta) as u32;
+        if let Some(r) = env.alley_right_of(pi) {
+            self.counts.right[r] = (self.counts.right[r] as i64 + delta) as u32;
         }
     }
 
@@ -339,9 +214,7 @@ impl State {
             }
             self.counts.free_at[ci] = u32::MAX;
         }
-        let a = env.left_of[env.layout.index(p)];
-        if a != u32::MAX {
-            let a = a as usize;
+        if let Some(a) = env.alley_left_of(env.layout.index(p)) {
             let was = self.is_open(a);
             if free {
                 self.counts.free_left[a] += 1;

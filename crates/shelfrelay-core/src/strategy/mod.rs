@@ -5,10 +5,11 @@ pub mod adaptive;
 pub mod cooperative;
 pub mod individual;
 
+use crate::env::Env;
 use crate::error::{Error, Result};
 use crate::graph::planner::Planner;
 use crate::layout::Pos;
-use crate::world::{CargoId, Env, RobotId, State};
+use crate::world::{CargoId, RobotId, State};
 
 /// Where a robot will drop the cargo it carries.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
