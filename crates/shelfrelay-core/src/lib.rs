@@ -22,6 +22,7 @@ pub mod error;
 pub mod graph;
 pub mod layout;
 pub mod metrics;
+pub mod state;
 pub mod strategy;
 pub mod trace;
 pub mod world;

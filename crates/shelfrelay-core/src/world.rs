@@ -7,6 +7,8 @@ use crate::graph::planner::{Path, Planner};
 use crate::graph::{EdgeKind, Node, Port};
 use crate::layout::{Cell, Layout, Pos};
 use crate::metrics::{Metrics, RobotStats};
+use crate::state::initial_orders;
+pub use crate::state::{Cargo, CargoId, Place, RobotId, State};
 use crate::strategy::{self, Ctx, DropTarget, Strategy};
 use crate::trace::Event;
 use rand::{Rng, SeedableRng};
@@ -28,217 +30,6 @@ macro_rules! robot_ctx {
             waits: $w.robots[$i].stats.waits,
         }
     };
-}
-
-/// A robot `R`, by index (0-based).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
-pub struct RobotId(pub u32);
-
-/// A cargo `C`, by index (0-based, in the reading order of the shelves it starts on).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
-pub struct CargoId(pub u32);
-
-/// Where a cargo is.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-pub enum Place {
-    /// `ON_SHELF(C, S)`.
-    Shelf(Pos),
-    /// `CARRYING(R, C)`.
-    Robot(RobotId),
-    /// Dropped into the destination of this index.
-    Delivered(u32),
-}
-
-/// One entry of the global orders list.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-pub struct Cargo {
-    pub id: CargoId,
-    /// `TO(C, D)`: the index of the destination it must reach.
-    pub to: u32,
-    pub place: Place,
-    /// The robot that has taken this order (reserved it), if any.
-    pub taken_by: Option<RobotId>,
-}
-
-/// What changes during a run and every robot can see: the global orders list and the occupancy of
-/// the tracks (`EMPTY(T)`).
-#[derive(Debug, Clone)]
-pub struct State {
-    /// The current step (0 before the first `step()`).
-    pub t: u64,
-    cargo: Vec<Cargo>,
-    shelf: Vec<Option<CargoId>>,
-    occupant: Vec<Option<RobotId>>,
-    holders: Vec<Option<RobotId>>,
-    free_on_shelves: usize,
-    delivered: usize,
-    /// Counters the strategies read instead of rescanning shelves, kept by the few methods that
-    /// change cargo places and reservations (`set_shelf`, `set_free`, `set_holder`).
-    counts: Counts,
-}
-
-/// Running counts over the global orders list (see [`State::alley_counts`]).
-#[derive(Debug, Clone, Default)]
-struct Counts {
-    /// Per alley: cargo on its left shelves, cargo on its right shelves, free cargo on its left.
-    left: Vec<u32>,
-    right: Vec<u32>,
-    free_left: Vec<u32>,
-    /// Alleys with a free cargo on the left that no robot holds.
-    open: usize,
-    /// Per robot: the alley it holds (`u32::MAX`: none).
-    held: Vec<u32>,
-    /// The free cargo (on a shelf, not taken), in no particular order, and each one's index in it.
-    free: Vec<CargoId>,
-    free_at: Vec<u32>,
-    /// Per column x: cargo on the shelves of that column.
-    column: Vec<u32>,
-}
-
-impl State {
-    /// The global orders list.
-    pub fn cargo_list(&self) -> &[Cargo] {
-        &self.cargo
-    }
-
-    /// One order.
-    pub fn cargo(&self, c: CargoId) -> &Cargo {
-        &self.cargo[c.0 as usize]
-    }
-
-    /// `ON_SHELF(C, S)`: the cargo on the shelf at `p`, if any.
-    pub fn on_shelf(&self, env: &Env, p: Pos) -> Option<CargoId> {
-        self.shelf[env.layout.index(p)]
-    }
-
-    /// The cargo on the shelf at `p` if no robot has taken it.
-    pub fn free_cargo_on(&self, env: &Env, p: Pos) -> Option<CargoId> {
-        self.on_shelf(env, p)
-            .filter(|c| self.cargo(*c).taken_by.is_none())
-    }
-
-    /// `EMPTY(T)` negated: the robot on cell `p`, if any.
-    pub fn occupant(&self, env: &Env, p: Pos) -> Option<RobotId> {
-        self.occupant[env.layout.index(p)]
-    }
-
-    /// The robot holding alley `a` in the global orders list.
-    pub fn alley_holder(&self, a: usize) -> Option<RobotId> {
-        self.holders[a]
-    }
-
-    /// How many cargo lie on shelves, not taken by any robot.
-    pub fn free_on_shelves(&self) -> usize {
-        self.free_on_shelves
-    }
-
-    /// How many cargo have reached their destination.
-    pub fn delivered(&self) -> usize {
-        self.delivered
-    }
-
-    /// For alley `a`: the cargo on its left shelves (`Σ ON_SHELF(C*, S(xa-1, *))`), on its right
-    /// shelves (`Σ ON_SHELF(C*, S(xa+1, *))`), and the free cargo (not taken) on its left. O(1).
-    pub fn alley_counts(&self, a: usize) -> (u32, u32, u32) {
-        (
-            self.counts.left[a],
-            self.counts.right[a],
-            self.counts.free_left[a],
-        )
-    }
-
-    /// How many alleys have a free cargo on their left shelves and no robot holding them. O(1).
-    pub fn open_alleys(&self) -> usize {
-        self.counts.open
-    }
-
-    /// The alley robot `r` holds in the global orders list, if any. O(1).
-    pub fn held_by(&self, r: RobotId) -> Option<usize> {
-        match self.counts.held[r.0 as usize] {
-            u32::MAX => None,
-            a => Some(a as usize),
-        }
-    }
-
-    /// Whether a cargo lies on a shelf at a column before `x - 1`, from where it may be handed on
-    /// to the shelves left of column `x`. O(x).
-    pub fn cargo_upstream_of(&self, x: u32) -> bool {
-        self.counts.column[..(x as usize).saturating_sub(1)]
-            .iter()
-            .any(|&n| n > 0)
-    }
-
-    /// The free cargo (on a shelf, taken by no robot), in no particular order.
-    pub fn free_cargo(&self) -> &[CargoId] {
-        &self.counts.free
-    }
-
-    fn is_open(&self, a: usize) -> bool {
-        self.counts.free_left[a] > 0 && self.holders[a].is_none()
-    }
-
-    /// Puts cargo `c` on the shelf at `p` or (`None`) takes the cargo there off it, keeping the
-    /// per-alley counts.
-    fn set_shelf(&mut self, env: &Env, p: Pos, c: Option<CargoId>) {
-        let pi = env.layout.index(p);
-        let delta: i64 = match (self.shelf[pi].is_some(), c.is_some()) {
-            (false, true) => 1,
-            (true, false) => -1,
-            _ => 0,
-        };
-        self.shelf[pi] = c;
-        let x = p.x as usize;
-        self.counts.column[x] = (self.counts.column[x] as i64 + delta) as u32;
-        if let Some(l) = env.alley_left_of(pi) {
-            self.counts.left[l] = (self.counts.left[l] as i64 + delta) as u32;
-        }
-        if let Some(r) = env.alley_right_of(pi) {
-            self.counts.right[r] = (self.counts.right[r] as i64 + delta) as u32;
-        }
-    }
-
-    /// Marks the cargo `c`, on the shelf at `p`, free (`true`: on the shelf and taken by no
-    /// robot) or not, keeping `free_on_shelves`, the free list and the per-alley counts.
-    fn set_free(&mut self, env: &Env, c: CargoId, p: Pos, free: bool) {
-        let ci = c.0 as usize;
-        if free {
-            self.free_on_shelves += 1;
-            self.counts.free_at[ci] = self.counts.free.len() as u32;
-            self.counts.free.push(c);
-        } else {
-            self.free_on_shelves -= 1;
-            let at = self.counts.free_at[ci] as usize;
-            self.counts.free.swap_remove(at);
-            if let Some(&moved) = self.counts.free.get(at) {
-                self.counts.free_at[moved.0 as usize] = at as u32;
-            }
-            self.counts.free_at[ci] = u32::MAX;
-        }
-        if let Some(a) = env.alley_left_of(env.layout.index(p)) {
-            let was = self.is_open(a);
-            if free {
-                self.counts.free_left[a] += 1;
-            } else {
-                self.counts.free_left[a] -= 1;
-            }
-            self.counts.open = self.counts.open + self.is_open(a) as usize - was as usize;
-        }
-    }
-
-    /// Sets the robot holding alley `a` in the global orders list.
-    fn set_holder(&mut self, a: usize, r: Option<RobotId>) {
-        let was = self.is_open(a);
-        if let Some(old) = self.holders[a] {
-            if self.counts.held[old.0 as usize] == a as u32 {
-                self.counts.held[old.0 as usize] = u32::MAX;
-            }
-        }
-        self.holders[a] = r;
-        if let Some(new) = r {
-            self.counts.held[new.0 as usize] = a as u32;
-        }
-        self.counts.open = self.counts.open + self.is_open(a) as usize - was as usize;
-    }
 }
 
 /// A primary operation `O` in a robot's moves queue.
@@ -427,30 +218,15 @@ impl World {
             .collect::<Result<Vec<_>>>()?;
         let env = Env::new(config.layout.clone(), config.params);
         let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
+        let mut state = State::new(&env, initial_orders(&env, &mut rng), n);
         let layout = &env.layout;
-        let n_dest = layout.destinations().len() as u32;
-        let mut cargo = Vec::new();
-        let mut shelf = vec![None; layout.len()];
-        for &p in layout.shelves() {
-            if layout.cell(p) == (Cell::Shelf { stocked: true }) {
-                let id = CargoId(cargo.len() as u32);
-                cargo.push(Cargo {
-                    id,
-                    to: rng.random_range(0..n_dest),
-                    place: Place::Shelf(p),
-                    taken_by: None,
-                });
-                shelf[layout.index(p)] = Some(id);
-            }
-        }
-        let mut occupant = vec![None; layout.len()];
         let mut robots = Vec::new();
         let depot = env.params.parking == Parking::Depot;
         for (i, s) in strategies.iter().enumerate() {
             // In the depot every robot waits beside its entrance, the first parking place.
             let p = layout.parking()[if depot { 0 } else { i }];
             if !depot {
-                occupant[layout.index(p)] = Some(RobotId(i as u32));
+                state.set_occupant(&env, p, Some(RobotId(i as u32)));
             }
             // Robots start facing along x (the bottom corridor they park on).
             let node = env.graph.node(layout, p, Port::E);
@@ -477,34 +253,6 @@ impl World {
                 in_depot: depot,
                 give_way: None,
             });
-        }
-        let n_cargo = cargo.len();
-        let n_alleys = env.alleys.len();
-        let mut state = State {
-            t: 0,
-            cargo,
-            shelf: vec![None; layout.len()],
-            occupant,
-            holders: vec![None; n_alleys],
-            free_on_shelves: 0,
-            delivered: 0,
-            counts: Counts {
-                left: vec![0; n_alleys],
-                right: vec![0; n_alleys],
-                free_left: vec![0; n_alleys],
-                open: 0,
-                held: vec![u32::MAX; n],
-                free: Vec::with_capacity(n_cargo),
-                free_at: vec![u32::MAX; n_cargo],
-                column: vec![0; layout.width() as usize],
-            },
-        };
-        for (pi, c) in shelf.into_iter().enumerate() {
-            if let Some(c) = c {
-                let p = layout.pos(pi);
-                state.set_shelf(&env, p, Some(c));
-                state.set_free(&env, c, p, true);
-            }
         }
         let planner = Planner::new(env.graph.node_slots());
         Ok(World {
@@ -535,7 +283,7 @@ impl World {
         for i in 0..self.robots.len() {
             self.tick(i);
         }
-        if self.t_total.is_none() && self.state.delivered == self.state.cargo.len() {
+        if self.t_total.is_none() && self.state.delivered() == self.state.cargo_list().len() {
             self.t_total = Some(self.state.t);
         }
         if self.t_total.is_some()
@@ -556,7 +304,8 @@ impl World {
     /// Steps until done or until the step budget runs out.
     pub fn run(&mut self) -> Outcome {
         // A run with nothing to move and every robot parked is done before it starts.
-        if self.state.cargo.is_empty() && self.robots.iter().all(|r| r.is_parked(&self.env)) {
+        if self.state.cargo_list().is_empty() && self.robots.iter().all(|r| r.is_parked(&self.env))
+        {
             self.t_total = Some(0);
             self.t_parked = Some(0);
         }
@@ -886,8 +635,7 @@ impl World {
                 searches_before,
             );
             if let Some(path) = reused.or_else(|| self.path(i, at, &goals, avoid)) {
-                self.state.cargo[choice.cargo.0 as usize].taken_by = Some(rid);
-                self.state.set_free(&self.env, choice.cargo, shelf, false);
+                self.state.take(&self.env, choice.cargo, rid);
                 if let Some(a) = choice.hold {
                     self.state.set_holder(a, Some(rid));
                     self.robots[i].hold = Some(a);
@@ -1050,8 +798,7 @@ impl World {
     fn park(&mut self, i: usize) {
         let here = self.env.graph.cell_of(self.robots[i].node);
         if self.env.params.parking == Parking::Depot {
-            let hi = self.env.layout.index(here);
-            self.state.occupant[hi] = None;
+            self.state.set_occupant(&self.env, here, None);
             self.robots[i].in_depot = true;
         }
         self.robots[i].task = Task::Idle;
@@ -1067,7 +814,7 @@ impl World {
     fn release(&mut self, i: usize) {
         let rid = RobotId(i as u32);
         if let Some(a) = self.robots[i].hold.take() {
-            if self.state.holders[a] == Some(rid) {
+            if self.state.alley_holder(a) == Some(rid) {
                 self.state.set_holder(a, None);
             }
         }
@@ -1078,13 +825,7 @@ impl World {
     fn release_cargo(&mut self, i: usize) {
         let rid = RobotId(i as u32);
         if let Task::GotoPick(c) = self.robots[i].task {
-            let cargo = &mut self.state.cargo[c.0 as usize];
-            if let (Some(r), Place::Shelf(p)) = (cargo.taken_by, cargo.place) {
-                if r == rid {
-                    cargo.taken_by = None;
-                    self.state.set_free(&self.env, c, p, true);
-                }
-            }
+            self.state.give_back(&self.env, c, rid);
         }
     }
 
@@ -1255,12 +996,11 @@ impl World {
             Op::Forward(to) => {
                 let from = g.cell_of(self.robots[i].node);
                 let cell = g.cell_of(to);
-                let fi = self.env.layout.index(from);
-                let ti = self.env.layout.index(cell);
                 if !self.robots[i].in_depot {
-                    self.state.occupant[fi] = None;
+                    self.state.set_occupant(&self.env, from, None);
                 }
-                self.state.occupant[ti] = Some(RobotId(i as u32));
+                self.state
+                    .set_occupant(&self.env, cell, Some(RobotId(i as u32)));
                 self.robots[i].node = to;
                 self.robots[i].in_depot = false;
                 let port =
@@ -1377,11 +1117,7 @@ impl World {
         }
         match op {
             Op::Pick(c) => {
-                if let Place::Shelf(p) = self.state.cargo(c).place {
-                    self.state.set_shelf(&self.env, p, None);
-                }
-                let cargo = &mut self.state.cargo[c.0 as usize];
-                cargo.place = Place::Robot(rid);
+                self.state.pick(&self.env, c, rid);
                 let r = &mut self.robots[i];
                 r.carrying = Some(c);
                 r.conflicts = 0;
@@ -1389,19 +1125,13 @@ impl World {
                 r.stats.picks += 1;
             }
             Op::Drop(c) => {
-                let target = self.robots[i].drop_target.take();
-                let cargo = &mut self.state.cargo[c.0 as usize];
-                cargo.taken_by = None;
-                match target {
+                match self.robots[i].drop_target.take() {
                     Some(DropTarget::Shelf(p)) => {
-                        cargo.place = Place::Shelf(p);
-                        self.state.set_shelf(&self.env, p, Some(c));
-                        self.state.set_free(&self.env, c, p, true);
+                        self.state.drop_on_shelf(&self.env, c, p);
                         self.robots[i].stats.handovers += 1;
                     }
                     Some(DropTarget::Destination(k)) => {
-                        cargo.place = Place::Delivered(k);
-                        self.state.delivered += 1;
+                        self.state.deliver(c, k);
                         self.robots[i].stats.deliveries += 1;
                     }
                     None => unreachable!("a drop is planned with its target"),
@@ -1467,81 +1197,18 @@ impl World {
                 return Err(format!("two robots on {c}"));
             }
             seen[ci] = true;
-            if self.state.occupant[ci] != Some(r.id) {
+            if self.state.occupant(&self.env, c) != Some(r.id) {
                 return Err(format!("occupancy of {c} does not name robot {}", r.id.0));
             }
         }
         let on_track = self.robots.iter().filter(|r| !r.in_depot).count();
-        if self.state.occupant.iter().filter(|o| o.is_some()).count() != on_track {
-            return Err("occupancy counts a robot that is not there".into());
-        }
-        let mut delivered = 0;
-        for c in &self.state.cargo {
-            match c.place {
-                Place::Shelf(p) => {
-                    if self.state.shelf[layout.index(p)] != Some(c.id) {
-                        return Err(format!("cargo {} should be on shelf {p}", c.id.0));
-                    }
-                }
-                Place::Robot(r) => {
-                    if self.robots[r.0 as usize].carrying != Some(c.id) {
-                        return Err(format!("cargo {} should be on robot {}", c.id.0, r.0));
-                    }
-                }
-                Place::Delivered(_) => delivered += 1,
-            }
-        }
-        let on_shelves = self.state.shelf.iter().filter(|s| s.is_some()).count();
-        let carried = self.robots.iter().filter(|r| r.carrying.is_some()).count();
-        if on_shelves + carried + delivered != self.state.cargo.len()
-            || delivered != self.state.delivered
-        {
-            return Err(format!(
-                "cargo not conserved: {on_shelves} on shelves + {carried} carried + {delivered} delivered != {}",
-                self.state.cargo.len()
-            ));
-        }
-        let free = self
-            .state
-            .cargo
-            .iter()
-            .filter(|c| matches!(c.place, Place::Shelf(_)) && c.taken_by.is_none())
-            .count();
-        if free != self.state.free_on_shelves || free != self.state.counts.free.len() {
-            return Err(format!(
-                "free cargo count {} != {free}",
-                self.state.free_on_shelves
-            ));
-        }
-        let counts = &self.state.counts;
-        for (a, alley) in self.env.alleys.iter().enumerate() {
-            let on = |ps: &[Pos]| {
-                ps.iter()
-                    .filter(|&&p| self.state.on_shelf(&self.env, p).is_some())
-                    .count() as u32
-            };
-            let free_left = alley
-                .left
-                .iter()
-                .filter(|&&p| self.state.free_cargo_on(&self.env, p).is_some())
-                .count() as u32;
-            if (counts.left[a], counts.right[a], counts.free_left[a])
-                != (on(&alley.left), on(&alley.right), free_left)
-            {
-                return Err(format!(
-                    "alley {} counters do not match its shelves",
-                    alley.x
-                ));
-            }
-        }
-        let open = (0..self.env.alleys.len())
-            .filter(|&a| self.state.is_open(a))
-            .count();
-        if open != counts.open {
-            return Err(format!("open alley count {} != {open}", counts.open));
-        }
+        let carrying: Vec<Option<CargoId>> = self.robots.iter().map(|r| r.carrying).collect();
+        self.state
+            .check_invariants(&self.env, on_track, &carrying)?;
         for r in &self.robots {
-            if self.state.held_by(r.id) != r.hold.filter(|&a| self.state.holders[a] == Some(r.id)) {
+            if self.state.held_by(r.id)
+                != r.hold.filter(|&a| self.state.alley_holder(a) == Some(r.id))
+            {
                 return Err(format!(
                     "robot {} holds an alley the counters do not show",
                     r.id.0

@@ -17,7 +17,7 @@
 use super::cooperative::Cooperative;
 use super::individual::Individual;
 use super::{Ctx, DropTarget, PickChoice, Strategy};
-use crate::world::CargoId;
+use crate::state::CargoId;
 use std::collections::VecDeque;
 
 /// The mode an adaptive robot is in.

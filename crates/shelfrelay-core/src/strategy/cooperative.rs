@@ -3,7 +3,7 @@
 //! the next alley picks it up; the right-most alley delivers into the destinations.
 
 use super::{Ctx, DropTarget, PickChoice, Strategy};
-use crate::world::CargoId;
+use crate::state::CargoId;
 
 /// Algorithm 2. Its state is the alley the robot last held (`coop_hold = "alley"` keeps it).
 #[derive(Debug, Clone, Copy, Default)]
@@ -15,7 +15,7 @@ impl Cooperative {
     /// "Find alley xa with max(Σ ON_SHELF(C*, S(xa-1, *)) - Σ ON_SHELF(C*, S(xa+1, *)))" among the
     /// alleys no other robot holds and with a cargo left to pick; ties go to the left-most alley.
     ///
-    /// Complexity: O(alleys), from the per-alley counters of [`State::alley_counts`](crate::world::State::alley_counts).
+    /// Complexity: O(alleys), from the per-alley counters of [`State::alley_counts`](crate::state::State::alley_counts).
     fn best_alley(ctx: &Ctx) -> Option<usize> {
         let mut best: Option<(i64, usize)> = None;
         for i in 0..ctx.env.alleys.len() {

@@ -4,7 +4,7 @@
 use super::{Ctx, DropTarget, PickChoice, Strategy};
 use crate::graph::planner::NEAREST_ASTAR_MAX_GOALS;
 use crate::graph::Node;
-use crate::world::{CargoId, Place};
+use crate::state::{CargoId, Place};
 
 /// Algorithm 1: "For given n find m that indicates Cm closest to Rn", then `GOTO_PICK` and
 /// `GOTO_DROP` to the cargo's own destination.

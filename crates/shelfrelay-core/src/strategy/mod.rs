@@ -9,7 +9,7 @@ use crate::env::Env;
 use crate::error::{Error, Result};
 use crate::graph::planner::Planner;
 use crate::layout::Pos;
-use crate::world::{CargoId, RobotId, State};
+use crate::state::{CargoId, RobotId, State};
 
 /// Where a robot will drop the cargo it carries.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
