@@ -1,5 +1,7 @@
 //! The world `W = {R, T, S, C, D}` and its one `step()`: the only code that changes a simulation.
 
+mod robot;
+
 use crate::config::{AfterWait, Params, Parking};
 pub use crate::env::{Alley, Env};
 use crate::error::{Error, Result};
@@ -13,8 +15,9 @@ use crate::strategy::{self, Ctx, DropTarget, Strategy};
 use crate::trace::Event;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use robot::Op;
+pub use robot::{Robot, Task};
 use serde::Serialize;
-use std::collections::VecDeque;
 
 /// The [`Ctx`] robot `i` decides in (a macro, not a method: the strategy of robot `i` is borrowed
 /// mutably beside it).
@@ -30,109 +33,6 @@ macro_rules! robot_ctx {
             waits: $w.robots[$i].stats.waits,
         }
     };
-}
-
-/// A primary operation `O` in a robot's moves queue.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Op {
-    /// `MOVE(R, T, T')` to the node of the next track cell.
-    Forward(Node),
-    /// Straight across a turntable.
-    Straight(Node),
-    /// A 90-degree turn on a turntable.
-    Turn(Node),
-    /// `PICK_CARGO(R, C)`.
-    Pick(CargoId),
-    /// `DROP_CARGO(R, D)` or the drop of `DROP_RIGHT`.
-    Drop(CargoId),
-}
-
-/// The task a robot is executing.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-pub enum Task {
-    /// Nothing to do (parked, or waiting for work).
-    Idle,
-    /// `GOTO_PICK(R, C)`.
-    GotoPick(CargoId),
-    /// `GOTO_DROP(R, D)` or `DROP_RIGHT(R, C)`.
-    GotoDrop(CargoId),
-    /// `RETURN_TO_ORIGIN(R)`.
-    ReturnToOrigin,
-    /// `WITHDRAWAL_MOVE(R)`.
-    Withdraw,
-    /// No work, and every free parking place is cut off by parked robots: it stops where it is
-    /// and tries again each step.
-    Stranded,
-}
-
-/// A robot: its place on the graph, its load, its task and moves queues, and its counters.
-#[derive(Debug, Clone)]
-pub struct Robot {
-    pub id: RobotId,
-    /// The node it stands on.
-    pub node: Node,
-    /// `CARRYING(R, C)`.
-    pub carrying: Option<CargoId>,
-    pub task: Task,
-    /// Where it will drop the cargo it carries, once chosen.
-    pub drop_target: Option<DropTarget>,
-    /// The alley it holds in the global orders list.
-    pub hold: Option<usize>,
-    /// The counters of this robot.
-    pub stats: RobotStats,
-    moves: VecDeque<Op>,
-    /// Steps left of the operation in progress.
-    busy: u32,
-    current: Option<Op>,
-    /// Steps left of a random wait.
-    wait: u32,
-    /// The robot has just waited for the cell at the front of its plan.
-    waited: bool,
-    /// The cell it last waited for.
-    blocked: Option<Pos>,
-    /// Replans since the robot last finished a pick or a drop.
-    conflicts: u32,
-    /// It stays where it is, holding its alley, until cargo comes (`WAIT_FOR_CARGO`).
-    staying: bool,
-    /// With `parking = depot`: it is in the depot beside the first parking place, on no track.
-    pub in_depot: bool,
-    /// It has nothing to do and another robot, standing on this cell, waits for its cell: it
-    /// gives way (a `WITHDRAWAL_MOVE` away from that robot) when it next decides.
-    give_way: Option<Pos>,
-}
-
-impl Robot {
-    /// Whether the robot rests on a parking place with nothing to do.
-    pub fn is_parked(&self, env: &Env) -> bool {
-        self.task == Task::Idle
-            && self.moves.is_empty()
-            && self.busy == 0
-            && self.carrying.is_none()
-            && match env.params.parking {
-                Parking::Corridor => env.is_parking(env.graph.cell_of(self.node)),
-                Parking::Depot => self.in_depot,
-            }
-    }
-
-    /// Whether it has nothing to do but cannot reach a free parking place (parked robots cut
-    /// every free place off).
-    pub fn is_stranded(&self) -> bool {
-        self.task == Task::Stranded && self.moves.is_empty() && self.busy == 0 && self.wait == 0
-    }
-
-    /// The turntable side it is on (`None` on a plain track).
-    pub fn port(&self, env: &Env) -> Option<Port> {
-        matches!(
-            env.layout.cell(env.graph.cell_of(self.node)),
-            Cell::Turntable
-        )
-        .then(|| env.graph.port_of(self.node))
-    }
-
-    /// Whether it is in a random wait.
-    pub fn is_waiting(&self) -> bool {
-        self.wait > 0
-    }
 }
 
 /// Why a run ended.
@@ -230,29 +130,7 @@ impl World {
             }
             // Robots start facing along x (the bottom corridor they park on).
             let node = env.graph.node(layout, p, Port::E);
-            robots.push(Robot {
-                id: RobotId(i as u32),
-                node,
-                carrying: None,
-                task: Task::Idle,
-                drop_target: None,
-                hold: None,
-                stats: RobotStats {
-                    id: i as u32,
-                    strategy: s.name().to_string(),
-                    ..Default::default()
-                },
-                moves: VecDeque::new(),
-                busy: 0,
-                current: None,
-                wait: 0,
-                waited: false,
-                blocked: None,
-                conflicts: 0,
-                staying: false,
-                in_depot: depot,
-                give_way: None,
-            });
+            robots.push(Robot::new(RobotId(i as u32), node, s.name(), depot));
         }
         let planner = Planner::new(env.graph.node_slots());
         Ok(World {

@@ -1,0 +1,149 @@
+//! A robot `R` and what it is doing now. It stands on a node of the graph (a turntable cell is four
+//! nodes, one per side it faces), may carry a cargo (`CARRYING(R, C)`), and runs one task at a
+//! time ([`Task`]: `GOTO_PICK`, `GOTO_DROP` or `DROP_RIGHT`, `RETURN_TO_ORIGIN`,
+//! `WITHDRAWAL_MOVE`) whose planning filled its moves queue with primary operations ([`Op`]:
+//! `MOVE`, straight across or a turn on a turntable, `PICK_CARGO`, `DROP_CARGO`). As in the
+//! paper's `run()`, "an additional counter is used to implement moves taking more than one
+//! simulation iteration" (`busy`), and another counts down the random wait that follows a move into
+//! an occupied track. Its counters ([`RobotStats`]) feed the metrics. The world's other modules
+//! read and write these fields; only [`Robot`]'s public ones are visible outside the world.
+
+use crate::config::Parking;
+use crate::env::Env;
+use crate::graph::{Node, Port};
+use crate::layout::{Cell, Pos};
+use crate::metrics::RobotStats;
+use crate::state::{CargoId, RobotId};
+use crate::strategy::DropTarget;
+use serde::Serialize;
+use std::collections::VecDeque;
+
+/// A primary operation `O` in a robot's moves queue.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Op {
+    /// `MOVE(R, T, T')` to the node of the next track cell.
+    Forward(Node),
+    /// Straight across a turntable.
+    Straight(Node),
+    /// A 90-degree turn on a turntable.
+    Turn(Node),
+    /// `PICK_CARGO(R, C)`.
+    Pick(CargoId),
+    /// `DROP_CARGO(R, D)` or the drop of `DROP_RIGHT`.
+    Drop(CargoId),
+}
+
+/// The task a robot is executing.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum Task {
+    /// Nothing to do (parked, or waiting for work).
+    Idle,
+    /// `GOTO_PICK(R, C)`.
+    GotoPick(CargoId),
+    /// `GOTO_DROP(R, D)` or `DROP_RIGHT(R, C)`.
+    GotoDrop(CargoId),
+    /// `RETURN_TO_ORIGIN(R)`.
+    ReturnToOrigin,
+    /// `WITHDRAWAL_MOVE(R)`.
+    Withdraw,
+    /// No work, and every free parking place is cut off by parked robots: it stops where it is
+    /// and tries again each step.
+    Stranded,
+}
+
+/// A robot: its place on the graph, its load, its task and moves queues, and its counters.
+#[derive(Debug, Clone)]
+pub struct Robot {
+    pub id: RobotId,
+    /// The node it stands on.
+    pub node: Node,
+    /// `CARRYING(R, C)`.
+    pub carrying: Option<CargoId>,
+    pub task: Task,
+    /// Where it will drop the cargo it carries, once chosen.
+    pub drop_target: Option<DropTarget>,
+    /// The alley it holds in the global orders list.
+    pub hold: Option<usize>,
+    /// The counters of this robot.
+    pub stats: RobotStats,
+    pub(super) moves: VecDeque<Op>,
+    /// Steps left of the operation in progress.
+    pub(super) busy: u32,
+    pub(super) current: Option<Op>,
+    /// Steps left of a random wait.
+    pub(super) wait: u32,
+    /// The robot has just waited for the cell at the front of its plan.
+    pub(super) waited: bool,
+    /// The cell it last waited for.
+    pub(super) blocked: Option<Pos>,
+    /// Replans since the robot last finished a pick or a drop.
+    pub(super) conflicts: u32,
+    /// It stays where it is, holding its alley, until cargo comes (`WAIT_FOR_CARGO`).
+    pub(super) staying: bool,
+    /// With `parking = depot`: it is in the depot beside the first parking place, on no track.
+    pub in_depot: bool,
+    /// It has nothing to do and another robot, standing on this cell, waits for its cell: it
+    /// gives way (a `WITHDRAWAL_MOVE` away from that robot) when it next decides.
+    pub(super) give_way: Option<Pos>,
+}
+
+impl Robot {
+    /// A robot at the start of a run: on `node` (or in the depot), empty-handed, with nothing to do.
+    pub(super) fn new(id: RobotId, node: Node, strategy: &str, in_depot: bool) -> Robot {
+        Robot {
+            id,
+            node,
+            carrying: None,
+            task: Task::Idle,
+            drop_target: None,
+            hold: None,
+            stats: RobotStats {
+                id: id.0,
+                strategy: strategy.to_string(),
+                ..Default::default()
+            },
+            moves: VecDeque::new(),
+            busy: 0,
+            current: None,
+            wait: 0,
+            waited: false,
+            blocked: None,
+            conflicts: 0,
+            staying: false,
+            in_depot,
+            give_way: None,
+        }
+    }
+
+    /// Whether the robot rests on a parking place with nothing to do.
+    pub fn is_parked(&self, env: &Env) -> bool {
+        self.task == Task::Idle
+            && self.moves.is_empty()
+            && self.busy == 0
+            && self.carrying.is_none()
+            && match env.params.parking {
+                Parking::Corridor => env.is_parking(env.graph.cell_of(self.node)),
+                Parking::Depot => self.in_depot,
+            }
+    }
+
+    /// Whether it has nothing to do but cannot reach a free parking place (parked robots cut
+    /// every free place off).
+    pub fn is_stranded(&self) -> bool {
+        self.task == Task::Stranded && self.moves.is_empty() && self.busy == 0 && self.wait == 0
+    }
+
+    /// The turntable side it is on (`None` on a plain track).
+    pub fn port(&self, env: &Env) -> Option<Port> {
+        matches!(
+            env.layout.cell(env.graph.cell_of(self.node)),
+            Cell::Turntable
+        )
+        .then(|| env.graph.port_of(self.node))
+    }
+
+    /// Whether it is in a random wait.
+    pub fn is_waiting(&self) -> bool {
+        self.wait > 0
+    }
+}
