@@ -1,19 +1,20 @@
 //! The world `W = {R, T, S, C, D}` and its one `step()`: the only code that changes a simulation.
 
+mod motion;
 mod robot;
 
 use crate::config::{AfterWait, Params, Parking};
 pub use crate::env::{Alley, Env};
 use crate::error::{Error, Result};
 use crate::graph::planner::{Path, Planner};
-use crate::graph::{EdgeKind, Node, Port};
-use crate::layout::{Cell, Layout, Pos};
+use crate::graph::{Node, Port};
+use crate::layout::{Layout, Pos};
 use crate::metrics::{Metrics, RobotStats};
 use crate::state::initial_orders;
 pub use crate::state::{Cargo, CargoId, Place, RobotId, State};
 use crate::strategy::{self, Ctx, DropTarget, Strategy};
 use crate::trace::Event;
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use robot::Op;
 pub use robot::{Robot, Task};
@@ -255,13 +256,8 @@ impl World {
     /// Starts the robot's next operation, or a wait; plans when its moves queue is empty.
     fn decide(&mut self, i: usize) {
         // An idle robot in another robot's way drives off (it returns to parking afterwards).
-        if let Some(from) = self.robots[i].give_way.take() {
-            if self.robots[i].moves.is_empty() && self.robots[i].carrying.is_none() {
-                self.withdraw(i, Some(from));
-                if self.robots[i].wait > 0 || !self.robots[i].moves.is_empty() {
-                    return;
-                }
-            }
+        if self.give_way(i) {
+            return;
         }
         // The pseudocode's reading: after every wait, plan again ("wait; Go to: 1").
         if self.robots[i].waited && self.env.params.after_wait == AfterWait::Replan {
@@ -300,77 +296,8 @@ impl World {
                 }
             }
             let op = *self.robots[i].moves.front().expect("planned moves");
-            match op {
-                Op::Forward(to) => {
-                    let cell = self.env.graph.cell_of(to);
-                    let other = self.state.occupant(&self.env, cell);
-                    if other.is_some_and(|o| o != RobotId(i as u32)) {
-                        let r = &mut self.robots[i];
-                        if r.waited {
-                            r.waited = false;
-                            // "Withdrawal maneuvers are incorporated, for cases when robots are
-                            // unable to resolve a conflict of movement": the new path chosen to
-                            // resolve a conflict ran into one again.
-                            if r.conflicts >= self.env.params.withdraw_after
-                                && r.task != Task::Withdraw
-                            {
-                                r.conflicts = 0;
-                                self.withdraw(i, Some(cell));
-                                if self.robots[i].moves.is_empty() {
-                                    return;
-                                }
-                                continue;
-                            }
-                            r.conflicts += 1;
-                            r.stats.replans += 1;
-                            if self.robots[i].task == Task::Withdraw {
-                                // A withdrawal blocked in turn: plan the task at hand again.
-                                self.robots[i].moves.clear();
-                                self.robots[i].task = Task::Idle;
-                                self.plan(i, None);
-                            } else {
-                                self.plan(i, Some(cell));
-                            }
-                            // The new plan may start with a free move; if not, wait again.
-                            if let Some(Op::Forward(n)) = self.robots[i].moves.front() {
-                                let c = self.env.graph.cell_of(*n);
-                                if self
-                                    .state
-                                    .occupant(&self.env, c)
-                                    .is_some_and(|o| o != RobotId(i as u32))
-                                {
-                                    self.start_wait(i, c);
-                                    return;
-                                }
-                            }
-                            continue;
-                        }
-                        self.start_wait(i, cell);
-                        return;
-                    }
-                    self.robots[i].waited = false;
-                    self.start(i, op);
-                    return;
-                }
-                Op::Drop(_) => {
-                    // TRY_DROP_RIGHT checks the shelf once more: another robot may have filled it.
-                    if let Some(DropTarget::Shelf(p)) = self.robots[i].drop_target {
-                        if self.state.on_shelf(&self.env, p).is_some() {
-                            self.robots[i].drop_target = None;
-                            self.robots[i].moves.clear();
-                            self.plan(i, None);
-                            continue;
-                        }
-                    }
-                    self.robots[i].waited = false;
-                    self.start(i, op);
-                    return;
-                }
-                _ => {
-                    self.robots[i].waited = false;
-                    self.start(i, op);
-                    return;
-                }
+            if self.try_start(i, op) {
+                return;
             }
         }
     }
@@ -378,71 +305,6 @@ impl World {
     fn has_work(&mut self, i: usize) -> bool {
         let ctx = robot_ctx!(self, i, self.robots[i].node, None);
         self.strategies[i].has_work(&ctx)
-    }
-
-    fn start_wait(&mut self, i: usize, cell: Pos) {
-        let r = &mut self.robots[i];
-        let (lo, hi) = if r.carrying.is_some() {
-            (
-                self.env.params.wait_loaded_min,
-                self.env.params.wait_loaded_max,
-            )
-        } else {
-            (
-                self.env.params.wait_empty_min,
-                self.env.params.wait_empty_max,
-            )
-        };
-        let w = self.rng.random_range(lo..=hi);
-        // A deadlock seen: the robots waiting ahead of this one wait, in a chain, for this one.
-        let mut ahead = self.state.occupant(&self.env, cell);
-        let mut hops = 0;
-        let mut cycle = false;
-        while let Some(o) = ahead {
-            if o.0 as usize == i {
-                cycle = true;
-                break;
-            }
-            let other = &self.robots[o.0 as usize];
-            if other.wait == 0 || hops > self.robots.len() {
-                break;
-            }
-            ahead = other
-                .blocked
-                .and_then(|c| self.state.occupant(&self.env, c));
-            hops += 1;
-        }
-        // A robot with nothing to do on the cell gives way (an idle robot on the only cell from
-        // which a destination is served would otherwise hold it forever).
-        if let Some(o) = self.state.occupant(&self.env, cell) {
-            let here = self.env.graph.cell_of(self.robots[i].node);
-            let other = &mut self.robots[o.0 as usize];
-            if matches!(other.task, Task::Idle | Task::Stranded)
-                && other.moves.is_empty()
-                && other.carrying.is_none()
-            {
-                other.give_way = Some(here);
-            }
-        }
-        let r = &mut self.robots[i];
-        if cycle {
-            r.stats.deadlocks += 1;
-        }
-        r.wait = w;
-        r.waited = false;
-        r.blocked = Some(cell);
-        r.stats.waits += 1;
-        let t = self.state.t;
-        crate::trace::record(
-            &mut self.trace,
-            Event::Wait {
-                t,
-                r: i as u32,
-                d: w,
-                x: cell.x,
-                y: cell.y,
-            },
-        );
     }
 
     /// Plans the robot's next task into its moves queue. `avoid` is the cell it found blocked
@@ -707,119 +569,6 @@ impl World {
         }
     }
 
-    /// `WITHDRAWAL_MOVE`: drive away from the blocked cell by a random number of cells, straight
-    /// along the track (no turns), then plan the task at hand again. Without a blocked cell (a
-    /// target no path reaches) the robot just waits and tries again.
-    fn withdraw(&mut self, i: usize, blocked: Option<Pos>) {
-        let here = self.env.graph.cell_of(self.robots[i].node);
-        if self.robots[i].in_depot {
-            // Still in the depot, its entrance taken: give back the order, wait, plan again.
-            if self.env.params.coop_hold_alley {
-                self.release_cargo(i);
-            } else {
-                self.release(i);
-            }
-            self.robots[i].moves.clear();
-            self.robots[i].task = Task::Idle;
-            self.start_wait(i, here);
-            return;
-        }
-        let Some(blocked) = blocked else {
-            self.robots[i].task = Task::Idle;
-            self.start_wait(i, here);
-            return;
-        };
-        // Keep the reservations of a robot that carries cargo; a robot going to pick plans again
-        // from line 1 after the maneuver anyway.
-        if self.robots[i].carrying.is_none() {
-            // With `coop_hold = alley` the robot keeps its alley through the maneuver.
-            if self.env.params.coop_hold_alley {
-                self.release_cargo(i);
-            } else {
-                self.release(i);
-            }
-        }
-        let (lo, hi) = (self.env.params.withdraw_min, self.env.params.withdraw_max);
-        let k = self.rng.random_range(lo..=hi);
-        let g = &self.env.graph;
-        let mut prev = blocked;
-        let mut cur = self.robots[i].node;
-        let mut ops = Vec::new();
-        for _ in 0..k {
-            let cur_cell = g.cell_of(cur);
-            let free = |n: Node| {
-                let c = g.cell_of(n);
-                c != prev && c != cur_cell && self.state.occupant(&self.env, c).is_none()
-            };
-            let fwd = g
-                .edges(cur)
-                .iter()
-                .find(|e| e.kind == EdgeKind::Forward && free(e.to))
-                .map(|e| e.to);
-            if let Some(n) = fwd {
-                ops.push(Op::Forward(n));
-                prev = cur_cell;
-                cur = n;
-                continue;
-            }
-            let across = g
-                .edges(cur)
-                .iter()
-                .find(|e| e.kind == EdgeKind::Straight)
-                .map(|e| e.to);
-            let then = across.and_then(|o| {
-                g.edges(o)
-                    .iter()
-                    .find(|e| e.kind == EdgeKind::Forward && free(e.to))
-                    .map(|e| (o, e.to))
-            });
-            match then {
-                Some((o, n)) => {
-                    ops.push(Op::Straight(o));
-                    ops.push(Op::Forward(n));
-                    prev = cur_cell;
-                    cur = n;
-                }
-                // On a turntable with nothing straight ahead or behind: turn to a free side
-                // (the cost of a turn, gt, as any turn) and drive away on it. Only as the first
-                // step, where the robot is stuck.
-                None if ops.is_empty() => {
-                    let side = g
-                        .edges(cur)
-                        .iter()
-                        .filter(|e| e.kind == EdgeKind::Turn)
-                        .find_map(|e| {
-                            g.edges(e.to)
-                                .iter()
-                                .find(|f| f.kind == EdgeKind::Forward && free(f.to))
-                                .map(|f| (e.to, f.to))
-                        });
-                    match side {
-                        Some((o, n)) => {
-                            ops.push(Op::Turn(o));
-                            ops.push(Op::Forward(n));
-                            prev = cur_cell;
-                            cur = n;
-                        }
-                        None => break,
-                    }
-                }
-                None => break,
-            }
-        }
-        self.robots[i].stats.withdrawals += 1;
-        if ops.is_empty() {
-            // Boxed in: nothing to drive away on. Wait, then plan again.
-            self.robots[i].moves.clear();
-            self.robots[i].task = Task::Withdraw;
-            self.start_wait(i, blocked);
-            return;
-        }
-        self.robots[i].moves = ops.into();
-        self.robots[i].task = Task::Withdraw;
-        self.note_task(i, "WITHDRAWAL_MOVE", Some(blocked), true);
-    }
-
     fn queue_path(&mut self, i: usize, path: &Path) {
         let g = &self.env.graph;
         let r = &mut self.robots[i];
@@ -853,174 +602,6 @@ impl World {
                 replan,
             },
         );
-    }
-
-    /// Starts an operation: a move takes the next cell at once; a pick or drop takes effect when
-    /// it ends.
-    fn start(&mut self, i: usize, op: Op) {
-        self.robots[i].moves.pop_front();
-        let w = self.env.params.weights;
-        let t = self.state.t;
-        let g = &self.env.graph;
-        let port_name = |n: Node| -> &'static str {
-            match g.port_of(n) {
-                Port::N => "N",
-                Port::E => "E",
-                Port::S => "S",
-                Port::W => "W",
-            }
-        };
-        let d = match op {
-            Op::Forward(to) => {
-                let from = g.cell_of(self.robots[i].node);
-                let cell = g.cell_of(to);
-                if !self.robots[i].in_depot {
-                    self.state.set_occupant(&self.env, from, None);
-                }
-                self.state
-                    .set_occupant(&self.env, cell, Some(RobotId(i as u32)));
-                self.robots[i].node = to;
-                self.robots[i].in_depot = false;
-                let port =
-                    matches!(self.env.layout.cell(cell), Cell::Turntable).then(|| port_name(to));
-                crate::trace::record(
-                    &mut self.trace,
-                    Event::Move {
-                        t,
-                        r: i as u32,
-                        x: cell.x,
-                        y: cell.y,
-                        port,
-                        d: w.gf,
-                    },
-                );
-                w.gf
-            }
-            Op::Straight(to) | Op::Turn(to) => {
-                self.robots[i].node = to;
-                let turn = matches!(op, Op::Turn(_));
-                let d = if turn { w.gt } else { w.gs };
-                let port = port_name(to);
-                crate::trace::record(
-                    &mut self.trace,
-                    if turn {
-                        Event::Turn {
-                            t,
-                            r: i as u32,
-                            port,
-                            d,
-                        }
-                    } else {
-                        Event::Straight {
-                            t,
-                            r: i as u32,
-                            port,
-                            d,
-                        }
-                    },
-                );
-                d
-            }
-            Op::Pick(c) => {
-                let d = w.handling();
-                if let Place::Shelf(p) = self.state.cargo(c).place {
-                    crate::trace::record(
-                        &mut self.trace,
-                        Event::Pick {
-                            t,
-                            r: i as u32,
-                            c: c.0,
-                            x: p.x,
-                            y: p.y,
-                            d,
-                        },
-                    );
-                }
-                d
-            }
-            Op::Drop(c) => {
-                let d = w.handling();
-                let (cell, into) = match self.robots[i].drop_target {
-                    Some(DropTarget::Shelf(p)) => (p, "shelf"),
-                    Some(DropTarget::Destination(k)) => {
-                        (self.env.layout.destinations()[k as usize], "destination")
-                    }
-                    None => unreachable!("a drop is planned with its target"),
-                };
-                crate::trace::record(
-                    &mut self.trace,
-                    Event::Drop {
-                        t,
-                        r: i as u32,
-                        c: c.0,
-                        x: cell.x,
-                        y: cell.y,
-                        d,
-                        into,
-                    },
-                );
-                d
-            }
-        };
-        let r = &mut self.robots[i];
-        r.stats.moves += 1;
-        let loaded = match op {
-            Op::Pick(_) => false,
-            Op::Drop(_) => true,
-            _ => r.carrying.is_some(),
-        };
-        match op {
-            Op::Forward(_) => {
-                r.stats.forwards += 1;
-                r.stats.forwards_loaded += loaded as u64;
-            }
-            Op::Pick(_) => r.stats.pick_ops += 1,
-            Op::Drop(_) => r.stats.drop_ops += 1,
-            _ => {}
-        }
-        if loaded {
-            r.stats.moves_loaded += 1;
-        } else {
-            r.stats.moves_empty += 1;
-        }
-        r.busy = d;
-        r.current = Some(op);
-    }
-
-    /// The end of an operation: a pick or a drop takes effect.
-    fn finish(&mut self, i: usize, op: Op) {
-        let rid = RobotId(i as u32);
-        if matches!(op, Op::Pick(_) | Op::Drop(_)) {
-            self.last_progress = self.state.t;
-        }
-        match op {
-            Op::Pick(c) => {
-                self.state.pick(&self.env, c, rid);
-                let r = &mut self.robots[i];
-                r.carrying = Some(c);
-                r.conflicts = 0;
-                r.drop_target = None;
-                r.stats.picks += 1;
-            }
-            Op::Drop(c) => {
-                match self.robots[i].drop_target.take() {
-                    Some(DropTarget::Shelf(p)) => {
-                        self.state.drop_on_shelf(&self.env, c, p);
-                        self.robots[i].stats.handovers += 1;
-                    }
-                    Some(DropTarget::Destination(k)) => {
-                        self.state.deliver(c, k);
-                        self.robots[i].stats.deliveries += 1;
-                    }
-                    None => unreachable!("a drop is planned with its target"),
-                }
-                let r = &mut self.robots[i];
-                r.carrying = None;
-                r.conflicts = 0;
-                r.task = Task::Idle;
-            }
-            _ => {}
-        }
     }
 
     /// The run's seed.
