@@ -2,39 +2,24 @@
 
 mod motion;
 mod robot;
+mod tasks;
 
 use crate::config::{AfterWait, Params, Parking};
 pub use crate::env::{Alley, Env};
 use crate::error::{Error, Result};
-use crate::graph::planner::{Path, Planner};
-use crate::graph::{Node, Port};
-use crate::layout::{Layout, Pos};
+use crate::graph::planner::Planner;
+use crate::graph::Port;
+use crate::layout::Layout;
 use crate::metrics::{Metrics, RobotStats};
 use crate::state::initial_orders;
 pub use crate::state::{Cargo, CargoId, Place, RobotId, State};
-use crate::strategy::{self, Ctx, DropTarget, Strategy};
+use crate::strategy::{self, Strategy};
 use crate::trace::Event;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use robot::Op;
 pub use robot::{Robot, Task};
 use serde::Serialize;
-
-/// The [`Ctx`] robot `i` decides in (a macro, not a method: the strategy of robot `i` is borrowed
-/// mutably beside it).
-macro_rules! robot_ctx {
-    ($w:expr, $i:expr, $at:expr, $avoid:expr) => {
-        Ctx {
-            env: &$w.env,
-            state: &$w.state,
-            planner: &mut $w.planner,
-            robot: RobotId($i as u32),
-            at: $at,
-            avoid: $avoid,
-            waits: $w.robots[$i].stats.waits,
-        }
-    };
-}
 
 /// Why a run ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -76,10 +61,6 @@ pub struct World {
     last_progress: u64,
     jammed: bool,
 }
-
-/// Nodes a flood fill from a free parking place may visit to prove it cut off (see
-/// [`Planner::cut_off`]) before the robot searches for it.
-const CUT_OFF_BUDGET: usize = 256;
 
 /// Largest fleet a run accepts.
 pub const MAX_ROBOTS: usize = 100_000;
@@ -300,308 +281,6 @@ impl World {
                 return;
             }
         }
-    }
-
-    fn has_work(&mut self, i: usize) -> bool {
-        let ctx = robot_ctx!(self, i, self.robots[i].node, None);
-        self.strategies[i].has_work(&ctx)
-    }
-
-    /// Plans the robot's next task into its moves queue. `avoid` is the cell it found blocked
-    /// after a wait: the plan goes around it, and when no plan can, the robot withdraws.
-    fn plan(&mut self, i: usize, avoid: Option<Pos>) {
-        let rid = RobotId(i as u32);
-        let at = self.robots[i].node;
-        self.robots[i].moves.clear();
-        if let Some(c) = self.robots[i].carrying {
-            // "Go to: 17" keeps the drop, unless the blocked cell is where the robot would drop
-            // onto a shelf from: then TRY_DROP_RIGHT again.
-            if let (Some(DropTarget::Shelf(p)), Some(b)) = (self.robots[i].drop_target, avoid) {
-                if self.env.layout.handling_cell(p, -1) == Some(b) {
-                    self.robots[i].drop_target = None;
-                }
-            }
-            let target = match self.robots[i].drop_target {
-                Some(t) => t,
-                None => {
-                    let held = self.robots[i].hold;
-                    let mut ctx = robot_ctx!(self, i, at, avoid);
-                    let t = self.strategies[i].choose_drop(&mut ctx, c, held);
-                    self.robots[i].drop_target = Some(t);
-                    t
-                }
-            };
-            let (cell, name) = match target {
-                DropTarget::Destination(d) => {
-                    (self.env.layout.destinations()[d as usize], "GOTO_DROP")
-                }
-                DropTarget::Shelf(p) => (p, "DROP_RIGHT"),
-            };
-            let goals = self.env.handling_nodes(cell, -1);
-            match self.path(i, at, &goals, avoid) {
-                Some(path) => {
-                    self.queue_path(i, &path);
-                    self.robots[i].moves.push_back(Op::Drop(c));
-                    self.robots[i].task = Task::GotoDrop(c);
-                    self.note_task(i, name, Some(cell), avoid.is_some());
-                }
-                None => self.withdraw(i, avoid),
-            }
-            return;
-        }
-        // Not carrying: back to line 1 of the algorithm. Release what this robot had taken.
-        self.release(i);
-        let searches_before = self.planner.searches;
-        let choice = if self.strategies[i].has_work(&robot_ctx!(self, i, at, avoid)) {
-            let mut ctx = robot_ctx!(self, i, at, avoid);
-            self.strategies[i].choose_pick(&mut ctx)
-        } else {
-            None
-        };
-        if let Some(choice) = choice {
-            let shelf = match self.state.cargo(choice.cargo).place {
-                Place::Shelf(p) => p,
-                _ => unreachable!("strategies choose cargo on shelves"),
-            };
-            let goals = self.env.handling_nodes(shelf, 1);
-            // The strategy's search for the nearest cargo (same start, same avoided cell) has
-            // found the path already when it was the only search since.
-            let blocked = strategy::avoids(&self.env, &self.state, rid, avoid);
-            let reused = self.planner.path_of_last_nearest(
-                &self.env.graph,
-                at,
-                &goals,
-                blocked,
-                searches_before,
-            );
-            if let Some(path) = reused.or_else(|| self.path(i, at, &goals, avoid)) {
-                self.state.take(&self.env, choice.cargo, rid);
-                if let Some(a) = choice.hold {
-                    self.state.set_holder(a, Some(rid));
-                    self.robots[i].hold = Some(a);
-                }
-                self.queue_path(i, &path);
-                self.robots[i].moves.push_back(Op::Pick(choice.cargo));
-                self.robots[i].task = Task::GotoPick(choice.cargo);
-                self.note_task(i, "GOTO_PICK", Some(shelf), avoid.is_some());
-            } else {
-                if let (Some(a), true) = (choice.hold, self.env.params.coop_hold_alley) {
-                    self.state.set_holder(a, Some(rid));
-                    self.robots[i].hold = Some(a);
-                }
-                self.withdraw(i, avoid);
-            }
-            return;
-        }
-        // No work now, but the strategy keeps its alley reserved (a cooperative robot while cargo
-        // may still come to it): it holds the alley and waits on its parking place, out of the
-        // other robots' way, until cargo arrives on its left.
-        let stay = {
-            let ctx = robot_ctx!(self, i, at, avoid);
-            self.strategies[i].stay(&ctx)
-        };
-        if let Some(a) = stay {
-            self.state.set_holder(a, Some(rid));
-            self.robots[i].hold = Some(a);
-            if !self.robots[i].staying {
-                self.robots[i].staying = true;
-                let here = self.env.graph.cell_of(at);
-                self.note_task(i, "WAIT_FOR_CARGO", Some(here), false);
-            }
-        } else {
-            self.robots[i].staying = false;
-        }
-        if self.env.params.parking == Parking::Depot {
-            self.return_to_depot(i, avoid);
-            return;
-        }
-        // No work for this robot: RETURN_TO_ORIGIN, to the first parking place (in the layout's
-        // order, from the bottom-left) that no other robot is on and that it can reach without
-        // driving through a parked robot. Filling places in order keeps free places reachable.
-        let here = self.env.graph.cell_of(at);
-        let parking = self.env.layout.parking();
-        let mine = parking.iter().position(|&p| p == here);
-        let (env, state) = (&self.env, &self.state);
-        let parked_cell = |c: Pos| {
-            Some(c) == avoid
-                || (env.is_parking(c) && state.occupant(env, c).is_some_and(|o| o != rid))
-        };
-        // The free places in order, each tried with an A* search that also gives the path; the
-        // first search that fails has closed everything the robot can reach, which answers the
-        // rest. (A robot on a parking place stays unless a free place before its own is reachable.)
-        let goals_of = |p: Pos| Port::ALL.map(|s| env.graph.node(&env.layout, p, s));
-        let mut first_free: Option<(usize, Option<Path>)> = None;
-        let mut exhausted = false;
-        for (f, &p) in parking.iter().enumerate() {
-            if mine.is_some_and(|m| f >= m) {
-                break;
-            }
-            if parked_cell(p) {
-                continue;
-            }
-            if exhausted {
-                let reach = self.planner.closed_in_last_search();
-                if goals_of(p).iter().any(|&n| reach(n)) {
-                    first_free = Some((f, None));
-                    break;
-                }
-            } else if self.planner.cut_off(
-                &env.graph,
-                &goals_of(p),
-                here,
-                parked_cell,
-                CUT_OFF_BUDGET,
-            ) == Some(true)
-            {
-                // A pocket between parked robots: proved unreachable without a search from here.
-                continue;
-            } else if let Some(path) = self
-                .planner
-                .astar(&env.graph, at, &goals_of(p), parked_cell)
-            {
-                first_free = Some((f, Some(path)));
-                break;
-            } else {
-                exhausted = true;
-            }
-        }
-        let (target, mut found_path) = match (mine, first_free) {
-            (Some(_), None) => (None, None),
-            (_, Some((f, path))) => (Some(parking[f]), path),
-            (None, None) => {
-                // Stranded: every free parking place is cut off by parked robots.
-                if self.robots[i].task != Task::Stranded {
-                    self.robots[i].task = Task::Stranded;
-                    self.note_task(i, "STRANDED", Some(here), false);
-                }
-                return;
-            }
-        };
-        let Some(target) = target else {
-            if self.robots[i].task != Task::Idle {
-                self.robots[i].task = Task::Idle;
-                self.note_task(i, "PARKED", Some(here), false);
-            }
-            return;
-        };
-        let goals: Vec<Node> = Port::ALL
-            .iter()
-            .map(|&s| self.env.graph.node(&self.env.layout, target, s))
-            .collect();
-        let (env, state) = (&self.env, &self.state);
-        let path = found_path.take().or_else(|| {
-            self.planner.astar(&env.graph, at, &goals, |c| {
-                Some(c) == avoid
-                    || (env.is_parking(c) && state.occupant(env, c).is_some_and(|o| o != rid))
-            })
-        });
-        match path {
-            Some(path) => {
-                self.queue_path(i, &path);
-                self.robots[i].task = Task::ReturnToOrigin;
-                self.note_task(i, "RETURN_TO_ORIGIN", Some(target), avoid.is_some());
-            }
-            None => self.withdraw(i, avoid),
-        }
-    }
-
-    /// `RETURN_TO_ORIGIN` with `parking = depot`: drive to the depot's entrance, the first parking
-    /// place, and enter the depot there (see [`World::park`]).
-    fn return_to_depot(&mut self, i: usize, avoid: Option<Pos>) {
-        let at = self.robots[i].node;
-        if self.robots[i].in_depot {
-            if self.robots[i].task != Task::Idle {
-                self.robots[i].task = Task::Idle;
-                let here = self.env.graph.cell_of(at);
-                self.note_task(i, "PARKED", Some(here), false);
-            }
-            return;
-        }
-        let entrance = self.env.layout.parking()[0];
-        if self.env.graph.cell_of(at) == entrance {
-            self.park(i);
-            return;
-        }
-        let goals = Port::ALL.map(|s| self.env.graph.node(&self.env.layout, entrance, s));
-        match self.path(i, at, &goals, avoid) {
-            Some(path) => {
-                self.queue_path(i, &path);
-                self.robots[i].task = Task::ReturnToOrigin;
-                self.note_task(i, "RETURN_TO_ORIGIN", Some(entrance), avoid.is_some());
-            }
-            None => self.withdraw(i, avoid),
-        }
-    }
-
-    /// The robot has reached its parking place: it is parked (with `parking = depot` it leaves
-    /// the track for the depot and frees the entrance cell).
-    fn park(&mut self, i: usize) {
-        let here = self.env.graph.cell_of(self.robots[i].node);
-        if self.env.params.parking == Parking::Depot {
-            self.state.set_occupant(&self.env, here, None);
-            self.robots[i].in_depot = true;
-        }
-        self.robots[i].task = Task::Idle;
-        self.last_progress = self.state.t;
-        self.note_task(i, "PARKED", Some(here), false);
-    }
-
-    fn path(&mut self, i: usize, from: Node, goals: &[Node], avoid: Option<Pos>) -> Option<Path> {
-        let blocked = strategy::avoids(&self.env, &self.state, RobotId(i as u32), avoid);
-        self.planner.astar(&self.env.graph, from, goals, blocked)
-    }
-
-    fn release(&mut self, i: usize) {
-        let rid = RobotId(i as u32);
-        if let Some(a) = self.robots[i].hold.take() {
-            if self.state.alley_holder(a) == Some(rid) {
-                self.state.set_holder(a, None);
-            }
-        }
-        self.release_cargo(i);
-    }
-
-    /// Gives back the order the robot had taken but not picked yet.
-    fn release_cargo(&mut self, i: usize) {
-        let rid = RobotId(i as u32);
-        if let Task::GotoPick(c) = self.robots[i].task {
-            self.state.give_back(&self.env, c, rid);
-        }
-    }
-
-    fn queue_path(&mut self, i: usize, path: &Path) {
-        let g = &self.env.graph;
-        let r = &mut self.robots[i];
-        if r.in_depot {
-            // Out of the depot onto its entrance cell first: a MOVE like any other.
-            r.moves.push_back(Op::Forward(path.nodes[0]));
-        }
-        for w in path.nodes.windows(2) {
-            let (a, b) = (w[0], w[1]);
-            let op = if g.cell_of(a) != g.cell_of(b) {
-                Op::Forward(b)
-            } else if g.port_of(b) == g.port_of(a).opposite() {
-                Op::Straight(b)
-            } else {
-                Op::Turn(b)
-            };
-            r.moves.push_back(op);
-        }
-    }
-
-    fn note_task(&mut self, i: usize, task: &'static str, cell: Option<Pos>, replan: bool) {
-        let t = self.state.t;
-        crate::trace::record(
-            &mut self.trace,
-            Event::Task {
-                t,
-                r: i as u32,
-                task,
-                x: cell.map(|c| c.x),
-                y: cell.map(|c| c.y),
-                replan,
-            },
-        );
     }
 
     /// The run's seed.
