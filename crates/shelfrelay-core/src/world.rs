@@ -1,4 +1,14 @@
 //! The world `W = {R, T, S, C, D}` and its one `step()`: the only code that changes a simulation.
+//! This file is the paper's simulation loop: "each simulation step executes run() methods of all
+//! the cells", so [`World::step`] runs each robot once, in id order (`tick`): a robot busy
+//! with an operation counts it down and, at its end, the pick or drop takes effect; a robot in a
+//! random wait counts that down; a free robot decides (`decide`): replan after a wait
+//! (`after_wait = replan`, "Go to: 1"), plan its next task when its moves queue is empty, and try
+//! its next operation under the collision rule. After the robots, the step checks the run's end:
+//! `T_total` (every cargo delivered), every robot parked, or a jam. The parts live beside it: the
+//! map in [`crate::env`], the global orders list in [`crate::state`], a robot in `robot.rs`,
+//! operations and collisions in `motion.rs`, task planning in `tasks.rs`; the strategies
+//! ([`crate::strategy`]) see only the map and the orders list.
 
 mod motion;
 mod robot;
@@ -196,6 +206,9 @@ impl World {
         }
     }
 
+    /// The paper's `run()` of robot `i`: decide if free, then one step of its operation in
+    /// progress (finishing it when it ends, parking at the end of `RETURN_TO_ORIGIN`) or of its
+    /// wait, counting the step in its [`RobotStats`].
     fn tick(&mut self, i: usize) {
         if self.robots[i].busy == 0 && self.robots[i].wait == 0 {
             self.decide(i);
@@ -234,7 +247,8 @@ impl World {
         }
     }
 
-    /// Starts the robot's next operation, or a wait; plans when its moves queue is empty.
+    /// Starts the robot's next operation, or a wait; plans when its moves queue is empty (see
+    /// `tasks.rs` for planning, `motion.rs` for the operations and the collision rule).
     fn decide(&mut self, i: usize) {
         // An idle robot in another robot's way drives off (it returns to parking afterwards).
         if self.give_way(i) {

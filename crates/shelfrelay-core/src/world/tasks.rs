@@ -35,7 +35,7 @@ macro_rules! robot_ctx {
 }
 
 /// Nodes a flood fill from a free parking place may visit to prove it cut off (see
-/// [`Planner::cut_off`]) before the robot searches for it.
+/// [`Planner::cut_off`](crate::graph::planner::Planner::cut_off)) before the robot searches for it.
 const CUT_OFF_BUDGET: usize = 256;
 
 impl World {
