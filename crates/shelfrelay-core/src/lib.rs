@@ -17,10 +17,12 @@
 //! ```
 
 pub mod config;
+pub mod env;
 pub mod error;
 pub mod graph;
 pub mod layout;
 pub mod metrics;
+pub mod state;
 pub mod strategy;
 pub mod trace;
 pub mod world;
