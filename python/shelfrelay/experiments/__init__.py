@@ -120,6 +120,8 @@ class Experiment:
     out: Path
     results_csv: Path
     seconds: float
+    #: Runs made beside the grid's (the paper report's cooperative 6-robot runs of paper-1).
+    extra_runs: int = 0
 
 
 def all_param_values(grid: Grid) -> dict[str, str]:
@@ -216,4 +218,4 @@ def run_experiment(
             d, rows, params=grid.param_columns, all_params=all_param_values(grid), command=command,
             version=__version__, paper=paper, title=title, six_robot_rows=six_rows, notes=notes,
         )
-    return Experiment(grid, rows, report, d, csv_path, time.perf_counter() - t0)
+    return Experiment(grid, rows, report, d, csv_path, time.perf_counter() - t0, len(six_rows))

@@ -25,7 +25,7 @@ from shelfrelay.experiments.grid import (
 )
 from shelfrelay.experiments.runner import BACKENDS, default_jobs
 
-__all__ = ["cmd_reproduce", "cmd_sweep", "progress_bar", "register"]
+__all__ = ["LogProgress", "cmd_reproduce", "cmd_sweep", "progress_bar", "register", "runs_text"]
 
 
 def _add_common(p: argparse.ArgumentParser, default_out: str) -> None:
@@ -134,17 +134,75 @@ def _command(args: argparse.Namespace, grid: Grid) -> str:
     return shlex.join(parts)
 
 
+class LogProgress:
+    """Progress for a log file (standard error is not a terminal): a line when 10% more of the runs
+    are done (at most one a second), every ``every`` seconds otherwise, and at the end, with the
+    time left at the rate so far.
+    Has the two methods of a rich progress bar that the commands use."""
+
+    def __init__(self, err: Any, every: float = 10.0, clock: Any = None):
+        import time
+
+        self.err, self.every, self.clock = err, every, clock or time.monotonic
+        self.total: int | None = None
+        self.done = 0
+        self.start = self.last = self.clock()
+        self.next_share = 0.1
+
+    def update(self, _task: Any, total: int | None = None) -> None:
+        """Sets the number of runs."""
+        self.total = total
+
+    def advance(self, _task: Any, n: int) -> None:
+        """``n`` more runs have finished: print a line if 10% more are done or ``every`` seconds
+        have passed since the last line."""
+        self.done += n
+        now = self.clock()
+        share = self.done / self.total if self.total else 0.0
+        quiet = now - self.last
+        if self.total and (self.done >= self.total or quiet >= self.every
+                           or (share >= self.next_share and quiet >= 1.0)):
+            while self.next_share <= share:
+                self.next_share += 0.1
+            self.last = now
+            spent = now - self.start
+            left = spent * (self.total - self.done) / self.done if self.done else 0.0
+            self.err.print(f"runs: {self.done}/{self.total} ({100 * share:.0f}%), {spent:.1f} s "
+                           f"elapsed, about {left:.0f} s left", highlight=False)
+
+
 @contextmanager
 def progress_bar(err: Any) -> Iterator[tuple[Any, Any]]:
-    """A transient "runs" progress bar on the console ``err`` (off when it is not a terminal);
-    yields the bar and its task (``bar.update(task, total=N)``, ``bar.advance(task, n)``)."""
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+    """Progress of a grid's runs on the console ``err``: on a terminal a transient bar with the
+    runs done, the time elapsed and the time left; otherwise (a log file, CI, a cluster job) a
+    :class:`LogProgress` line every 10% or 10 s. Yields the reporter and its task
+    (``bar.update(task, total=N)``, ``bar.advance(task, n)``)."""
+    if not err.is_terminal:
+        yield LogProgress(err), None
+        return
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
 
     with Progress(
         TextColumn("runs"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-        console=err, disable=not err.is_terminal, transient=True,
+        TextColumn("left"), TimeRemainingColumn(), console=err, transient=True,
     ) as bar:
         yield bar, bar.add_task("runs", total=None)
+
+
+def runs_text(grid_runs: int, extra: int) -> str:
+    """``"600 runs"``, or ``"630 runs (600 of the grid + 30 extra ...)"`` when the paper report
+    adds its cooperative 6-robot runs: one count, the same at the start and at the end."""
+    if not extra:
+        return f"{grid_runs} runs"
+    return (f"{grid_runs + extra} runs ({grid_runs} of the grid + {extra} extra cooperative 6-robot "
+            "runs of paper-1 for the 'one robot per alley' finding)")
 
 
 def _execute(args: argparse.Namespace, grid: Grid, paper: bool) -> int:
@@ -167,7 +225,7 @@ def _execute(args: argparse.Namespace, grid: Grid, paper: bool) -> int:
         def on_start(total: int, existing: int) -> None:
             bar.update(task, total=total)
             kept = f" ({existing} rows already in results.csv are kept)" if existing else ""
-            err.print(f"{total} runs on {where}{kept}")
+            err.print(f"{runs_text(len(grid), total - len(grid))} on {where}{kept}", highlight=False)
 
         try:
             exp = run_experiment(
@@ -179,11 +237,11 @@ def _execute(args: argparse.Namespace, grid: Grid, paper: bool) -> int:
             err.print(f"the finished runs are in {Path(args.out) / 'results.csv'}; "
                       "run the same command with --resume to do the rest", highlight=False)
             raise
-    for table in to_rich(exp.report.sections):
+    for table in to_rich(exp.report.sections, width=console.width):
         console.print(table)
     if exp.report.targets is not None:
         given = [c for c in exp.report.cells if c.paper is not None]
-        for table in to_rich(comparison_sections(given)):
+        for table in to_rich(comparison_sections(given), width=console.width):
             console.print(table)
         console.print("targets (issue 9):", highlight=False)
         for line in exp.report.targets.lines():
@@ -196,7 +254,8 @@ def _execute(args: argparse.Namespace, grid: Grid, paper: bool) -> int:
             console.print(f"[{f.status}] {f.claim}\n    {f.measured}", markup=False, highlight=False)
     console.print(f"results: {exp.results_csv}", highlight=False)
     console.print(f"report: {exp.report.html}", highlight=False)
-    console.print(f"wall time: {exp.seconds:.2f} s for {len(exp.rows)} runs", highlight=False)
+    console.print(f"wall time: {exp.seconds:.2f} s for {runs_text(len(exp.rows), exp.extra_runs)}",
+                  highlight=False)
     return 0
 
 

@@ -290,16 +290,37 @@ def to_html(secs: Sequence[Section]) -> str:
     return "\n".join(parts)
 
 
-def to_rich(secs: Sequence[Section]) -> list[Any]:
-    """The tables as ``rich.table.Table`` objects for the terminal."""
-    from rich.table import Table
+def to_rich(secs: Sequence[Section], width: int = 80) -> list[Any]:
+    """The tables as ``rich.table.Table`` objects for a terminal ``width`` columns wide.
 
-    out = []
+    A table too wide for it is split into several, each repeating the key columns (the first
+    ``left`` ones) with as many of the others as fit; a cell is never cut or wrapped. Each
+    section's note follows its tables as text."""
+    from rich.table import Table
+    from rich.text import Text
+
+    out: list[Any] = []
     for s in secs:
-        t = Table(title=s.heading, caption=s.note, caption_justify="left")
-        for i, h in enumerate(s.header):
-            t.add_column(h, justify="left" if i < s.left else "right")
-        for row in s.rows:
-            t.add_row(*row)
-        out.append(t)
+        widths = [max([len(h), *(len(r[i]) for r in s.rows)]) for i, h in enumerate(s.header)]
+        budget = width - 1 - sum(widths[i] + 3 for i in range(s.left))
+        groups: list[list[int]] = [[]]
+        used = 0
+        for i in range(s.left, len(s.header)):
+            if groups[-1] and used + widths[i] + 3 > budget:
+                groups.append([])
+                used = 0
+            groups[-1].append(i)
+            used += widths[i] + 3
+        for k, group in enumerate(groups):
+            title = s.heading if len(groups) == 1 else f"{s.heading} ({k + 1} of {len(groups)})"
+            t = Table(title=title, title_justify="left")
+            cols = [*range(s.left), *group]
+            for i in cols:
+                t.add_column(s.header[i], justify="left" if i < s.left else "right", no_wrap=True,
+                             min_width=widths[i])
+            for row in s.rows:
+                t.add_row(*(row[i] for i in cols))
+            out.append(t)
+        if s.note:
+            out.append(Text(s.note))
     return out
