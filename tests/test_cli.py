@@ -112,3 +112,14 @@ def test_a_shared_option_means_the_same_in_every_subcommand(capsys):
     with pytest.raises(SystemExit) as e:
         main(["view", "--port", "x"])
     assert e.value.code == 2 and "argument --port: 'x' is not a whole number" in capsys.readouterr().err
+
+
+def test_layouts_json(capsys):
+    assert main(["layouts", "--json"]) == 0
+    listed = json.loads(capsys.readouterr().out)
+    assert [d["name"] for d in listed][:3] == ["paper-1", "paper-2", "figure-4"]
+    p1 = listed[0]
+    assert (p1["width"], p1["height"], p1["cargo"], p1["destinations"], p1["parking"]) == (12, 12, 50, 12, 6)
+    assert main(["layouts", "--show", "paper-2", "--json"]) == 0
+    one = json.loads(capsys.readouterr().out)
+    assert one["name"] == "paper-2" and len(one["map"]) == one["height"] == 7

@@ -98,17 +98,32 @@ def cmd_run(args: argparse.Namespace) -> int:
     return 0 if r.finished else 3
 
 
+def layout_info(lay: _core.Layout) -> dict[str, object]:
+    """What ``layouts --json`` says of a layout."""
+    return {
+        "name": lay.name, "description": lay.description, "width": lay.width, "height": lay.height,
+        "cargo": lay.cargo, "destinations": len(lay.destinations), "parking": len(lay.parking),
+    }
+
+
 def cmd_layouts(args: argparse.Namespace) -> int:
-    """``shelfrelay layouts``."""
+    """``shelfrelay layouts``: the shipped layouts, or one layout drawn (``--show``); ``--json``
+    for a program."""
     if args.show:
         lay = resolve_layout(args.show)
+        if args.json:
+            echo(json.dumps({**layout_info(lay), "map": lay.to_map().splitlines()}, indent=2))
+            return 0
         echo(f"# {lay.name}: {lay.description}".rstrip(": "))
         echo(lay.to_map().rstrip("\n"))
         return 0
-    for name in _core.layout_names():
-        lay = _core.Layout.named(name)
+    shipped = [_core.Layout.named(name) for name in _core.layout_names()]
+    if args.json:
+        echo(json.dumps([layout_info(lay) for lay in shipped], indent=2))
+        return 0
+    for lay in shipped:
         echo(
-            f"{name:<12} {lay.width:>4} x {lay.height:<4} {lay.cargo:>5} cargo "
+            f"{lay.name:<12} {lay.width:>4} x {lay.height:<4} {lay.cargo:>5} cargo "
             f"{len(lay.destinations):>3} destinations {len(lay.parking):>3} parking  {lay.description}"
         )
     return 0
@@ -147,6 +162,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     lay = sub.add_parser("layouts", help="list the shipped layouts, or draw one", description="List the shipped layouts; --show NAME|FILE prints a layout's map.")
     lay.add_argument("--show", metavar="LAYOUT", help="print this layout as a text map")
+    lay.add_argument("--json", action="store_true",
+                     help="print JSON: a list of the shipped layouts (name, description, size, cargo, "
+                          "destinations, parking places), or with --show the layout with its map rows")
     lay.set_defaults(func=cmd_layouts)
 
     for mod in PLUGINS:
