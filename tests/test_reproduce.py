@@ -286,3 +286,26 @@ def test_without_matplotlib_runs_work_and_figures_name_the_extra(tmp_path):
         "installed; install the report extra: pip install 'shelfrelay[report]'"
     )
     assert not (tmp_path / "r").exists()
+
+
+def test_formats_and_all_params(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    import pyarrow.parquet as pq
+
+    from shelfrelay.experiments.grid import param_defaults
+
+    out = tmp_path / "f"
+    args = ["reproduce", "--out", str(out), "--seeds", "1", "--robots", "1,2", "--format", "svg,parquet",
+            "--all-params"]
+    assert cli.main(args) == 0
+    for name in FIGURES:
+        assert (out / name).is_file() and (out / name).with_suffix(".svg").read_text().startswith("<?xml")
+    rows = read_csv(out / "results.csv")
+    assert list(rows[0])[5:5 + len(param_defaults())] == list(param_defaults())
+    assert rows[0]["gt"] == "22" and rows[0]["coop_hold"] == "alley"
+    table = pq.read_table(out / "results.parquet").to_pylist()
+    assert [r["T_total"] for r in table] == [int(r["T_total"]) for r in rows]
+    assert "gt=22" not in (out / "table.md").read_text()  # constant parameters make no sections
+    with pytest.raises(SystemExit) as e:
+        cli.main(["reproduce", "--out", str(tmp_path / "g"), "--format", "gif"])
+    assert e.value.code == 2
+    assert "unknown format 'gif'; allowed: png, svg, parquet" in capsys.readouterr().err

@@ -156,6 +156,7 @@ def run_experiment(
     force: bool = False,
     progress: Callable[[int], None] | None = None,
     on_start: Callable[[int, int], None] | None = None,
+    formats: Sequence[str] = ("png",),
 ) -> Experiment:
     """Runs a grid and writes ``results.csv`` (as runs finish), ``table.md``, the figures and
     ``report.html`` into ``out``.
@@ -171,6 +172,8 @@ def run_experiment(
         force: replace an existing ``out/results.csv`` (as for :func:`sweep`).
         progress: called with the number of runs finished each time some finish.
         on_start: called with (runs in total, rows of results.csv kept) before the first run.
+        formats: ``"png"`` (always), ``"svg"`` (each figure also as SVG), ``"parquet"``
+            (``results.parquet`` too; needs the frames extra, checked before any run).
 
     ``out`` is held for this process while it runs (:func:`~.runner.output_lock`).
     """
@@ -182,6 +185,10 @@ def run_experiment(
     from shelfrelay.report.plots import require_plotting
 
     require_plotting()  # before the first run, not after the last
+    if "parquet" in formats:
+        from shelfrelay.report import require_pyarrow
+
+        require_pyarrow()
     t0 = time.perf_counter()
     jobs = check_backend(backend, jobs, scheduler)
     with output_lock(check_output_dir(out)) as d:
@@ -215,7 +222,8 @@ def run_experiment(
         title = "shelfrelay reproduce: the paper's experiment" if paper else (
             f"shelfrelay sweep{': ' + grid.title if grid.title else ''}")
         report = write_report(
-            d, rows, params=grid.param_columns, all_params=all_param_values(grid), command=command,
+            d, rows, params=grid.varied_columns, all_params=all_param_values(grid), command=command,
             version=__version__, paper=paper, title=title, six_robot_rows=six_rows, notes=notes,
+            formats=formats,
         )
     return Experiment(grid, rows, report, d, csv_path, time.perf_counter() - t0, len(six_rows))

@@ -16,6 +16,7 @@ from typing import Any
 
 from shelfrelay._options import add_jobs, add_out, add_param, add_seeds, params_help, parse_params
 from shelfrelay.exceptions import ParameterError
+from shelfrelay.simulation import shown
 from shelfrelay.experiments.grid import (
     DEFAULT_LAYOUTS,
     DEFAULT_STRATEGIES,
@@ -44,6 +45,28 @@ def _add_common(p: argparse.ArgumentParser, default_out: str) -> None:
     p.add_argument("--force", action="store_true",
                    help="replace an existing DIR/results.csv (without --resume or --force an "
                         "existing one is refused)")
+    p.add_argument("--format", default="png", metavar="A,B", type=output_formats,
+                   help="output formats, comma-separated: png (the figures; always written, the "
+                        "report shows them), svg (each figure also as SVG), parquet (results.parquet "
+                        "beside results.csv; needs the frames extra). Default png")
+    p.add_argument("--all-params", action="store_true",
+                   help="write every model parameter as a column of results.csv, not only those "
+                        "set to another value than the default, so files of different sweeps "
+                        "concatenate")
+
+
+#: What ``--format`` takes.
+FORMATS = ("png", "svg", "parquet")
+
+
+def output_formats(text: str) -> tuple[str, ...]:
+    """An ``argparse`` type: ``"png,svg"`` -> ``("png", "svg")``; png is always included."""
+    names = [t.strip() for t in text.split(",") if t.strip()]
+    bad = [n for n in names if n not in FORMATS]
+    if bad or not names:
+        raise argparse.ArgumentTypeError(
+            f"unknown format {shown(bad[0]) if bad else repr(text)}; allowed: {', '.join(FORMATS)}")
+    return tuple(dict.fromkeys(["png", *names]))
 
 
 def register(subparsers: Any) -> None:
@@ -131,6 +154,10 @@ def _command(args: argparse.Namespace, grid: Grid) -> str:
         parts.append("--resume")
     if args.force:
         parts.append("--force")
+    if args.format != ("png",):
+        parts += ["--format", ",".join(args.format)]
+    if args.all_params:
+        parts.append("--all-params")
     return shlex.join(parts)
 
 
@@ -213,6 +240,7 @@ def _execute(args: argparse.Namespace, grid: Grid, paper: bool) -> int:
 
     if args.resume and args.force:
         raise ParameterError("--resume keeps the rows of results.csv and --force replaces them; give one")
+    grid.all_params = args.all_params
     console = Console()
     if not console.is_terminal:
         console = Console(width=max(console.width, 180))  # a log file: no wrapping of the table
@@ -232,6 +260,7 @@ def _execute(args: argparse.Namespace, grid: Grid, paper: bool) -> int:
                 grid, args.out, paper=paper, command=_command(args, grid), jobs=jobs,
                 backend=args.backend, scheduler=args.scheduler, resume=args.resume,
                 force=args.force, progress=lambda n: bar.advance(task, n), on_start=on_start,
+                formats=args.format,
             )
         except KeyboardInterrupt:
             err.print(f"the finished runs are in {Path(args.out) / 'results.csv'}; "

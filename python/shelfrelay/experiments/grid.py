@@ -306,12 +306,21 @@ class Grid:
     seeds: list[int]
     params: dict[str, list[str]] = field(default_factory=dict)
     title: str = ""
+    #: Write every model parameter as a column of ``results.csv`` (``--all-params``), not only the
+    #: varied ones, so that files of different sweeps have the same columns.
+    all_params: bool = False
 
     @property
-    def param_columns(self) -> list[str]:
+    def varied_columns(self) -> list[str]:
         """The parameters that take a value other than the default somewhere in the grid."""
         defaults = param_defaults()
         return [n for n, vals in self.params.items() if any(v != defaults[n] for v in vals)]
+
+    @property
+    def param_columns(self) -> list[str]:
+        """The parameter columns of ``results.csv``: :attr:`varied_columns`, or with
+        :attr:`all_params` every model parameter (in the core's order)."""
+        return list(param_defaults()) if self.all_params else self.varied_columns
 
     def param_combos(self) -> list[tuple[tuple[str, str], ...]]:
         """Every combination of the grid's parameter values (one empty combination if none)."""

@@ -40,6 +40,8 @@ __all__ = [
     "to_markdown",
     "to_rich",
     "unfinished_runs",
+    "require_pyarrow",
+    "write_parquet",
     "write_report",
     "write_summary_csv",
 ]
@@ -87,6 +89,30 @@ def write_summary_csv(path: Path, rows: Sequence[dict[str, Any]], params: Sequen
     return path
 
 
+def write_parquet(path: Path, rows: Sequence[dict[str, Any]]) -> Path:
+    """Writes the result rows as a Parquet file (pyarrow, the ``frames`` extra), the columns of
+    ``results.csv`` with their types."""
+    pq, pa = require_pyarrow()
+    pq.write_table(pa.Table.from_pylist(list(rows)), path)
+    return path
+
+
+def require_pyarrow() -> tuple[Any, Any]:
+    """``(pyarrow.parquet, pyarrow)``, or a :class:`~shelfrelay.ShelfrelayError` naming the
+    ``frames`` extra."""
+    from shelfrelay.exceptions import ShelfrelayError
+
+    try:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+    except ImportError:
+        raise ShelfrelayError(
+            "--format parquet needs pyarrow, which is not installed; install the frames extra: "
+            "pip install 'shelfrelay[frames]'"
+        ) from None
+    return pq, pa
+
+
 def write_report(
     out_dir: str | Path,
     rows: Sequence[dict[str, Any]],
@@ -99,6 +125,7 @@ def write_report(
     title: str,
     six_robot_rows: Sequence[dict[str, Any]] = (),
     notes: Sequence[str] = (),
+    formats: Sequence[str] = ("png",),
 ) -> Report:
     """Writes ``table.md``, ``summary.csv``, the four figures and ``report.html`` into ``out_dir``.
 
@@ -119,6 +146,8 @@ def write_report(
         title: the report's title.
         six_robot_rows: extra cooperative 6-robot runs of paper-1 for the "one per alley" finding.
         notes: remarks for the report (e.g. that extra runs were made).
+        formats: output formats: ``"svg"`` adds an SVG beside each figure's PNG, ``"parquet"``
+            writes ``results.parquet`` beside ``results.csv`` (the ``frames`` extra).
     """
     from shelfrelay.report import html as html_mod
 
@@ -133,7 +162,10 @@ def write_report(
     table_md.write_text(text, encoding="utf-8")
     write_summary_csv(out / "summary.csv", rows, params)
     names = PAPER_FIGURES if paper else SWEEP_FIGURES
-    figures = write_figures(rows, out, names, paper=paper_values() if paper else None)
+    figures = write_figures(rows, out, names, paper=paper_values() if paper else None, params=params,
+                            formats=formats)
+    if "parquet" in formats:
+        write_parquet(out / "results.parquet", rows)
     captions = [f"{names[c][1] or c}: {c} against the number of robots" for c in names]
     findings = check_findings(rows, six_robot_rows) if paper else None
     unfinished = unfinished_runs(rows, params)

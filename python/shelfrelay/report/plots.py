@@ -58,20 +58,32 @@ def figure_size(panels: int) -> tuple[int, int]:
 PaperValues = Mapping[tuple[str, str, str, int], float]
 
 
+#: Figure formats besides PNG (which the report embeds, so it is always written).
+FIGURE_FORMATS = ("png", "svg")
+
+
 def metric_figure(
     rows: Sequence[dict[str, Any]],
     metric: Metric,
     path: str | Path,
     suptitle: str = "",
     paper: PaperValues | None = None,
+    params: Sequence[str] | None = None,
+    formats: Sequence[str] = ("png",),
 ) -> Path:
-    """Draws one metric against robots, one panel per layout, and writes it as a PNG to ``path``.
+    """Draws one metric against robots, one panel per layout, and writes it as a PNG to ``path``
+    (and beside it in every other of ``formats``, e.g. ``fig8_ttotal.svg``).
 
     ``paper`` maps ``(metric column, strategy, layout, robots)`` to the paper's value
     (:func:`shelfrelay.report.paper.paper_values`); the values of this metric are marked.
+    ``params``: the parameter columns that tell the series apart (default: every parameter column
+    of the rows).
     """
     out = Path(path)
-    draw(rows, metric, suptitle, paper).savefig(out, format="png", metadata={"Software": None})
+    fig = draw(rows, metric, suptitle, paper, params)
+    fig.savefig(out, format="png", metadata={"Software": None})
+    if "svg" in formats:
+        fig.savefig(out.with_suffix(".svg"), format="svg", metadata={"Date": None, "Creator": None})
     return out
 
 
@@ -92,7 +104,11 @@ def require_plotting() -> None:
 
 
 def draw(
-    rows: Sequence[dict[str, Any]], metric: Metric, suptitle: str = "", paper: PaperValues | None = None
+    rows: Sequence[dict[str, Any]],
+    metric: Metric,
+    suptitle: str = "",
+    paper: PaperValues | None = None,
+    params: Sequence[str] | None = None,
 ) -> Any:
     """The matplotlib ``Figure`` of :func:`metric_figure` (not written anywhere)."""
     require_plotting()
@@ -102,7 +118,7 @@ def draw(
     from matplotlib.figure import Figure
     from matplotlib.lines import Line2D
 
-    pcols = param_columns_of(rows)
+    pcols = param_columns_of(rows, params)
     layouts = list(dict.fromkeys(r["layout"] for r in rows))
     fig = Figure(figsize=(PANEL_WIDTH * len(layouts), HEIGHT), dpi=DPI, layout="constrained")
     axes = fig.subplots(1, len(layouts), squeeze=False)[0]
@@ -162,12 +178,15 @@ def write_figures(
     out_dir: str | Path,
     names: dict[str, tuple[str, str]] = PAPER_FIGURES,
     paper: PaperValues | None = None,
+    params: Sequence[str] | None = None,
+    formats: Sequence[str] = ("png",),
 ) -> list[Path]:
     """Writes one figure per metric into ``out_dir`` (with the paper's values marked when
-    ``paper`` is given); returns their paths (in metric order)."""
+    ``paper`` is given; SVG beside each PNG when ``formats`` has ``"svg"``); returns the PNGs'
+    paths (in metric order)."""
     paths = []
     for m in METRICS:
         file, number = names[m.column]
         title = f"{number}: {_TITLES[m.column]}" if number else _TITLES[m.column]
-        paths.append(metric_figure(rows, m, Path(out_dir) / file, title, paper))
+        paths.append(metric_figure(rows, m, Path(out_dir) / file, title, paper, params, formats))
     return paths
