@@ -84,11 +84,20 @@ max_steps = 200000
     assert "shelfrelay sweep: test" in page and "<td>gt</td><td>11, 22</td>" in page
 
 
-def test_example_sweep_file_is_valid() -> None:
-    grid = load_sweep_file(ROOT / "examples" / "sweep.toml")
-    assert [s.label for s in grid.layouts] == ["paper-1", "paper-2", "../layouts/figure-4.toml"]
+def test_shipped_example_sweep_files_are_valid_and_run_by_name(capsys: pytest.CaptureFixture[str]) -> None:
+    from shelfrelay.experiments.cli import EXAMPLES_DIR, example_names
+
+    assert example_names() == ["adaptive", "large-fleets", "sweep"]
+    grid = load_sweep_file(EXAMPLES_DIR / "sweep.toml")
+    assert [s.label for s in grid.layouts] == ["paper-1", "paper-2", "figure-4"]
     assert grid.params == {"gt": ["11", "22", "44"]} and grid.robots == [1, 2, 3, 4]
     assert len(grid.runs()) == 3 * 3 * 2 * 4 * 5
+    for name in example_names():
+        load_sweep_file(EXAMPLES_DIR / f"{name}.toml")
+    assert cli.main(["sweep", "--example", "nope", "--out", "/nonexistent/x"]) == 2
+    assert "unknown example 'nope'; the shipped examples are: adaptive, large-fleets, sweep" in capsys.readouterr().err
+    assert cli.main(["sweep", "--out", "/nonexistent/x"]) == 2
+    assert "give a sweep file" in capsys.readouterr().err
 
 
 def test_python_sweep_returns_rows_in_grid_order() -> None:

@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from shelfrelay._options import add_jobs, add_out, add_param, add_seeds, params_help, parse_params
-from shelfrelay.exceptions import ParameterError
+from shelfrelay.exceptions import ParameterError, UnknownNameError
 from shelfrelay.simulation import shown
 from shelfrelay.experiments.grid import (
     DEFAULT_LAYOUTS,
@@ -122,7 +122,10 @@ def register(subparsers: Any) -> None:
         ),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    sw.add_argument("file", metavar="FILE.toml", help="the sweep file")
+    sw.add_argument("file", metavar="FILE.toml", nargs="?", help="the sweep file")
+    sw.add_argument("--example", metavar="NAME",
+                    help="run a sweep file shipped with shelfrelay instead of FILE.toml: "
+                         + ", ".join(example_names()))
     _add_common(sw, "out/sweep")
     sw.set_defaults(func=cmd_sweep)
 
@@ -138,7 +141,7 @@ def _command(args: argparse.Namespace, grid: Grid) -> str:
     """The exact command, every option explicit."""
     parts = ["shelfrelay", args.command]
     if args.command == "sweep":
-        parts.append(args.file)
+        parts += [args.file] if args.file is not None else ["--example", args.example]
     else:
         parts += ["--layouts", ",".join(s.label for s in grid.layouts),
                   "--strategies", ",".join(grid.strategies),
@@ -302,8 +305,30 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     return _execute(args, grid, paper=True)
 
 
+#: The sweep files shipped with the package (``shelfrelay sweep --example NAME``).
+EXAMPLES_DIR = Path(__file__).resolve().parent.parent / "examples"
+
+
+def example_names() -> list[str]:
+    """The names of the shipped example sweep files."""
+    return sorted(p.stem for p in EXAMPLES_DIR.glob("*.toml"))
+
+
+def sweep_file_of(args: argparse.Namespace) -> Path:
+    """The sweep file of ``shelfrelay sweep``: FILE.toml, or the shipped ``--example NAME``."""
+    if (args.file is None) == (args.example is None):
+        raise ParameterError("give a sweep file (shelfrelay sweep FILE.toml) or --example NAME, one "
+                             f"of them; shipped examples: {', '.join(example_names())}")
+    if args.example is None:
+        return Path(args.file)
+    if args.example not in example_names():
+        raise UnknownNameError(f"unknown example {shown(args.example)}; the shipped examples are: "
+                               f"{', '.join(example_names())}")
+    return EXAMPLES_DIR / f"{args.example}.toml"
+
+
 def cmd_sweep(args: argparse.Namespace) -> int:
-    """``shelfrelay sweep FILE.toml``: a grid of runs from a sweep file."""
-    grid = load_sweep_file(Path(args.file))
+    """``shelfrelay sweep FILE.toml`` or ``--example NAME``: a grid of runs from a sweep file."""
+    grid = load_sweep_file(sweep_file_of(args))
     return _execute(args, grid, paper=False)
 
