@@ -12,7 +12,7 @@
 //! turntable at each corridor, a destination column on the right, parking on the bottom corridor;
 //! sometimes a middle cross-corridor), then 0-4 random edits: a track cell walled off, the top
 //! corridor removed (dead-end alleys), a turntable made a plain track, a cell made a shelf, an
-//! empty shelf, a destination or a wall, parking moved or spread. At most 12 x 10 cells. Maps the
+//! empty shelf, a destination or a wall, a track made a parking place. At most 12 x 9 cells. Maps the
 //! checker refuses are drawn again; every accepted map counts.
 //!
 //! **Runs.** `Params::default()` with `jam_steps` (default 5,000) and `max_steps` (default
@@ -25,29 +25,41 @@
 //! **Classes.** A run that did not finish is run again, recording its trace, to the same end, and
 //! its end state is read through the world's public state (robots' cells, tasks, cargo, drop
 //! targets; the cell each robot last waited for, from the trace's `wait` events) and the events of
-//! its last `WINDOW` steps. The first class that fits, in this order:
-//! - `idle-blocker`: a robot that is working waits for a cell held by a robot with no work (idle,
-//!   parked, stranded, or on its way to parking) that did not give way (it is boxed in);
-//! - `head-on`: two robots each wait for the other's cell, at least one of them carrying: they
-//!   meet on a single track with no siding between them;
+//! its last `WINDOW` (1,000) steps. "A waits for B": A's last wait, in the last 100 steps, was for
+//! the cell B is on now. A robot "without work" carries nothing and is idle, parked, stranded or
+//! returning to parking. The first class that fits, in this order:
+//! - `give-way-loop`: the step budget ended the run with no pick or drop in the last window: the
+//!   only "progress" the jam check saw was robots parking again after giving way, over and over;
+//! - `budget`: the step budget ended a run that still picks and drops (cargo moved back and forth);
+//! - `idle-chain`: a working robot waits for a robot without work that did not give way because
+//!   another robot without work stands beside it (parked robots in a line);
+//! - `idle-boxed`: a working robot waits for a robot without work that did not give way, with no
+//!   other idle robot beside it (its only way off is the working robot's cell or target);
+//! - `head-on`: two robots each wait for the other's cell (two working robots meeting on a
+//!   single track);
 //! - `ring`: a cycle of three or more robots, each waiting for the next one's cell;
-//! - `dead-end`: a robot waits for a cell in a dead end (a run of track cells that leads nowhere
-//!   else) that is full of robots, none of which can leave because another robot closes its exit;
-//! - `livelock`: no cycle of waits, but robots still move (some robot entered at least 3
-//!   different cells in the last window) without a pick or a drop;
-//! - `budget`: the run made progress until the step budget (picks and drops go on: cargo handed
-//!   back and forth, or a slow run);
-//! - `other`: none of these.
-//! With `--confirm N` (default 50,000) every jam is continued until N steps without progress (the
-//! command line's default jam window) to tell a true jam from one that resolves later (`resolves`
-//! in the table).
+//! - `dead-end`: a robot waits for a cell of a dead end (track cells that lead on to at most one
+//!   junction) that robots fill;
+//! - `livelock`: none of these, but some robot entered at least 3 different cells in the last
+//!   window (robots keep moving and withdrawing, no pick or drop);
+//! - `other`: none of these; `failure`: a panic or a broken invariant.
+//!
+//! **Could a rule resolve it?** For every unfinished run a breadth-first search over the robots'
+//! cells (one robot at a time moves to a free neighbouring track it can drive to; turns are free)
+//! asks whether any movement from the end state leads to progress: `gridlock` when none does (no
+//! rule of motion can resolve that state on that map: a true gridlock), `own-way` when the working
+//! robots can reach their own targets once the others move out of the way (a rule of who gives
+//! way resolves it), `handover` when only a robot that has no work now could make progress (the
+//! work, or the reserved alley, must change hands). With `--confirm N` (default 50,000) every jam
+//! is continued until N steps without progress (the command line's default jam window): `resolves`
+//! counts the jams that made progress again later.
 //!
 //! **Output.** Counts per class, per strategy and per robot count; for each class the smallest
 //! example (fewest cells, then fewest robots) with its map, its end state (robots drawn as digits
 //! `0`-`9`, letters `a`-`j` when carrying) and the reproduction command. `--show N` prints up to N
 //! examples per class; `--write DIR` writes each class's smallest map to `DIR/CLASS.txt`.
 
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use shelfrelay_core::config::Params;
 use shelfrelay_core::layout::{map, Cell, Layout, Pos};
@@ -57,18 +69,23 @@ use std::collections::BTreeMap;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::time::Instant;
 
+// The map generator, shared with the fuzz test (tests/fuzz_layouts.rs).
+#[path = "../tests/random_map/mod.rs"]
+mod random_map;
+use random_map::random_map;
+
 /// Steps at the end of a run whose events are read to classify it.
 const WINDOW: u64 = 1_000;
 
 const CLASSES: &[&str] = &[
+    "give-way-loop",
+    "budget",
     "idle-chain",
     "idle-boxed",
     "head-on",
     "ring",
     "dead-end",
     "livelock",
-    "give-way-loop",
-    "budget",
     "other",
     "failure",
 ];
@@ -125,79 +142,6 @@ fn parse_args() -> Args {
         i += 2;
     }
     a
-}
-
-/// A random plausible warehouse map (see the opening comment), as map text.
-pub fn random_map(rng: &mut ChaCha8Rng) -> String {
-    let tables = rng.random_range(1..=5usize);
-    let places = rng.random_range(1..=7usize);
-    let (w, h) = (2 * tables + 2, places + 2);
-    let mut g = vec![vec!['.'; w]; h];
-    let middle = (places >= 3 && rng.random_bool(0.25)).then(|| rng.random_range(2..h - 2));
-    for (y, row) in g.iter_mut().enumerate() {
-        let corridor = y == 0 || y == h - 1 || Some(y) == middle;
-        for (x, c) in row.iter_mut().enumerate().take(w - 1) {
-            *c = match (corridor, x % 2 == 0) {
-                (true, true) => '+',
-                (true, false) => '-',
-                (false, true) => '|',
-                (false, false) => {
-                    if rng.random_bool(0.75) {
-                        'S'
-                    } else {
-                        's'
-                    }
-                }
-            };
-        }
-        if rng.random_bool(0.5) {
-            row[w - 1] = 'D';
-        }
-    }
-    if !g.iter().any(|r| r[w - 1] == 'D') {
-        let y = rng.random_range(0..h);
-        g[y][w - 1] = 'D';
-    }
-    // Parking: the left of the bottom corridor, now and then the whole corridor or the top one.
-    let k = rng.random_range(1..=w - 1);
-    let row = if rng.random_bool(0.1) { 0 } else { h - 1 };
-    for x in 0..k {
-        g[row][x] = 'P';
-    }
-    for _ in 0..rng.random_range(0..=4) {
-        let (x, y) = (rng.random_range(0..w), rng.random_range(0..h));
-        match rng.random_range(0..8) {
-            0 | 1 => g[y][x] = '.',
-            2 => {
-                if let Some(r) = g.first_mut() {
-                    for c in r.iter_mut() {
-                        if *c != 'P' {
-                            *c = '.';
-                        }
-                    }
-                }
-            }
-            3 => {
-                if g[y][x] == '+' {
-                    g[y][x] = if rng.random_bool(0.5) { '-' } else { '|' };
-                }
-            }
-            4 => g[y][x] = 'S',
-            5 => g[y][x] = 's',
-            6 => g[y][x] = 'D',
-            _ => {
-                if "-|+".contains(g[y][x]) {
-                    g[y][x] = 'P';
-                }
-            }
-        }
-    }
-    let mut text = String::new();
-    for r in g {
-        text.extend(r);
-        text.push('\n');
-    }
-    text
 }
 
 /// The strategies of a fleet of `n` robots under strategy name `s` (`mixed`: alternating).
@@ -346,9 +290,19 @@ fn dead_end(l: &Layout, p: Pos) -> Option<Vec<Pos>> {
 fn progress_reachable(w: &World, budget: usize, own: bool) -> Option<bool> {
     use std::collections::{HashSet, VecDeque};
     let l = &w.env.layout;
-    let tracks: Vec<Pos> = (0..l.len()).map(|i| l.pos(i)).filter(|&p| l.cell(p).is_track()).collect();
-    let index = |p: Pos| tracks.binary_search_by_key(&(p.y, p.x), |q| (q.y, q.x)).unwrap();
-    let adj: Vec<Vec<usize>> = tracks.iter().map(|&p| track_neighbours(l, p).into_iter().map(index).collect()).collect();
+    let tracks: Vec<Pos> = (0..l.len())
+        .map(|i| l.pos(i))
+        .filter(|&p| l.cell(p).is_track())
+        .collect();
+    let index = |p: Pos| {
+        tracks
+            .binary_search_by_key(&(p.y, p.x), |q| (q.y, q.x))
+            .unwrap()
+    };
+    let adj: Vec<Vec<usize>> = tracks
+        .iter()
+        .map(|&p| track_neighbours(l, p).into_iter().map(index).collect())
+        .collect();
     let mut goal_empty = vec![false; tracks.len()];
     for &s in l.shelves() {
         if w.state.on_shelf(&w.env, s).is_some() {
@@ -384,7 +338,11 @@ fn progress_reachable(w: &World, budget: usize, own: bool) -> Option<bool> {
             }
         })
         .collect();
-    let start: Vec<u8> = w.robots.iter().map(|r| index(w.env.graph.cell_of(r.node)) as u8).collect();
+    let start: Vec<u8> = w
+        .robots
+        .iter()
+        .map(|r| index(w.env.graph.cell_of(r.node)) as u8)
+        .collect();
     let mut seen: HashSet<Vec<u8>> = HashSet::from([start.clone()]);
     let mut queue = VecDeque::from([start]);
     while let Some(s) = queue.pop_front() {
@@ -426,7 +384,9 @@ fn classify(w: &World, end: End) -> (&'static str, String) {
     for e in w.events() {
         let recent = |et: u64| et + WINDOW > t;
         match *e {
-            Event::Wait { t: et, r, x, y, .. } => last_wait[r as usize] = Some((et, Pos::new(x, y))),
+            Event::Wait { t: et, r, x, y, .. } => {
+                last_wait[r as usize] = Some((et, Pos::new(x, y)))
+            }
             Event::Move { t: et, r, x, y, .. } if recent(et) => {
                 let c = &mut cells_in_window[r as usize];
                 if !c.contains(&Pos::new(x, y)) {
@@ -436,15 +396,10 @@ fn classify(w: &World, end: End) -> (&'static str, String) {
             Event::Pick { t: et, .. } | Event::Drop { t: et, .. } if recent(et) => handlings += 1,
             Event::Task { t: et, r, task, .. } => {
                 let r = r as usize;
-                if recent(et) {
-                    match task {
-                        "WITHDRAWAL_MOVE" => {
-                            withdrawals[r] += 1;
-                            if matches!(last_task[r], "PARKED" | "RETURN_TO_ORIGIN") {
-                                give_ways[r] += 1;
-                            }
-                        }
-                        _ => {}
+                if recent(et) && task == "WITHDRAWAL_MOVE" {
+                    withdrawals[r] += 1;
+                    if matches!(last_task[r], "PARKED" | "RETURN_TO_ORIGIN") {
+                        give_ways[r] += 1;
                     }
                 }
                 if task != "WITHDRAWAL_MOVE" {
@@ -511,9 +466,18 @@ fn classify(w: &World, end: End) -> (&'static str, String) {
             if working(i) && idle(o) {
                 let oc = g.cell_of(w.robots[o].node);
                 let behind_idle = track_neighbours(l, oc).into_iter().any(|q| {
-                    w.state.occupant(&w.env, q).is_some_and(|k| k.0 as usize != i && idle(k.0 as usize))
+                    w.state
+                        .occupant(&w.env, q)
+                        .is_some_and(|k| k.0 as usize != i && idle(k.0 as usize))
                 });
-                return (if behind_idle { "idle-chain" } else { "idle-boxed" }, detail);
+                return (
+                    if behind_idle {
+                        "idle-chain"
+                    } else {
+                        "idle-boxed"
+                    },
+                    detail,
+                );
             }
         }
     }
@@ -523,9 +487,11 @@ fn classify(w: &World, end: End) -> (&'static str, String) {
         let mut cur = i;
         while let Some(o) = waits_for[cur] {
             if o == i {
-                let carrying = seen.iter().any(|&k| w.robots[k].carrying.is_some());
-                let _ = carrying;
-                return if seen.len() == 2 { ("head-on", detail) } else { ("ring", detail) };
+                return if seen.len() == 2 {
+                    ("head-on", detail)
+                } else {
+                    ("ring", detail)
+                };
             }
             if seen.contains(&o) {
                 break;
@@ -554,7 +520,15 @@ fn classify(w: &World, end: End) -> (&'static str, String) {
 }
 
 /// Runs one fleet on one map; `None` when it finished.
-fn one(layout: &Layout, no: usize, text: &str, s: &'static str, n: usize, seed: u64, a: &Args) -> Option<Case> {
+fn one(
+    layout: &Layout,
+    no: usize,
+    text: &str,
+    s: &'static str,
+    n: usize,
+    seed: u64,
+    a: &Args,
+) -> Option<Case> {
     let mut params = Params::default();
     params.jam_steps = a.jam_steps;
     params.max_steps = a.max_steps;
@@ -604,7 +578,10 @@ fn one(layout: &Layout, no: usize, text: &str, s: &'static str, n: usize, seed: 
         // Go on to the longer window: does progress come again?
         let mut w = w;
         let since = w.last_progress();
-        while w.state.t - w.last_progress() < a.confirm && !w.is_done() && w.last_progress() == since {
+        while w.state.t - w.last_progress() < a.confirm
+            && !w.is_done()
+            && w.last_progress() == since
+        {
             w.step();
         }
         c.resolves = w.last_progress() != since || w.is_done();
@@ -638,7 +615,10 @@ fn main() {
         }
     }
     let seed_of = |no: usize, s: &str, n: usize| {
-        let k = ["individual", "cooperative", "mixed"].iter().position(|&x| x == s).unwrap() as u64;
+        let k = ["individual", "cooperative", "mixed"]
+            .iter()
+            .position(|&x| x == s)
+            .unwrap() as u64;
         splitmix(a.seed ^ splitmix(no as u64 * 16 + n as u64 * 4 + k)) >> 1
     };
     let next = std::sync::atomic::AtomicUsize::new(0);
@@ -647,7 +627,9 @@ fn main() {
         for _ in 0..a.threads {
             sc.spawn(|| loop {
                 let j = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                let Some(&(no, s, n)) = jobs.get(j) else { break };
+                let Some(&(no, s, n)) = jobs.get(j) else {
+                    break;
+                };
                 let (text, l) = &maps[no];
                 if let Some(c) = one(l, no, text, s, n, seed_of(no, s, n), &a) {
                     results.lock().unwrap().push((j, c));
@@ -674,7 +656,13 @@ fn main() {
     for &(_, s, n) in &jobs {
         *runs.entry((s, n)).or_default() += 1;
     }
-    println!("\nruns per fleet: {}", runs.iter().map(|((s, n), k)| format!("{s}x{n} {k}")).collect::<Vec<_>>().join(", "));
+    println!(
+        "\nruns per fleet: {}",
+        runs.iter()
+            .map(|((s, n), k)| format!("{s}x{n} {k}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
     println!(
         "\n{:<13} {:>5} {:>8} {:>8} {:>8} {:>8} {:>7}  per fleet (strategy x robots)",
         "class", "runs", "resolves", "own-way", "handover", "gridlock", "unknown"
@@ -693,15 +681,28 @@ fn main() {
             class,
             of.len(),
             of.iter().filter(|c| c.resolves).count(),
-            of.iter().filter(|c| c.movable == Some(true) && c.own == Some(true)).count(),
-            of.iter().filter(|c| c.movable == Some(true) && c.own == Some(false)).count(),
+            of.iter()
+                .filter(|c| c.movable == Some(true) && c.own == Some(true))
+                .count(),
+            of.iter()
+                .filter(|c| c.movable == Some(true) && c.own == Some(false))
+                .count(),
             of.iter().filter(|c| c.movable == Some(false)).count(),
-            of.iter().filter(|c| c.movable.is_none() || (c.movable == Some(true) && c.own.is_none())).count(),
-            per.iter().map(|((s, n), k)| format!("{s}x{n} {k}")).collect::<Vec<_>>().join(", ")
+            of.iter()
+                .filter(|c| c.movable.is_none() || (c.movable == Some(true) && c.own.is_none()))
+                .count(),
+            per.iter()
+                .map(|((s, n), k)| format!("{s}x{n} {k}"))
+                .collect::<Vec<_>>()
+                .join(", ")
         );
     }
     let maps_with = |class: &str| {
-        let mut v: Vec<usize> = cases.iter().filter(|c| c.class == class).map(|c| c.layout_no).collect();
+        let mut v: Vec<usize> = cases
+            .iter()
+            .filter(|c| c.class == class)
+            .map(|c| c.layout_no)
+            .collect();
         v.dedup();
         v.len()
     };
@@ -717,7 +718,11 @@ fn main() {
             continue;
         }
         of.sort_by_key(|c| (c.resolves, c.cells, c.robots, c.layout_no));
-        println!("\n== {class}: {} runs on {} maps", of.len(), maps_with(class));
+        println!(
+            "\n== {class}: {} runs on {} maps",
+            of.len(),
+            maps_with(class)
+        );
         for c in of.iter().take(a.show) {
             println!(
                 "-- map {} ({} cells), {} x {}, seed {}: {} at step {}, {} of {} delivered{}; {}",
@@ -726,14 +731,24 @@ fn main() {
                 c.strategy,
                 c.robots,
                 c.seed,
-                if c.class == "budget" { "step budget" } else { "jam" },
+                if c.class == "budget" {
+                    "step budget"
+                } else {
+                    "jam"
+                },
                 c.steps,
                 c.delivered,
                 c.cargo,
-                if c.resolves { " (progress again later)" } else { "" },
+                if c.resolves {
+                    " (progress again later)"
+                } else {
+                    ""
+                },
                 match (c.movable, c.own) {
-                    (Some(true), Some(true)) => "own-way: the working robots can reach their own targets if the others move",
-                    (Some(true), Some(false)) => "handover: only a robot without work could make progress",
+                    (Some(true), Some(true)) =>
+                        "own-way: the working robots can reach their own targets if the others move",
+                    (Some(true), Some(false)) =>
+                        "handover: only a robot without work could make progress",
                     (Some(true), None) => "movable (own targets not decided)",
                     (Some(false), _) => "gridlock: no movement leads to progress",
                     (None, _) => "not decided",

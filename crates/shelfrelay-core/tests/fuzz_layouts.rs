@@ -15,6 +15,8 @@ use shelfrelay_core::world::{RunConfig, World};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::Path;
 
+mod random_map;
+
 const LEGEND: &[u8] = b"-|+SsDP. \n#";
 
 fn corpus() -> Vec<(String, Vec<u8>)> {
@@ -293,5 +295,59 @@ fn random_family_layouts_deliver_everything_or_end_honestly() {
     assert!(
         finished * 10 >= count * 9,
         "nearly every random family run finishes: {finished} of {count}"
+    );
+}
+
+#[test]
+fn random_warehouse_maps_simulate_with_invariants_and_one_robot_always_finishes() {
+    // The jam sweep's generator (examples/jams.rs), 200 maps with a fixed seed: every
+    // accepted map simulates without a panic and with the invariants holding at every step, with
+    // a random fleet of 2-4 robots of both strategies; and a lone robot, which meets no other,
+    // finishes every one of them (the sweep's 7,000 maps: no run of one robot failed).
+    let count: usize = std::env::var("SHELFRELAY_RANDOM_MAPS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(200);
+    let mut rng = ChaCha8Rng::seed_from_u64(20261213);
+    let (mut accepted, mut drawn, mut unfinished) = (0, 0, 0);
+    while accepted < count {
+        drawn += 1;
+        let text = random_map::random_map(&mut rng);
+        let Ok(layout) = map::parse_map("random", "<random>", &text) else {
+            continue;
+        };
+        accepted += 1;
+        let mut params = Params::default();
+        params.max_steps = 20_000;
+        params.jam_steps = 2_000;
+        let fleet = rng.random_range(2..=4usize).min(layout.parking().len());
+        for robots in [1, fleet] {
+            let strategies = (0..robots)
+                .map(|_| ["individual", "cooperative"][rng.random_range(0..2)].to_string())
+                .collect();
+            let cfg = RunConfig {
+                layout: layout.clone(),
+                strategies,
+                seed: rng.random(),
+                params,
+                trace: false,
+            };
+            let w = catch_unwind(AssertUnwindSafe(|| run_checked(&cfg)))
+                .unwrap_or_else(|_| Err("panic".into()))
+                .unwrap_or_else(|e| panic!("{text}with {robots} robots: {e}"));
+            if robots == 1 {
+                assert!(w.is_done(), "one robot did not finish on\n{text}");
+                assert_eq!(w.state.delivered(), w.state.cargo_list().len());
+            } else if !w.is_done() {
+                unfinished += 1;
+            }
+        }
+    }
+    eprintln!(
+        "random maps: {accepted} accepted of {drawn} drawn, {unfinished} fleets did not finish"
+    );
+    assert!(
+        accepted * 4 >= drawn,
+        "the generator draws maps the checker accepts: {accepted} of {drawn}"
     );
 }
