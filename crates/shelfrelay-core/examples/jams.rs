@@ -723,7 +723,14 @@ fn main() {
             of.len(),
             maps_with(class)
         );
-        for c in of.iter().take(a.show) {
+        // The smallest examples, then the smallest true gridlock (if it is not among them).
+        let mut shown: Vec<&Case> = of.iter().take(a.show).copied().collect();
+        if let Some(g) = of.iter().find(|c| c.movable == Some(false)) {
+            if !shown.iter().any(|c| std::ptr::eq(*c, *g)) {
+                shown.push(g);
+            }
+        }
+        for c in shown {
             println!(
                 "-- map {} ({} cells), {} x {}, seed {}: {} at step {}, {} of {} delivered{}; {}",
                 c.layout_no,
