@@ -240,7 +240,12 @@ impl Layout {
 
     /// Rebuilds a pickled layout (see `__reduce__`).
     #[staticmethod]
-    fn _restore(py: Python<'_>, map: String, name: String, description: String) -> PyResult<Layout> {
+    fn _restore(
+        py: Python<'_>,
+        map: String,
+        name: String,
+        description: String,
+    ) -> PyResult<Layout> {
         let mut layout = enter(py, || core::layout::map::parse_map(&name, "<pickle>", &map))?;
         layout.description = description;
         Ok(Layout(layout))

@@ -233,6 +233,7 @@ impl World {
         let rid = RobotId(i as u32);
         if matches!(op, Op::Pick(_) | Op::Drop(_)) {
             self.last_progress = self.state.t;
+            self.robots[i].worked = true;
         }
         match op {
             Op::Pick(c) => {
@@ -267,16 +268,47 @@ impl World {
     /// The give-way rule: a robot with nothing to do that another robot waits for (see
     /// [`World::start_wait`]) drives off with a `WITHDRAWAL_MOVE` away from that robot when it next
     /// decides. Returns whether it is now withdrawing (or waiting to).
+    ///
+    /// Boxed in by other robots with nothing to do, it passes the request on to them and keeps
+    /// its own while the robot that asked still waits for its cell (a line of idle robots clears
+    /// from its far end).
     pub(super) fn give_way(&mut self, i: usize) -> bool {
-        if let Some(from) = self.robots[i].give_way.take() {
-            if self.robots[i].moves.is_empty() && self.robots[i].carrying.is_none() {
-                self.withdraw(i, Some(from));
-                if self.robots[i].wait > 0 || !self.robots[i].moves.is_empty() {
-                    return true;
+        let Some(from) = self.robots[i].give_way.take() else {
+            return false;
+        };
+        if !self.robots[i].moves.is_empty() || self.robots[i].carrying.is_some() {
+            return false;
+        }
+        let here = self.env.graph.cell_of(self.robots[i].node);
+        let still_asked = self.state.occupant(&self.env, from).is_some_and(|o| {
+            let r = &self.robots[o.0 as usize];
+            r.wait > 0 && r.blocked == Some(here)
+        });
+        if !still_asked {
+            return false;
+        }
+        self.withdraw(i, Some(from));
+        if self.robots[i].moves.is_empty() {
+            // Boxed in: ask the idle robots beside it, and ask again when the wait is over.
+            let g = &self.env.graph;
+            let neighbours: Vec<Pos> = g
+                .edges(self.robots[i].node)
+                .iter()
+                .filter(|e| e.kind == EdgeKind::Forward)
+                .map(|e| g.cell_of(e.to))
+                .filter(|&c| c != from)
+                .collect();
+            for c in neighbours {
+                if let Some(o) = self.state.occupant(&self.env, c) {
+                    let other = &mut self.robots[o.0 as usize];
+                    if other.is_idle() && other.give_way.is_none() {
+                        other.give_way = Some(here);
+                    }
                 }
             }
+            self.robots[i].give_way = Some(from);
         }
-        false
+        self.robots[i].wait > 0 || !self.robots[i].moves.is_empty()
     }
 
     /// The collision rule's wait: robot `i` found the track `cell` occupied and is immobilized for
@@ -320,12 +352,11 @@ impl World {
         // which a destination is served would otherwise hold it forever).
         if let Some(o) = self.state.occupant(&self.env, cell) {
             let here = self.env.graph.cell_of(self.robots[i].node);
+            let asker = (RobotId(i as u32), self.robots[i].handlings());
             let other = &mut self.robots[o.0 as usize];
-            if matches!(other.task, Task::Idle | Task::Stranded)
-                && other.moves.is_empty()
-                && other.carrying.is_none()
-            {
+            if other.is_idle() {
                 other.give_way = Some(here);
+                other.yield_to = Some(asker);
             }
         }
         let r = &mut self.robots[i];

@@ -85,9 +85,28 @@ pub struct Robot {
     /// It has nothing to do and another robot, standing on this cell, waits for its cell: it
     /// gives way (a `WITHDRAWAL_MOVE` away from that robot) when it next decides.
     pub(super) give_way: Option<Pos>,
+    /// After giving way: the robot it gave way to and that robot's picks and drops then. It
+    /// stays off its parking place until that robot has picked or dropped once more (or parked),
+    /// so that it does not drive straight back into its way.
+    pub(super) yield_to: Option<(RobotId, u64)>,
+    /// A pick or a drop finished since it last parked: parking again then counts as progress.
+    pub(super) worked: bool,
 }
 
 impl Robot {
+    /// Whether it has nothing to do (idle or stranded, no moves queued, no cargo): such a robot
+    /// gives way to a robot that waits for its cell.
+    pub(super) fn is_idle(&self) -> bool {
+        matches!(self.task, Task::Idle | Task::Stranded)
+            && self.moves.is_empty()
+            && self.carrying.is_none()
+    }
+
+    /// Picks and drops started: what tells whether a robot has got on with its work.
+    pub(super) fn handlings(&self) -> u64 {
+        self.stats.pick_ops + self.stats.drop_ops
+    }
+
     /// A robot at the start of a run: on `node` (or in the depot), empty-handed, with nothing to do.
     pub(super) fn new(id: RobotId, node: Node, strategy: &str, in_depot: bool) -> Robot {
         Robot {
@@ -112,6 +131,8 @@ impl Robot {
             staying: false,
             in_depot,
             give_way: None,
+            yield_to: None,
+            worked: false,
         }
     }
 

@@ -182,6 +182,17 @@ impl World {
     fn return_to_origin(&mut self, i: usize, avoid: Option<Pos>) {
         let rid = RobotId(i as u32);
         let at = self.robots[i].node;
+        // Having given way, it stays off until the robot it gave way to has got on.
+        if let Some((r, then)) = self.robots[i].yield_to {
+            let other = &self.robots[r.0 as usize];
+            if other.handlings() == then && !other.is_parked(&self.env) {
+                if self.robots[i].task != Task::Idle {
+                    self.robots[i].task = Task::Idle;
+                }
+                return;
+            }
+            self.robots[i].yield_to = None;
+        }
         // No work for this robot: RETURN_TO_ORIGIN, to the first parking place (in the layout's
         // order, from the bottom-left) that no other robot is on and that it can reach without
         // driving through a parked robot. Filling places in order keeps free places reachable.
@@ -309,7 +320,11 @@ impl World {
             self.robots[i].in_depot = true;
         }
         self.robots[i].task = Task::Idle;
-        self.last_progress = self.state.t;
+        // Parking is progress after work; parking again after giving way is not (a robot that
+        // gives way and parks, over and over, is no run going forward).
+        if std::mem::take(&mut self.robots[i].worked) {
+            self.last_progress = self.state.t;
+        }
         self.note_task(i, "PARKED", Some(here), false);
     }
 
