@@ -18,8 +18,8 @@ from pathlib import Path
 import pytest
 import shelfrelay
 from shelfrelay import ParameterError, cli
-from shelfrelay.experiments.runner import LOCK_NAME, columns_for, output_lock
 from shelfrelay.experiments import make_grid
+from shelfrelay.experiments.runner import LOCK_NAME, columns_for, output_lock
 
 SHELFRELAY = [sys.executable, "-m", "shelfrelay.cli"]
 

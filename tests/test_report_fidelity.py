@@ -18,7 +18,15 @@ import pytest
 from shelfrelay import cli
 from shelfrelay.report import paper as paper_mod
 from shelfrelay.report.findings import FINDINGS, check_findings
-from shelfrelay.report.stats import bootstrap_ci, clopper_pearson, contrast, mean_ci, t_cdf, t_quantile, welch
+from shelfrelay.report.stats import (
+    bootstrap_ci,
+    clopper_pearson,
+    contrast,
+    mean_ci,
+    t_cdf,
+    t_quantile,
+    welch,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 SHIPPED = ROOT / "python" / "shelfrelay" / "report" / "paper_table3.csv"

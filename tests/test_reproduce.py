@@ -290,7 +290,6 @@ def test_without_matplotlib_runs_work_and_figures_name_the_extra(tmp_path):
 
 def test_formats_and_all_params(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     import pyarrow.parquet as pq
-
     from shelfrelay.experiments.grid import param_defaults
 
     out = tmp_path / "f"

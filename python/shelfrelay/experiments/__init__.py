@@ -20,7 +20,6 @@ from pathlib import Path
 from typing import Any
 
 from shelfrelay import _core
-from shelfrelay.simulation import require_pandas
 from shelfrelay.experiments.grid import (
     DEFAULT_LAYOUTS,
     DEFAULT_ROBOTS,
@@ -38,6 +37,7 @@ from shelfrelay.experiments.runner import (
     read_results,
     run_grid,
 )
+from shelfrelay.simulation import require_pandas
 
 __all__ = [
     "Experiment",
@@ -181,7 +181,6 @@ def run_experiment(
 
     from shelfrelay import __version__
     from shelfrelay.report import write_report
-
     from shelfrelay.report.plots import require_plotting
 
     require_plotting()  # before the first run, not after the last

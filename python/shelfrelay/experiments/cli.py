@@ -14,9 +14,15 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-from shelfrelay._options import add_jobs, add_out, add_param, add_seeds, params_help, parse_params
+from shelfrelay._options import (
+    add_jobs,
+    add_out,
+    add_param,
+    add_seeds,
+    params_help,
+    parse_params,
+)
 from shelfrelay.exceptions import ParameterError, UnknownNameError
-from shelfrelay.simulation import shown
 from shelfrelay.experiments.grid import (
     DEFAULT_LAYOUTS,
     DEFAULT_STRATEGIES,
@@ -25,6 +31,7 @@ from shelfrelay.experiments.grid import (
     make_grid,
 )
 from shelfrelay.experiments.runner import BACKENDS, default_jobs
+from shelfrelay.simulation import shown
 
 __all__ = ["LogProgress", "cmd_reproduce", "cmd_sweep", "progress_bar", "register", "runs_text"]
 

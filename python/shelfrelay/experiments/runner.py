@@ -35,8 +35,8 @@ from shelfrelay.simulation import shown
 
 __all__ = [
     "BACKENDS",
-    "METRIC_COLUMNS",
     "LOCK_NAME",
+    "METRIC_COLUMNS",
     "ResultsFile",
     "atomic_write",
     "check_backend",

@@ -12,7 +12,14 @@ from pathlib import Path
 from typing import Any
 
 from shelfrelay.report.findings import Finding, check_findings
-from shelfrelay.report.paper import CONTRADICTIONS, Cell, Targets, compare, paper_values, targets
+from shelfrelay.report.paper import (
+    CONTRADICTIONS,
+    Cell,
+    Targets,
+    compare,
+    paper_values,
+    targets,
+)
 from shelfrelay.report.plots import PAPER_FIGURES, SWEEP_FIGURES, write_figures
 from shelfrelay.report.table import (
     Section,
@@ -34,13 +41,13 @@ __all__ = [
     "compare",
     "comparison_sections",
     "paper_values",
+    "require_pyarrow",
     "sections",
     "summary_rows",
     "targets",
     "to_markdown",
     "to_rich",
     "unfinished_runs",
-    "require_pyarrow",
     "write_parquet",
     "write_report",
     "write_summary_csv",
