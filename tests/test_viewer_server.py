@@ -278,3 +278,49 @@ def test_simulations_run_on_the_same_few_threads(server: ViewerServer, monkeypat
     finally:
         for s in conns:
             s.close()
+
+
+def reset(s: socket.socket) -> None:
+    """Closes ``s`` with a TCP reset (as a browser tab that is closed mid-transfer can)."""
+    s.setsockopt(socket.SOL_SOCKET, socket.SO_LINGER, struct.pack("ii", 1, 0))
+    s.close()
+
+
+def test_clients_that_disconnect_leave_no_traceback(tmp_path: Any) -> None:
+    """Browsers that go away (mid-answer, mid-request, between requests, during a run) print no
+    ``ConnectionResetError``/``BrokenPipeError`` traceback on the server's terminal, and the
+    server keeps answering."""
+    import shelfrelay
+
+    trace = tmp_path / "big.json"
+    run = shelfrelay.simulate(layout="large-20x20", strategy="individual", robots=10, seed=1, trace=True)
+    assert run.trace_json is not None and len(run.trace_json) > 4_000_000  # more than socket buffers
+    trace.write_text(run.trace_json)
+    v = start_viewer(str(trace))
+    port = int(v.url.rsplit(":", 1)[1].strip("/"))
+    try:
+        for _ in range(3):
+            s = connect(port, rcvbuf=4096)  # mid-answer: the server's write fails
+            s.sendall(req("GET", "/api/trace"))
+            assert s.recv(100).startswith(b"HTTP/1.1 200")
+            time.sleep(0.2)
+            reset(s)
+            s = connect(port)  # mid-request
+            s.sendall(b"GET /api/lay")
+            time.sleep(0.1)
+            reset(s)
+            s = connect(port)  # between two requests of a keep-alive connection
+            s.sendall(req("GET", "/static/app.js").replace(b"Connection: close\r\n", b""))
+            time.sleep(0.2)
+            reset(s)
+            s = connect(port)  # during a simulation
+            s.sendall(post(json.dumps({"layout": "large-20x20", "robots": 10}).encode()))
+            time.sleep(0.1)
+            reset(s)
+        for path in ("/api/layouts", "/static/app.js"):
+            assert raw(port, req("GET", path))[0] == 200
+        time.sleep(1.0)
+    finally:
+        v.proc.terminate()
+        _, err = v.proc.communicate(timeout=20)
+    assert "Traceback" not in err and "Error" not in err, err[-3000:]
