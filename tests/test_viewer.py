@@ -125,6 +125,52 @@ def test_server_answers_bad_requests_with_4xx_json_and_survives(server: str) -> 
     assert trace["params"]["max_steps"] == 200000
 
 
+def test_server_takes_every_strategy_a_mixed_fleet_and_model_parameters(server: str) -> None:
+    code, trace = request(server, "POST", "/api/simulate", simulate_body(
+        strategy=["individual", "adaptive", "cooperative"], robots=3, params={"gt": 10, "coop_hold": "task"}))
+    assert code == 200, trace
+    assert [r["strategy"] for r in trace["robots"]] == ["individual", "adaptive", "cooperative"]
+    assert trace["params"]["gt"] == 10 and trace["params"]["coop_hold"] == "task"
+    assert {e["d"] for e in trace["events"] if e["e"] == "turn"} == {10}
+    code, trace = request(server, "POST", "/api/simulate", simulate_body(
+        strategy="individual,adaptive", params={"max_steps": 300}))
+    assert code == 200, trace
+    assert [r["strategy"] for r in trace["robots"]] == ["individual", "adaptive"]
+    assert trace["params"]["max_steps"] == 300 and trace["result"]["steps"] <= 300
+    cases = [
+        (simulate_body(strategy=["individual"] * 3), "3 strategies for 2 robots"),
+        (simulate_body(strategy=["individual", 7]), "list of tags"),
+        (simulate_body(strategy=["individual", "greedy"]), "unknown strategy"),
+        (simulate_body(params=[1]), "params must be an object"),
+        (simulate_body(params={"speed": 3}), "unknown parameter(s) \"speed\"; valid parameters: gt, gs"),
+        (simulate_body(params={"trace": False}), "unknown parameter(s)"),
+        (simulate_body(params={"gt": 2.5}), "invalid parameter gt"),
+        (simulate_body(params={"gt": 0}), "out of range"),
+        (simulate_body(params={"after_wait": "later"}), "allowed: retry, replan"),
+        (simulate_body(robots=100, layout="large-100x50", params={"max_steps": 20001}),
+         "max_steps must be from 1 to 20000"),
+    ]
+    for body, text in cases:
+        code, answer = request(server, "POST", "/api/simulate", body)
+        assert code == 400 and text in answer["error"], (body, answer)
+
+
+def test_api_layouts_lists_the_parameters_with_defaults_and_paper_values(server: str) -> None:
+    code, info = request(server, "GET", "/api/layouts")
+    assert code == 200
+    assert info["strategies"] == ["individual", "cooperative", "adaptive"]
+    params = {p["name"]: p for p in info["params"]}
+    assert list(params) == [n for n, _, _ in shelfrelay.params()]
+    assert params["gt"] == {"name": "gt", "default": "22", "paper": "22", "choices": None,
+                            "help": "90-degree turn on a turntable, steps (paper: 22)"}
+    assert params["wait_loaded_max"]["paper"] == "10"
+    assert params["jam_steps"]["paper"] is None and params["jam_steps"]["default"] == "50000"
+    assert params["coop_hold"]["choices"] == ["alley", "task"]
+    assert params["tr_count"]["choices"] == ["busy", "ops", "move", "move_handling"]
+    lay = info["layouts"][0]
+    assert lay["map"] == shelfrelay.Layout.named(lay["name"]).to_map().splitlines()
+
+
 def test_server_runs_an_uploaded_map(server: str) -> None:
     text = shelfrelay.Layout.named("figure-4").to_map()
     code, trace = request(server, "POST", "/api/simulate",

@@ -3,12 +3,13 @@
 Endpoints:
 
 - ``GET /``: the page; ``GET /static/NAME``: its assets (``static/``).
-- ``GET /api/layouts``: the shipped layouts, the strategies, the limits, and whether a trace was
-  given on the command line.
+- ``GET /api/layouts``: the shipped layouts (with their maps), the strategies, the model
+  parameters (:func:`params_info`), the limits, and whether a trace was given on the command line.
 - ``GET /api/trace``: that trace (404 if none).
 - ``POST /api/simulate`` (JSON body ``{"layout": NAME}`` or ``{"map": TEXT, "fmt": "map"|"toml",
-  "name": NAME}``, plus ``strategy``, ``robots``, ``seed``): runs :func:`shelfrelay.simulate` with
-  ``trace=True`` and answers the trace.
+  "name": NAME}``, plus ``strategy`` (a tag, tags separated by commas, or a list of tags: one per
+  robot), ``robots``, ``seed`` and ``params`` (model parameters by name)): runs
+  :func:`shelfrelay.simulate` with ``trace=True`` and answers the trace.
 
 A bad request gets a 4xx answer ``{"error": message}``; any other failure a 500 with the same
 shape. Every connection is handled in its own thread (``ThreadingHTTPServer``) and no exception
@@ -162,17 +163,35 @@ def simulate_request(body: Any, admit: Any = None) -> bytes:
     """
     if not isinstance(body, dict):
         raise RequestError(400, "the request body must be a JSON object")
-    known = {"layout", "map", "fmt", "name", "strategy", "robots", "seed"}
+    known = {"layout", "map", "fmt", "name", "strategy", "robots", "seed", "params"}
     unknown = sorted(set(body) - known)
     if unknown:
         raise RequestError(
             400, f"unknown field(s) {', '.join(unknown)}; allowed: {', '.join(sorted(known))}"
         )
     strategy = body.get("strategy", "cooperative")
-    if not isinstance(strategy, str):
-        raise RequestError(400, f"strategy must be a string, got {json.dumps(strategy)}")
+    if not isinstance(strategy, str) and not (
+        isinstance(strategy, list) and all(isinstance(t, str) for t in strategy)
+    ):
+        raise RequestError(
+            400, f"strategy must be a strategy tag or a list of tags (one per robot), got {_clip(json.dumps(strategy))}"
+        )
     robots = _int_field(body, "robots", None, 1, MAX_ROBOTS)
     seed = _int_field(body, "seed", 1, 0, _SEED_MAX)
+    max_steps = min(MAX_STEPS, MAX_ROBOT_STEPS // robots)
+    params = body.get("params", {})
+    if not isinstance(params, dict):
+        raise RequestError(400, f"params must be an object of parameter names and values, got {_clip(json.dumps(params))}")
+    names = [n for n, _, _ in shelfrelay.params()]
+    unknown = sorted(set(params) - set(names))
+    if unknown:
+        raise RequestError(
+            400, f"unknown parameter(s) {_clip(', '.join(unknown))}; valid parameters: {', '.join(names)}"
+        )
+    if "max_steps" in params:
+        # The server's step budget bounds every run (and so the trace's size).
+        max_steps = _int_field(params, "max_steps", None, 1, max_steps)
+    params = {**params, "max_steps": max_steps}
     if "map" in body:
         text = body["map"]
         fmt = body.get("fmt", "map")
@@ -201,11 +220,10 @@ def simulate_request(body: Any, admit: Any = None) -> bytes:
             f"layout {layout.name!r} is too big for the viewer: {layout.width} x {layout.height} "
             f"= {cells} cells, the limit is {MAX_CELLS}",
         )
-    max_steps = min(MAX_STEPS, MAX_ROBOT_STEPS // robots)
 
     def run() -> bytes:
         result = shelfrelay.simulate(
-            layout=layout, strategy=strategy, robots=robots, seed=seed, trace=True, max_steps=max_steps
+            layout=layout, strategy=strategy, robots=robots, seed=seed, trace=True, **params
         )
         if result.trace_json is None:
             raise InternalError("the simulation returned no trace although one was asked for")
@@ -215,7 +233,8 @@ def simulate_request(body: Any, admit: Any = None) -> bytes:
 
 
 def layouts_info() -> list[dict[str, Any]]:
-    """The shipped layouts for the page's form: name, size, cargo, destinations, parking."""
+    """The shipped layouts for the page's form: name, size, cargo, destinations, parking places,
+    description and the text map (one string per row, as a trace's ``layout.map``)."""
     out = []
     for name in _core.layout_names():
         lay = _core.Layout.named(name)
@@ -228,6 +247,31 @@ def layouts_info() -> list[dict[str, Any]]:
                 "destinations": len(lay.destinations),
                 "parking": len(lay.parking),
                 "description": lay.description,
+                "map": lay.to_map().splitlines(),
+            }
+        )
+    return out
+
+
+_PAPER_VALUE = re.compile(r"\(paper: ([^)]*)\)")
+_CHOICES = re.compile(r"([a-z_]+(?: \| [a-z_]+)+):")
+
+
+def params_info() -> list[dict[str, Any]]:
+    """Every model parameter for the page's form (:func:`shelfrelay.params`): name, default, what
+    it is for, the paper's value where the paper gives one (``None`` otherwise) and, for a word
+    parameter, the words it takes (``None`` for a number)."""
+    out = []
+    for name, default, text in shelfrelay.params():
+        paper = _PAPER_VALUE.search(text)
+        choices = _CHOICES.match(text)
+        out.append(
+            {
+                "name": name,
+                "default": default,
+                "help": text,
+                "paper": paper.group(1) if paper else None,
+                "choices": choices.group(1).split(" | ") if choices else None,
             }
         )
     return out
@@ -554,6 +598,7 @@ class Handler(BaseHTTPRequestHandler):
                 {
                     "layouts": layouts_info(),
                     "strategies": _core.strategy_names(),
+                    "params": params_info(),
                     "limits": {
                         "max_robots": MAX_ROBOTS,
                         "max_cells": MAX_CELLS,
