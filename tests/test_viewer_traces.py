@@ -98,14 +98,16 @@ def assert_no_script_ran(page: Any, watch: Watch) -> None:
 
 
 def play_to_the_end(page: Any) -> None:
-    """Shows every step's panel once more: the end, then play from the start for a moment."""
+    """Shows every step's panel once more: play from step 200 for a moment, then the end (where
+    the panel shows the result's reason)."""
     page.wait_for_function("window.shelfrelay && window.shelfrelay.loaded()", timeout=20_000)
-    page.evaluate("window.shelfrelay.seek(Infinity)")
     page.evaluate("window.shelfrelay.seek(200)")
     page.select_option("#speed", "max")
     page.click("#btn-play")
     page.wait_for_timeout(100)
     page.evaluate("window.shelfrelay.pause()")
+    page.evaluate("window.shelfrelay.seek(Infinity)")
+    page.wait_for_function("document.getElementById('stat-step').textContent.startsWith(window.shelfrelay.state().maxStep + ' /')")
 
 
 def test_payloads_in_a_trace_run_no_script_in_view_open_and_export(

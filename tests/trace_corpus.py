@@ -182,6 +182,8 @@ def corpus(base: dict[str, Any]) -> list[Case]:
         ("strategy toString", _set("robots.0.strategy", "toString"), False),
         ("robot port toString", _set("robots.0.port", "toString"), False),
         ("robot port Q", _set("robots.0.port", "Q"), False),
+        ("depot as a string", _set("robots.0.depot", "yes"), False),
+        ("depot as a number", _set("robots.0.depot", 1), False),
         ("cargo to a destination that does not exist", _set("cargo.0.to", nd), False),
         ("cargo to -1", _set("cargo.0.to", -1), False),
         ("cargo outside", _set("cargo.0.y", h), False),

@@ -255,6 +255,8 @@ def check_trace(data: Any, source: str = "the trace") -> dict[str, Any]:
             raise bad(f"robots[{i}] has no start cell inside the layout: {_show(r)}")
         if r.get("port") is not None and r["port"] not in _PORTS:
             raise bad(f"robots[{i}].port must be N, E, S, W or null, found {_show(r['port'])}")
+        if r.get("depot") is not None and not isinstance(r["depot"], bool):
+            raise bad(f"robots[{i}].depot must be true or false, found {_show(r['depot'])}")
         if r.get("strategy") is not None and r["strategy"] not in STRATEGIES:
             raise bad(
                 f"robots[{i}].strategy must be one of {', '.join(STRATEGIES)}, found {_show(r['strategy'])}"

@@ -1,14 +1,17 @@
 /* shelfrelay viewer, part 4 of 4 (app.js): the page.
  *
- * The form (run a simulation on the server, open a map or a trace file), the playback controls,
- * the side panel, Download HTML, keys and mouse, and the small API the tests use (added to
- * window.shelfrelay). It needs trace.js, replay.js and view.js loaded before it.
+ * The form (run a simulation on the server with any strategy, a mixed fleet and model
+ * parameters; open a map or a trace file, which the form then follows), the playback controls
+ * (smooth motion between steps), the side panel (the run's state and outcome at the step shown,
+ * the robots, the followed robot), hovering a cell, Download HTML, keys and mouse, and the small
+ * API the tests use (added to window.shelfrelay). It needs trace.js, replay.js and view.js loaded
+ * before it.
  */
 (function (sr) {
   "use strict";
 
   const { TraceError, parseTrace, isInt, PORT_NAMES } = sr.trace;
-  const { Replay } = sr.replay;
+  const { Replay, C_SHELF } = sr.replay;
   const { View } = sr.view;
 
   const MAX_UPLOAD = 1000000;
@@ -30,13 +33,19 @@
     layout: $("layout"), mapFile: $("map-file"), strategy: $("strategy"), robots: $("robots"),
     seed: $("seed"), run: $("run"), form: $("run-form"), traceFile: $("trace-file"),
     download: $("download"), play: $("btn-play"), speed: $("speed"), timeline: $("timeline"),
-    stepValue: $("step-value"), stepMax: $("step-max"),
+    stepValue: $("step-value"), stepMax: $("step-max"), fleet: $("fleet"), fleetLabel: $("fleet-label"),
+    paramGrid: $("param-grid"), paramCount: $("param-count"), tip: $("hover-tip"),
+    detail: $("robot-detail"), follow: $("sel-follow"),
   };
   const view = new View(ui.canvas);
   const app = {
     replay: null, state: null, traceText: null, name: "run",
     playing: false, acc: 0, lastTime: 0, lastPanel: 0, panelDirty: true, dirty: true,
-    layouts: [], uploaded: null, serverLimits: { max_robots: 200 },
+    layouts: [], uploaded: null, serverLimits: { max_robots: 200 }, params: [],
+    // The time shown: the state's step, or up to one step before it while playing (the
+    // robots' operations are drawn that far along).
+    tau: 0,
+    selected: -1, path: null, hover: null,
   };
 
   /** Shows a message above the map (kind "error" or "info"); an empty text hides it. */
@@ -52,6 +61,10 @@
     pause();
     app.replay = replay;
     app.state = replay.seek(null, 0);
+    app.tau = 0;
+    app.selected = -1;
+    app.path = null;
+    hideTip();
     app.traceText = text;
     app.name = (trace.layout.name || "run") + "-seed" + trace.seed;
     view.setReplay(replay);
@@ -61,6 +74,7 @@
     ui.stepMax.textContent = String(replay.maxStep);
     ui.download.disabled = false;
     buildPanel();
+    setFormFromTrace(trace);
     app.dirty = app.panelDirty = true;
     if (unknown) showMessage("skipped " + unknown + " event(s) of a kind this viewer does not know", "info");
     if (isInt(trace.truncated_at)) {
@@ -86,9 +100,11 @@
     return true;
   }
 
+  /** Shows step s (clamped to the run; Infinity is the last step). */
   function seek(s) {
     if (!app.replay) return;
     app.state = app.replay.seek(app.state, s);
+    app.tau = app.state.step;
     app.dirty = app.panelDirty = true;
     if (app.state.step >= app.replay.maxStep && app.playing) pause();
   }
@@ -97,14 +113,16 @@
     if (!app.replay) return;
     if (app.state.step >= app.replay.maxStep) seek(0);
     app.playing = true;
-    app.acc = 0;
+    app.tau = app.state.step;
     app.lastTime = performance.now();
     ui.play.replaceChildren(ICON_PAUSE);
     ui.play.setAttribute("aria-pressed", "true");
   }
 
   function pause() {
+    if (app.playing) app.dirty = true;
     app.playing = false;
+    if (app.state) app.tau = app.state.step;
     ui.play.replaceChildren(ICON_PLAY);
     ui.play.setAttribute("aria-pressed", "false");
     app.panelDirty = true;
@@ -129,19 +147,40 @@
     ui.speed.selectedIndex = i;
   }
 
+  /** The followed robot's next cells (cached per step). */
+  function followedPath() {
+    const r = app.replay, st = app.state, i = app.selected;
+    if (i < 0) return [];
+    if (!app.path || app.path.step !== st.step || app.path.robot !== i) {
+      app.path = { step: st.step, robot: i, cells: r.upcomingCells(st, i, 2000) };
+    }
+    return app.path.cells;
+  }
+
   function frame(now) {
     if (app.playing && app.replay) {
+      // Time runs continuously; the state shown is the step being done (ceil of the time), and
+      // each robot's operation is drawn as far along as the time is (Replay.pose).
       const dt = Math.min(0.25, (now - app.lastTime) / 1000);
       app.lastTime = now;
-      app.acc += dt * stepsPerSecond();
-      const n = Math.floor(app.acc);
-      if (n > 0) {
-        app.acc -= n;
-        seek(app.state.step + n);
+      const max = app.replay.maxStep;
+      const tau = Math.min(max, app.tau + dt * stepsPerSecond());
+      const target = Math.ceil(tau - 1e-9);
+      if (target !== app.state.step) {
+        app.state = app.replay.seek(app.state, target);
+        app.panelDirty = true;
       }
+      app.tau = tau;
+      app.dirty = true;
+      if (tau >= max) pause();
     }
     if (app.dirty && app.replay) {
-      view.draw(app.state);
+      const sel = app.selected;
+      if (sel >= 0 && ui.follow.checked && !app.state.rdepot[sel]) {
+        const p = app.replay.pose(app.state, sel, app.tau);
+        view.keepInView(p.x, p.y);
+      }
+      view.draw(app.state, { tau: app.tau, selected: sel, path: followedPath() });
       ui.canvas.dataset.step = String(app.state.step);
       ui.stepValue.textContent = String(app.state.step);
       ui.timeline.value = String(app.state.step);
@@ -177,6 +216,8 @@
       dot.className = "dot";
       cells[0].append(dot, "R" + (i + 1));
       cells[0].title = t.robots[i].strategy || "";
+      tr.title = "follow R" + (i + 1);
+      tr.addEventListener("click", () => select(app.selected === i ? -1 : i));
       tbody.appendChild(tr);
       app.rows.push({ tr, dot, cells });
     }
@@ -198,32 +239,200 @@
     addRow("destinations", String(r.nd));
     const p = t.params || {};
     for (const k of Object.keys(p).sort()) addRow(k, String(p[k]));
-    const res = t.result || {};
-    $("stat-outcome").textContent = res.reason ? String(res.reason) : res.outcome ? String(res.outcome) : "\u2013";
+  }
+
+  /** The T_total and outcome known at the state's step (nothing of the run's end before it). */
+  function outcomeTexts(r, st, m) {
+    const o = r.outcomeAt(st), res = r.trace.result || {};
+    let tTotal, outcome;
+    if (m.tTotal !== null) tTotal = String(m.tTotal);
+    else if (o.kind === "finished" && res.metrics && isInt(res.metrics.t_total)) tTotal = String(res.metrics.t_total);
+    else if (o.kind === "unfinished") tTotal = "\u2013 (did not finish)";
+    else if (o.kind === "unknown") tTotal = "\u2013";
+    else tTotal = "\u2013 (running)";
+    if (o.kind === "finished") {
+      outcome = "finished at step " + o.end + (o.reason ? ": " + o.reason : "");
+    } else if (o.kind === "unfinished") {
+      const why = o.reason ? String(o.reason) : "did not finish";
+      outcome = (why.startsWith("did not finish") ? why : "did not finish: " + why) + " (at step " + o.end + ")";
+    } else if (o.kind === "unknown") {
+      outcome = "end of the trace (it records no result)";
+    } else {
+      outcome = o.delivered !== null ? "running: all cargo delivered at step " + o.delivered + ", robots going to park" : "running";
+    }
+    return { tTotal, outcome };
+  }
+
+  function taskText(r, st, i) {
+    if (st.rdepot[i]) return "in depot";
+    let task = st.rtask[i] >= 0 ? r.taskNames[st.rtask[i]] : "\u2013";
+    if (st.rtask[i] >= 0 && st.rtx[i] >= 0) task += " (" + st.rtx[i] + "," + st.rty[i] + ")";
+    return task;
+  }
+
+  function loadText(r, st, i) {
+    return st.rload[i] >= 0 ? "C" + (st.rload[i] + 1) + "\u2192D" + (r.trace.cargo[st.rload[i]].to + 1) : "\u2013";
   }
 
   function updatePanel() {
     const r = app.replay, st = app.state, m = r.metrics(st);
     $("stat-step").textContent = st.step + " / " + r.maxStep;
     $("delivered-value").textContent = st.delivered + "/" + r.nc;
-    $("stat-ttotal").textContent = m.tTotal !== null ? String(m.tTotal) : st.step + " (running)";
+    const o = outcomeTexts(r, st, m);
+    $("stat-ttotal").textContent = o.tTotal;
+    $("stat-outcome").textContent = o.outcome;
     $("stat-tr").textContent = fmtNum(m.tr, 1);
     $("stat-eu").textContent = fmtNum(m.eu, 1);
-    const cargo = r.trace.cargo;
     for (let i = 0; i < r.nr; i++) {
       const row = app.rows[i], c = row.cells;
       const waiting = r.isWaiting(st, i);
       row.tr.classList.toggle("waiting", waiting);
+      row.tr.classList.toggle("selected", i === app.selected);
       row.dot.classList.toggle("loaded", st.rload[i] >= 0);
-      let task = st.rtask[i] >= 0 ? r.taskNames[st.rtask[i]] : "\u2013";
-      if (st.rtask[i] >= 0 && st.rtx[i] >= 0) task += " (" + st.rtx[i] + "," + st.rty[i] + ")";
+      let task = taskText(r, st, i);
       if (waiting) task += " \u00b7 waiting for (" + st.rwx[i] + "," + st.rwy[i] + ")";
-      if (c[1].textContent !== task) c[1].textContent = task;
-      const load = st.rload[i] >= 0 ? "C" + (st.rload[i] + 1) + "\u2192D" + (cargo[st.rload[i]].to + 1) : "\u2013";
+      if (c[1].textContent !== task) setBreakable(c[1], task);
+      const load = loadText(r, st, i);
       if (c[2].textContent !== load) c[2].textContent = load;
       c[3].textContent = String(st.rmoves[i]);
       c[4].textContent = String(st.rwaits[i]);
     }
+    updateDetail();
+    if (app.hover) showTip(app.hover.px, app.hover.py);
+  }
+
+  /** Sets an element's text with line-break chances after each "_" (long task names wrap). */
+  function setBreakable(el, text) {
+    const parts = text.split("_");
+    el.textContent = "";
+    parts.forEach((part, k) => {
+      el.append(k < parts.length - 1 ? part + "_" : part);
+      if (k < parts.length - 1) el.appendChild(document.createElement("wbr"));
+    });
+  }
+
+  // ---- the followed robot
+
+  /** Follows robot i (highlighted, its goal and next cells drawn, its details shown); -1: none. */
+  function select(i) {
+    const r = app.replay;
+    app.selected = r && i >= 0 && i < r.nr ? i : -1;
+    app.path = null;
+    ui.follow.checked = true;
+    app.dirty = app.panelDirty = true;
+  }
+
+  function updateDetail() {
+    const r = app.replay, st = app.state, i = app.selected;
+    ui.detail.hidden = i < 0;
+    if (i < 0) return;
+    const table = $("sel-table");
+    table.textContent = "";
+    const add = (k, v) => {
+      const row = table.insertRow();
+      const th = document.createElement("th");
+      th.textContent = k;
+      row.appendChild(th);
+      row.insertCell().textContent = v;
+    };
+    const strategy = r.trace.robots[i].strategy;
+    add("robot", "R" + (i + 1) + (strategy ? " (" + strategy + ")" : ""));
+    add("cell", st.rdepot[i] ? "in the depot" : "(" + st.rx[i] + "," + st.ry[i] + ")" +
+      (st.rport[i] >= 0 ? ", on the " + PORT_NAMES[st.rport[i]] + " side" : ""));
+    add("task", st.rtask[i] >= 0 ? r.taskNames[st.rtask[i]] + (st.rreplan[i] ? " (replanned)" : "") : "\u2013");
+    add("goal", st.rtask[i] >= 0 && st.rtx[i] >= 0 ? "(" + st.rtx[i] + "," + st.rty[i] + ")" + cellWhat(st.rtx[i], st.rty[i]) : "\u2013");
+    const path = followedPath();
+    add("next cells", path.length ? path.length + " until its next task: " +
+      path.slice(0, 6).map(([x, y]) => "(" + x + "," + y + ")").join(" ") + (path.length > 6 ? " \u2026" : "") : "none in this task");
+    add("load", loadText(r, st, i));
+    add("moves / waits", st.rmoves[i] + " / " + st.rwaits[i] + (r.isWaiting(st, i) ? " (waiting for (" + st.rwx[i] + "," + st.rwy[i] + "))" : ""));
+    const hist = r.taskHistory(st, i, 12), n = r.taskCount(st, i);
+    $("sel-count").textContent = "(" + n + " so far" + (n > hist.length ? ", the last " + hist.length : "") + ")";
+    const ol = $("sel-history");
+    ol.textContent = "";
+    for (const ev of hist) {
+      const li = document.createElement("li");
+      li.textContent = "step " + ev.t + ": " + ev.task + (isInt(ev.x) ? " (" + ev.x + "," + ev.y + ")" : "") + (ev.replan ? " replan" : "");
+      if (ev.replan) li.className = "re";
+      ol.appendChild(li);
+    }
+  }
+
+  // ---- what a cell is (hover)
+
+  /** " (what is there)" for a goal cell: a shelf, destination or parking place. */
+  function cellWhat(x, y) {
+    const ch = app.replay.trace.layout.map[y][x];
+    if (ch === "S" || ch === "s") return ", a shelf";
+    if (ch === "D") return ", destination D" + (app.replay.destIndex.get(y * app.replay.width + x) + 1);
+    if (ch === "P") return ", a parking place";
+    return "";
+  }
+
+  /** What cell (x, y) is at the state shown, as lines of text (empty outside the layout). */
+  function describeCell(x, y) {
+    const r = app.replay, st = app.state;
+    const lines = [];
+    const dc = view.depotCell();
+    if (dc && x === dc[0] && y === dc[1]) {
+      const inside = [];
+      for (let i = 0; i < r.nr; i++) if (st.rdepot[i]) inside.push("R" + (i + 1));
+      return ["depot (entered and left through (" + r.entrance[0] + "," + r.entrance[1] + ")): " +
+        (inside.length ? inside.length + " robot(s): " + inside.join(", ") : "empty")];
+    }
+    if (x < 0 || y < 0 || x >= r.width || y >= r.height) return lines;
+    const ch = r.trace.layout.map[y][x], at = "(" + x + "," + y + ")";
+    switch (ch) {
+      case "-": case "|": lines.push("track " + at); break;
+      case "+": lines.push("turntable " + at); break;
+      case "P": lines.push("parking place " + at + (dc && x === r.entrance[0] && y === r.entrance[1] ? ", the depot's entrance" : "")); break;
+      case "D": {
+        const k = r.destIndex.get(y * r.width + x);
+        lines.push("destination D" + (k + 1) + " " + at + ": " + st.ddelivered[k] + " delivered");
+        break;
+      }
+      case "S": case "s": {
+        const here = [];
+        for (let c = 0; c < r.nc; c++) {
+          if (st.cstate[c] === C_SHELF && st.cx[c] === x && st.cy[c] === y) {
+            here.push("cargo C" + (c + 1) + " \u2192 destination D" + (r.trace.cargo[c].to + 1) + (st.chand[c] ? " (handed over)" : ""));
+          }
+        }
+        lines.push("shelf " + at + (here.length ? " with " + here.join(", ") : ", empty"));
+        break;
+      }
+      default: lines.push("floor " + at);
+    }
+    for (let i = 0; i < r.nr; i++) {
+      if (st.rdepot[i] || st.rx[i] !== x || st.ry[i] !== y) continue;
+      let t = "R" + (i + 1) + ": " + taskText(r, st, i);
+      if (st.rload[i] >= 0) t += ", carrying C" + (st.rload[i] + 1) + " \u2192 D" + (r.trace.cargo[st.rload[i]].to + 1);
+      lines.push(t);
+    }
+    return lines;
+  }
+
+  function showTip(px, py) {
+    if (!app.replay) return hideTip();
+    const [x, y] = view.cellAt(px, py);
+    const lines = describeCell(x, y);
+    app.hover = { px, py, x, y };
+    if (!lines.length) {
+      ui.tip.hidden = true;
+      return;
+    }
+    const text = lines.join("\n");
+    if (ui.tip.textContent !== text) ui.tip.textContent = text;
+    ui.tip.hidden = false;
+    const wrap = $("canvas-wrap"), w = wrap.clientWidth, h = wrap.clientHeight;
+    const tw = ui.tip.offsetWidth, th = ui.tip.offsetHeight;
+    ui.tip.style.left = Math.max(0, Math.min(w - tw, px + 14)) + "px";
+    ui.tip.style.top = Math.max(0, py + 16 + th > h ? py - 12 - th : py + 16) + "px";
+  }
+
+  function hideTip() {
+    app.hover = null;
+    ui.tip.hidden = true;
   }
 
   // ---- form and server
@@ -239,6 +448,169 @@
     const max = robotsLimit();
     ui.robots.max = String(max);
     if (Number(ui.robots.value) > max) ui.robots.value = String(max);
+    onRobotsChange();
+  }
+
+  /** The server's step budget for `robots` robots (docs/viewer.md): its max_steps default. */
+  function stepBudget(robots) {
+    const L = app.serverLimits;
+    if (!L.max_steps || !L.max_robot_steps) return null;
+    return Math.min(L.max_steps, Math.floor(L.max_robot_steps / Math.max(1, robots)));
+  }
+
+  function onRobotsChange() {
+    const input = ui.paramGrid.querySelector('[data-param="max_steps"]');
+    const budget = stepBudget(Number(ui.robots.value) || 1);
+    if (!input || budget === null) return;
+    input.placeholder = String(budget);
+    input.max = String(budget);
+    input.closest(".param").querySelector(".pnote").textContent =
+      "default " + input.dataset.default + "; this server: at most " + budget + " for " + (Number(ui.robots.value) || 1) + " robot(s)";
+  }
+
+  function onStrategyChange() {
+    ui.fleetLabel.hidden = ui.strategy.value !== "mixed";
+    if (!ui.fleetLabel.hidden && !ui.fleet.value) ui.fleet.value = "individual,cooperative";
+  }
+
+  /** The strategy select: the server's strategies and "mixed fleet". */
+  function buildStrategies(names) {
+    const keep = ui.strategy.value;
+    ui.strategy.textContent = "";
+    for (const n of [...names, "mixed"]) {
+      const o = document.createElement("option");
+      o.value = n;
+      o.textContent = n === "mixed" ? "mixed fleet\u2026" : n;
+      ui.strategy.appendChild(o);
+    }
+    ui.strategy.value = [...names, "mixed"].includes(keep) ? keep : names.includes("cooperative") ? "cooperative" : names[0];
+    onStrategyChange();
+  }
+
+  /** One input per model parameter (empty: the default), with its default and the paper's value. */
+  function buildParams(params) {
+    app.params = params;
+    ui.paramGrid.textContent = "";
+    for (const p of params) {
+      const label = document.createElement("label");
+      label.className = "param";
+      label.title = p.help;
+      const name = document.createElement("span");
+      name.className = "pname";
+      name.textContent = p.name;
+      let input;
+      if (p.choices) {
+        input = document.createElement("select");
+        const def = document.createElement("option");
+        def.value = "";
+        def.textContent = "default (" + p.default + ")";
+        input.appendChild(def);
+        for (const c of p.choices) {
+          const o = document.createElement("option");
+          o.value = c;
+          o.textContent = c;
+          input.appendChild(o);
+        }
+      } else {
+        input = document.createElement("input");
+        input.type = "number";
+        input.step = "1";
+        input.min = "0";
+        input.placeholder = p.default;
+      }
+      input.dataset.param = p.name;
+      input.dataset.default = p.default;
+      input.addEventListener("input", countParams);
+      input.addEventListener("change", countParams);
+      const note = document.createElement("span");
+      note.className = "pnote";
+      note.textContent = "default " + p.default + (p.paper != null ? " \u00b7 paper " + p.paper : "");
+      const help = document.createElement("span");
+      help.className = "phelp";
+      help.textContent = p.help.replace(/\s*\((paper|default)[^)]*\)/g, "");
+      label.append(name, input, note, help);
+      ui.paramGrid.appendChild(label);
+    }
+    onRobotsChange();
+    countParams();
+  }
+
+  function paramInputs() {
+    return Array.from(ui.paramGrid.querySelectorAll("[data-param]"));
+  }
+
+  function countParams() {
+    const n = paramInputs().filter((el) => el.value !== "").length;
+    ui.paramCount.textContent = n ? "(" + n + " set)" : "";
+  }
+
+  /** The parameters given in the form: {name: value} (numbers as numbers). */
+  function formParams() {
+    const out = {};
+    for (const el of paramInputs()) {
+      const v = el.value.trim();
+      if (v !== "") out[el.dataset.param] = /^-?[0-9]+$/.test(v) ? Number(v) : v;
+    }
+    return out;
+  }
+
+  /** The fleet text as one strategy per robot: the list repeated over `robots` robots. */
+  function fleetList(text, robots) {
+    const tags = text.split(",").map((t) => t.trim());
+    if (!tags.length || tags.some((t) => !t)) throw new Error("the fleet must be strategies separated by commas, e.g. individual,cooperative");
+    return Array.from({ length: robots }, (_, i) => tags[i % tags.length]);
+  }
+
+  /** The shortest list that repeated gives `tags` (individual,cooperative for I,C,I,C). */
+  function fleetPattern(tags) {
+    for (let n = 1; n < tags.length; n++) {
+      if (tags.length % n === 0 && tags.every((t, i) => t === tags[i % n])) return tags.slice(0, n);
+    }
+    return tags;
+  }
+
+  /** Sets the form from a loaded trace: its layout, strategies, robots, seed and parameters. */
+  function setFormFromTrace(trace) {
+    if (embedded) return;
+    const L = trace.layout, same = (m) => Array.isArray(m) && m.length === L.map.length && m.every((row, y) => row === L.map[y]);
+    const shipped = app.layouts.find((l) => l.name === L.name && same(l.map)) || app.layouts.find((l) => same(l.map));
+    if (shipped) {
+      ui.layout.value = shipped.name;
+    } else if (!(ui.layout.value === "__upload__" && app.uploaded && app.uploaded.name === L.name)) {
+      // A layout not shipped: run the trace's own map.
+      const name = L.name || "trace";
+      app.uploaded = { text: L.map.join("\n") + "\n", fmt: "map", name };
+      let o = ui.layout.querySelector('option[value="__upload__"]');
+      if (!o) {
+        o = document.createElement("option");
+        o.value = "__upload__";
+        ui.layout.appendChild(o);
+      }
+      o.textContent = "trace: " + name + " (" + L.width + "\u00d7" + L.height + ")";
+      ui.layout.value = "__upload__";
+    }
+    const nr = trace.robots.length;
+    ui.robots.value = String(nr);
+    const tags = trace.robots.map((r) => r.strategy);
+    if (tags.every((t) => t && t === tags[0]) && Array.from(ui.strategy.options, (o) => o.value).includes(tags[0])) {
+      ui.strategy.value = tags[0];
+    } else if (tags.every(Boolean)) {
+      ui.strategy.value = "mixed";
+      ui.fleet.value = fleetPattern(tags).join(",");
+    }
+    onStrategyChange();
+    if (trace.seed != null) ui.seed.value = String(trace.seed);
+    const tp = trace.params || {}, budget = stepBudget(nr);
+    for (const el of paramInputs()) {
+      const name = el.dataset.param, v = tp[name];
+      let text = v == null || String(v) === el.dataset.default ? "" : String(v);
+      // The server runs at most its budget; a longer run's max_steps is left to it.
+      if (name === "max_steps" && budget !== null && Number(v) >= budget) text = "";
+      if (el.tagName === "SELECT" && text && !Array.from(el.options, (o) => o.value).includes(text)) text = "";
+      el.value = text;
+    }
+    onLayoutChange();
+    countParams();
   }
 
   async function loadLayouts() {
@@ -253,6 +625,8 @@
     }
     app.layouts = info.layouts || [];
     app.serverLimits = info.limits || app.serverLimits;
+    if (Array.isArray(info.strategies) && info.strategies.length) buildStrategies(info.strategies);
+    if (Array.isArray(info.params)) buildParams(info.params);
     ui.layout.textContent = "";
     for (const l of app.layouts) {
       const o = document.createElement("option");
@@ -299,7 +673,16 @@
       showMessage("Seed must be a whole number from 0", "error");
       return;
     }
-    const body = { strategy: ui.strategy.value, robots, seed };
+    let strategy = ui.strategy.value;
+    if (strategy === "mixed") {
+      try {
+        strategy = fleetList(ui.fleet.value, robots);
+      } catch (e) {
+        showMessage("Fleet: " + e.message, "error");
+        return;
+      }
+    }
+    const body = { strategy, robots, seed, params: formParams() };
     if (ui.layout.value === "__upload__" && app.uploaded) {
       body.map = app.uploaded.text;
       body.fmt = app.uploaded.fmt;
@@ -459,6 +842,7 @@
       case "+": case "=": changeSpeed(1); break;
       case "-": case "_": changeSpeed(-1); break;
       case "f": case "F": view.fit(); app.dirty = true; break;
+      case "Escape": select(-1); break;
       default: handled = false;
     }
     if (handled) e.preventDefault();
@@ -467,6 +851,14 @@
   function installInput() {
     ui.form.addEventListener("submit", runSimulation);
     ui.layout.addEventListener("change", onLayoutChange);
+    ui.strategy.addEventListener("change", onStrategyChange);
+    ui.robots.addEventListener("input", onRobotsChange);
+    $("param-defaults").addEventListener("click", () => {
+      for (const el of paramInputs()) el.value = "";
+      countParams();
+    });
+    $("sel-close").addEventListener("click", () => select(-1));
+    ui.follow.addEventListener("change", () => { app.dirty = true; });
     ui.mapFile.addEventListener("change", onMapFile);
     ui.traceFile.addEventListener("change", onTraceFile);
     ui.download.addEventListener("click", download);
@@ -486,22 +878,44 @@
       view.zoom(Math.pow(1.0015, -e.deltaY * unit), e.clientX - rect.left, e.clientY - rect.top);
       app.dirty = true;
     }, { passive: false });
+    // A press that moves less than a few pixels is a click: it follows the robot there (or
+    // stops following on an empty spot); a longer one pans (and stops keeping the robot in view).
     let drag = null;
+    const local = (e) => {
+      const rect = ui.canvas.getBoundingClientRect();
+      return [e.clientX - rect.left, e.clientY - rect.top];
+    };
     ui.canvas.addEventListener("pointerdown", (e) => {
       if (e.button !== 0) return;
-      drag = { x: e.clientX, y: e.clientY, id: e.pointerId };
+      drag = { x: e.clientX, y: e.clientY, x0: e.clientX, y0: e.clientY, id: e.pointerId, moved: false };
       ui.canvas.setPointerCapture(e.pointerId);
-      ui.canvas.classList.add("dragging");
     });
     ui.canvas.addEventListener("pointermove", (e) => {
-      if (!drag || e.pointerId !== drag.id) return;
+      if (!drag || e.pointerId !== drag.id) {
+        if (!drag && app.replay) showTip(...local(e));
+        return;
+      }
+      if (!drag.moved && Math.hypot(e.clientX - drag.x0, e.clientY - drag.y0) < 5) return;
+      if (!drag.moved) {
+        drag.moved = true;
+        ui.canvas.classList.add("dragging");
+        hideTip();
+        if (app.selected >= 0) ui.follow.checked = false;
+      }
       view.pan(e.clientX - drag.x, e.clientY - drag.y);
       drag.x = e.clientX; drag.y = e.clientY;
       app.dirty = true;
     });
-    const endDrag = () => { drag = null; ui.canvas.classList.remove("dragging"); };
-    ui.canvas.addEventListener("pointerup", endDrag);
-    ui.canvas.addEventListener("pointercancel", endDrag);
+    ui.canvas.addEventListener("pointerup", (e) => {
+      if (drag && !drag.moved && app.replay) {
+        const [px, py] = local(e);
+        select(view.robotAt(app.state, app.tau, px, py));
+      }
+      drag = null;
+      ui.canvas.classList.remove("dragging");
+    });
+    ui.canvas.addEventListener("pointercancel", () => { drag = null; ui.canvas.classList.remove("dragging"); });
+    ui.canvas.addEventListener("pointerleave", () => { if (!drag) hideTip(); });
     ui.canvas.addEventListener("dblclick", () => { view.fit(); app.dirty = true; });
     const refit = () => {
       view.resize();
@@ -531,14 +945,20 @@
       eu: m.eu,
       busy: m.busy,
       scale: view.scale,
+      outcome: r.outcomeAt(st),
+      tau: st === app.state ? app.tau : st.step,
+      selected: app.selected,
       robots: Array.from({ length: r.nr }, (_, i) => {
-        const [px, py] = view.cellCenter(st.rx[i], st.ry[i]);
+        // Where it is drawn: its cell, or part of the way there while an operation runs.
+        const pose = r.pose(st, i, st === app.state ? app.tau : st.step);
+        const [px, py] = view.cellCenter(pose.x, pose.y);
         const b = r.busy(st, i);
         return {
           id: i, x: st.rx[i], y: st.ry[i], port: st.rport[i] >= 0 ? PORT_NAMES[st.rport[i]] : null,
           load: st.rload[i] >= 0 ? st.rload[i] : null, waiting: r.isWaiting(st, i),
           task: st.rtask[i] >= 0 ? r.taskNames[st.rtask[i]] : null,
           moves: st.rmoves[i], waits: st.rwaits[i], busy: b[0], busyEmpty: b[1], px, py,
+          drawnX: pose.x, drawnY: pose.y, angle: pose.angle, depot: !!st.rdepot[i],
         };
       }),
       cargo: Array.from({ length: r.nc }, (_, c) => ({
@@ -551,9 +971,26 @@
   Object.assign(sr, {
     state: stateAt,
     seek: (s) => { pause(); seek(s); },
+    /** Shows time `tau` (paused): the state of step ceil(tau), operations drawn that far along. */
+    seekTime: (tau) => {
+      pause();
+      seek(Math.ceil(tau));
+      if (app.replay) app.tau = Math.max(app.state.step - 1, Math.min(app.state.step, tau));
+    },
     play, pause,
     playing: () => app.playing,
     cellCenter: (x, y) => view.cellCenter(x, y),
+    /** Follows robot i (-1: none), as a click on it does. */
+    select: (i) => select(i),
+    /** What the pointer over cell (x, y) is told (the hover text's lines). */
+    describeCell: (x, y) => (app.replay ? describeCell(x, y) : null),
+    /** The followed robot's next cells and its last n tasks at the shown step. */
+    followed: (n) => (app.replay && app.selected >= 0 ? {
+      robot: app.selected, path: followedPath(),
+      history: app.replay.taskHistory(app.state, app.selected, n || 12).map((ev) => ({ t: ev.t, task: ev.task, x: ev.x, y: ev.y })),
+    } : null),
+    /** Where the depot is drawn (a cell beside the entrance), or null. */
+    depotCell: () => view.depotCell(),
     loaded: () => !!app.replay,
     standaloneHtml: () => (app.traceText ? standaloneHtml(app.traceText) : Promise.resolve(null)),
     /** null if the page would play trace `text`, else the message saying why not. */

@@ -1,7 +1,9 @@
 /* shelfrelay viewer, part 2 of 4 (replay.js): the state at any step of a checked trace.
  *
  * Replay turns the events into effects sorted by step and keeps snapshots for fast scrubbing;
- * metrics() gives the paper's T_total, TR and %EU as they stand at a step. No drawing, no page.
+ * metrics() gives the paper's T_total, TR and %EU as they stand at a step, outcomeAt() what is
+ * known of the run's end there, pose() where a robot is between two steps (for smooth motion),
+ * upcomingCells() and taskHistory() a robot's next moves and past tasks. No drawing, no page.
  */
 (function (sr) {
   "use strict";
@@ -23,6 +25,10 @@
   const FX_MOVE = 0, FX_ROTATE = 1, FX_OP = 2, FX_WAIT = 3, FX_TASK = 4, FX_PICKED = 5, FX_DROPPED = 6;
   // Where a cargo is.
   const C_SHELF = 0, C_ROBOT = 1, C_DELIVERED = 2;
+  // The kind of a robot's current operation (what pose() interpolates).
+  const OP_NONE = 0, OP_MOVE = 1, OP_TURN = 2, OP_STRAIGHT = 3, OP_HANDLE = 4;
+  // The heading marker's angle for each side of a turntable (N, E, S, W; y grows downwards).
+  const PORT_ANGLE = [-Math.PI / 2, 0, Math.PI / 2, Math.PI];
 
   /**
    * The replay of one trace: the start state plus every event, turned into effects sorted by the
@@ -44,8 +50,71 @@
       L.destinations.forEach((d, k) => this.destIndex.set(d[1] * L.width + d[0], k));
       this.taskNames = [];
       this.taskCodes = new Map();
+      // parking = depot (docs/model.md): robots wait off the track, beside the entrance cell
+      // (their start cell); one enters the depot at its PARKED task and leaves with its next move.
+      this.depotRun = trace.robots.some((r) => r.depot === true) || !!(trace.params && trace.params.parking === "depot");
+      const d0 = trace.robots.find((r) => r.depot === true) || trace.robots[0];
+      this.entrance = [d0.x, d0.y];
       this.buildEffects();
+      this.buildRobotEvents();
       this.buildSnapshots();
+    }
+
+    /** Each robot's move and task events (indices into trace.events), in order. */
+    buildRobotEvents() {
+      const events = this.trace.events, count = new Int32Array(this.nr);
+      const mine = (ev) => ev && (ev.e === "move" || ev.e === "task");
+      for (const ev of events) if (mine(ev)) count[ev.r]++;
+      this.robotEvents = Array.from(count, (n) => new Int32Array(n));
+      count.fill(0);
+      events.forEach((ev, i) => {
+        if (mine(ev)) this.robotEvents[ev.r][count[ev.r]++] = i;
+      });
+    }
+
+    /** The index in robotEvents[r] of robot r's first move/task event after step s. */
+    robotEventAfter(r, s) {
+      const list = this.robotEvents[r], events = this.trace.events;
+      let lo = 0, hi = list.length;
+      while (lo < hi) {
+        const mid = (lo + hi) >>> 1;
+        if (events[list[mid]].t <= s) lo = mid + 1;
+        else hi = mid;
+      }
+      return lo;
+    }
+
+    /**
+     * The cells robot r will move through after the state's step in its current task: its move
+     * events up to its next task event (a new task or a replan), at most `limit` of them. The
+     * trace holds no planned path, so this is what the robot actually drives next.
+     */
+    upcomingCells(st, r, limit) {
+      const list = this.robotEvents[r], events = this.trace.events, out = [];
+      for (let k = this.robotEventAfter(r, st.step); k < list.length && out.length < limit; k++) {
+        const ev = events[list[k]];
+        if (ev.e === "task") break;
+        out.push([ev.x, ev.y]);
+      }
+      return out;
+    }
+
+    /** Robot r's last `n` task events up to the state's step, newest first. */
+    taskHistory(st, r, n) {
+      const list = this.robotEvents[r], events = this.trace.events, out = [];
+      for (let k = this.robotEventAfter(r, st.step) - 1; k >= 0 && out.length < n; k--) {
+        const ev = events[list[k]];
+        if (ev.e === "task") out.push(ev);
+      }
+      return out;
+    }
+
+    /** How many task events robot r has had up to the state's step. */
+    taskCount(st, r) {
+      const list = this.robotEvents[r], events = this.trace.events;
+      let n = 0;
+      for (let k = this.robotEventAfter(r, st.step) - 1; k >= 0; k--) if (events[list[k]].e === "task") n++;
+      return n;
     }
 
     taskCode(name) {
@@ -119,6 +188,9 @@
         step: 0,
         fx: 0,
         rx: new Int32Array(nr), ry: new Int32Array(nr), rport: new Int8Array(nr),
+        // Where the current operation started from (cell and side), and its kind.
+        rfx: new Int32Array(nr), rfy: new Int32Array(nr), rfport: new Int8Array(nr),
+        ropKind: new Uint8Array(nr), rdepot: new Uint8Array(nr),
         rload: new Int32Array(nr).fill(-1),
         rtask: new Int32Array(nr).fill(-1), rtx: new Int32Array(nr), rty: new Int32Array(nr),
         rreplan: new Uint8Array(nr),
@@ -134,8 +206,9 @@
         delivered: 0, lastDelivery: 0, handovers: 0,
       };
       this.trace.robots.forEach((r, i) => {
-        st.rx[i] = r.x; st.ry[i] = r.y;
-        st.rport[i] = portCode(r.port);
+        st.rx[i] = st.rfx[i] = r.x; st.ry[i] = st.rfy[i] = r.y;
+        st.rport[i] = st.rfport[i] = portCode(r.port);
+        st.rdepot[i] = r.depot === true ? 1 : 0;
       });
       this.trace.cargo.forEach((c, i) => {
         st.cx[i] = c.x; st.cy[i] = c.y;
@@ -161,15 +234,21 @@
         const r = ev.r;
         switch (this.fxKind[k]) {
           case FX_MOVE:
+            st.rfx[r] = st.rx[r]; st.rfy[r] = st.ry[r]; st.rfport[r] = st.rport[r];
             st.rx[r] = ev.x; st.ry[r] = ev.y;
             st.rport[r] = portCode(ev.port);
+            st.rdepot[r] = 0;
+            st.ropKind[r] = OP_MOVE;
             this.startOp(st, r, ev);
             break;
           case FX_ROTATE:
+            st.rfport[r] = st.rport[r];
             if (portCode(ev.port) >= 0) st.rport[r] = portCode(ev.port);
+            st.ropKind[r] = ev.e === "turn" ? OP_TURN : OP_STRAIGHT;
             this.startOp(st, r, ev);
             break;
           case FX_OP:
+            st.ropKind[r] = OP_HANDLE;
             this.startOp(st, r, ev);
             break;
           case FX_WAIT:
@@ -184,6 +263,7 @@
             st.rtx[r] = isInt(ev.x) ? ev.x : -1;
             st.rty[r] = isInt(ev.y) ? ev.y : -1;
             st.rreplan[r] = ev.replan ? 1 : 0;
+            if (ev.task === "PARKED" && this.depotRun) st.rdepot[r] = 1;
             break;
           case FX_PICKED:
             st.cstate[ev.c] = C_ROBOT; st.crobot[ev.c] = r;
@@ -229,7 +309,7 @@
     }
 
     buildSnapshots() {
-      const perState = this.nr * 24 + this.nc * 6 + this.nd + 8;
+      const perState = this.nr * 30 + this.nc * 6 + this.nd + 8;
       const count = Math.max(1, Math.min(2000, Math.floor(SNAPSHOT_BUDGET / perState)));
       this.interval = Math.max(25, Math.ceil(this.maxStep / count));
       this.snapshots = [];
@@ -279,7 +359,67 @@
     isWaiting(st, r) {
       return st.rwaitEnd[r] >= st.step && st.rwaitT[r] <= st.step;
     }
+
+    /** The step the run ended on: result.steps, or the last step of the trace without one. */
+    endStep() {
+      const res = this.trace.result;
+      return res && isInt(res.steps) ? res.steps : this.maxStep;
+    }
+
+    /**
+     * What is known of the run's end at the state's step: `running` until the run's last step,
+     * then how it ended (`finished` with the step, or `unfinished` with the result's reason).
+     * `delivered` is the step all cargo was delivered by (null while some is not).
+     */
+    outcomeAt(st) {
+      const res = this.trace.result || {}, end = this.endStep();
+      const delivered = this.nc > 0 && st.delivered === this.nc ? st.lastDelivery : null;
+      if (st.step < end || (res.finished == null && !res.reason && !res.outcome)) {
+        return { kind: "running", end, delivered };
+      }
+      if (res.finished === true) return { kind: "finished", end, delivered, reason: res.reason || null };
+      return { kind: "unfinished", end, delivered, reason: res.reason || res.outcome || null };
+    }
+
+    /**
+     * Where robot r is drawn at time `tau` (the state's step or up to one step before it, while
+     * playing): its current operation, which takes steps ropT .. ropT + d - 1, is done by the
+     * fraction (tau - ropT + 1) / d. A move slides from the cell it left, a turn rotates the
+     * heading marker, a straight crossing moves it to the opposite side. Returns the cell
+     * coordinates [x, y] (fractional while moving), the marker's angle (null: none, on a track)
+     * and, crossing straight, the marker's offset from the centre [dx, dy] (radius units).
+     */
+    pose(st, r, tau) {
+      const d = st.ropD[r];
+      let p = d > 0 ? (tau - st.ropT[r] + 1) / d : 1;
+      p = p < 0 ? 0 : p > 1 ? 1 : p;
+      const port = st.rport[r], from = st.rfport[r];
+      let x = st.rx[r], y = st.ry[r], angle = port >= 0 ? PORT_ANGLE[port] : null, offset = null;
+      switch (st.ropKind[r]) {
+        case OP_MOVE:
+          x = st.rfx[r] + (x - st.rfx[r]) * p;
+          y = st.rfy[r] + (y - st.rfy[r]) * p;
+          break;
+        case OP_TURN:
+          if (from >= 0 && port >= 0 && p < 1) {
+            let delta = PORT_ANGLE[port] - PORT_ANGLE[from];
+            if (delta > Math.PI) delta -= 2 * Math.PI;
+            if (delta < -Math.PI) delta += 2 * Math.PI;
+            angle = PORT_ANGLE[from] + delta * p;
+          }
+          break;
+        case OP_STRAIGHT:
+          if (from >= 0 && port >= 0 && p < 1) {
+            const a0 = PORT_ANGLE[from], a1 = PORT_ANGLE[port];
+            offset = [Math.cos(a0) + (Math.cos(a1) - Math.cos(a0)) * p, Math.sin(a0) + (Math.sin(a1) - Math.sin(a0)) * p];
+          }
+          break;
+        default:
+          break;
+      }
+      return { x, y, angle, offset };
+    }
   }
 
-  sr.replay = { Replay, C_SHELF };
+  sr.replay = { Replay, C_SHELF, C_ROBOT, C_DELIVERED, PORT_ANGLE };
 })(window.shelfrelay = window.shelfrelay || {});

@@ -145,6 +145,7 @@
     t.robots.forEach((r, i) => {
       if (!isObj(r) || !cell(r.x, r.y)) throw bad("robots[" + i + "] has no start cell inside the layout: " + show(r));
       if (r.port != null && portCode(r.port) < 0) throw bad("robots[" + i + "].port must be N, E, S, W or null, found " + show(r.port));
+      if (r.depot != null && typeof r.depot !== "boolean") throw bad("robots[" + i + "].depot must be true or false, found " + show(r.depot));
       if (r.strategy != null && !STRATEGIES.includes(r.strategy)) {
         throw bad("robots[" + i + "].strategy must be one of " + STRATEGIES.join(", ") + ", found " + show(r.strategy));
       }

@@ -1,7 +1,9 @@
 /* shelfrelay viewer, part 3 of 4 (view.js): the canvas view of a replay's state.
  *
  * View holds the canvas and its zoom/pan transform and draws the warehouse (tracks, turntables,
- * shelves, destinations, parking), the cargo and the robots of one state.
+ * shelves, destinations, parking), the cargo and the robots of one state, robots in motion
+ * between two steps (Replay.pose), the depot of a `parking = depot` run, and the followed robot
+ * with its goal and next cells.
  */
 (function (sr) {
   "use strict";
@@ -20,6 +22,8 @@
     robotLoaded: "#ff5fb4",
     waiting: "#ff8c00",
     handover: "#ffffff",
+    selected: "#00a86b",
+    depot: "#dfe1e6",
   };
 
   /** The canvas, its zoom/pan transform (CSS px per cell, offset) and the drawing of a state. */
@@ -60,14 +64,21 @@
       this.staticDirty = true;
     }
 
-    /** Scales the warehouse to fit the canvas and centres it. */
+    /** The cell the depot is drawn on (beside the entrance, outside the map), or null. */
+    depotCell() {
+      const r = this.replay;
+      return r && r.depotRun ? [r.entrance[0] - 1, r.entrance[1]] : null;
+    }
+
+    /** Scales the warehouse (and the depot beside it) to fit the canvas and centres it. */
     fit() {
       if (!this.replay) return;
-      const pad = 12;
-      const s = Math.min((this.cssW - 2 * pad) / this.replay.width, (this.cssH - 2 * pad) / this.replay.height);
+      const pad = 12, dc = this.depotCell();
+      const x0 = dc ? Math.min(0, dc[0]) : 0, w = this.replay.width - x0;
+      const s = Math.min((this.cssW - 2 * pad) / w, (this.cssH - 2 * pad) / this.replay.height);
       this.scale = Math.max(0.05, s);
       this.minScale = this.scale / 4;
-      this.ox = (this.cssW - this.scale * this.replay.width) / 2;
+      this.ox = (this.cssW - this.scale * w) / 2 - x0 * this.scale;
       this.oy = (this.cssH - this.scale * this.replay.height) / 2;
       this.fitted = true;
       this.staticDirty = true;
@@ -104,6 +115,39 @@
     /** The canvas point (CSS px) at the centre of cell (x, y). */
     cellCenter(x, y) {
       return [this.ox + (x + 0.5) * this.scale, this.oy + (y + 0.5) * this.scale];
+    }
+
+    /** The cell [x, y] under the canvas point (px, py) (possibly outside the layout). */
+    cellAt(px, py) {
+      return [Math.floor((px - this.ox) / this.scale), Math.floor((py - this.oy) / this.scale)];
+    }
+
+    /** Pans so that cell (x, y) is in view: centres it when part of it is outside the canvas. */
+    keepInView(x, y) {
+      const [px, py] = this.cellCenter(x, y), h = this.scale / 2;
+      if (px - h < 0 || px + h > this.cssW || py - h < 0 || py + h > this.cssH) {
+        this.ox += this.cssW / 2 - px;
+        this.oy += this.cssH / 2 - py;
+        this.clamp();
+        this.staticDirty = true;
+        return true;
+      }
+      return false;
+    }
+
+    /** The robot drawn nearest to canvas point (px, py) within its disc (a few px at least), or -1. */
+    robotAt(st, tau, px, py) {
+      const r = this.replay;
+      if (!r) return -1;
+      const reach = Math.max(8, this.scale * 0.55);
+      let best = -1, bestD = reach;
+      for (let i = 0; i < r.nr; i++) {
+        if (st.rdepot[i]) continue;
+        const p = r.pose(st, i, tau), [cx, cy] = this.cellCenter(p.x, p.y);
+        const dist = Math.hypot(cx - px, cy - py);
+        if (dist < bestD) { best = i; bestD = dist; }
+      }
+      return best;
     }
 
     visibleRange() {
@@ -230,8 +274,14 @@
       this.staticDirty = false;
     }
 
-    /** Draws the state: the static layer, then cargo, delivered counts and robots. */
-    draw(st) {
+    /**
+     * Draws the state: the static layer, then cargo, delivered counts and robots. `opts`: `tau`,
+     * the time shown (the state's step, or up to one step before it while playing), `selected`,
+     * the followed robot (-1: none), and `path`, the cells it moves through next.
+     */
+    draw(st, opts) {
+      opts = opts || {};
+      const tau = opts.tau != null ? opts.tau : st.step;
       const g = this.ctx;
       g.setTransform(1, 0, 0, 1, 0, 0);
       if (!this.replay) {
@@ -289,46 +339,133 @@
           g.fillText("\u00d7" + st.ddelivered[k], cx, cy + s * 0.24);
         });
       }
-      // Robots: blue, pink with cargo, an orange ring while waiting, their id, the side they face.
+      // The followed robot's goal (its task's cell) and the cells it moves through next.
+      const sel = opts.selected != null && opts.selected >= 0 && opts.selected < r.nr ? opts.selected : -1;
+      if (sel >= 0 && !st.rdepot[sel]) this.drawFollowed(st, sel, tau, opts.path || []);
+      // Robots: blue, pink with cargo, an orange ring while waiting, their id, the side they face;
+      // drawn where they are between two steps (a move slides, a turn rotates the side marker).
       const rad = Math.max(2.5, s * 0.42);
+      const inDepot = [];
       for (let i = 0; i < r.nr; i++) {
-        const x = st.rx[i], y = st.ry[i];
-        if (x < x0 - 1 || x > x1 + 1 || y < y0 - 1 || y > y1 + 1) continue;
-        const [cx, cy] = this.cellCenter(x, y);
-        const loaded = st.rload[i] >= 0;
-        if (r.isWaiting(st, i)) {
-          g.strokeStyle = COLORS.waiting;
-          g.lineWidth = Math.max(2, s * 0.12);
-          g.beginPath();
-          g.arc(cx, cy, rad + g.lineWidth / 2, 0, 2 * Math.PI);
+        if (st.rdepot[i]) {
+          inDepot.push(i);
+          continue;
+        }
+        const p = r.pose(st, i, tau);
+        if (p.x < x0 - 1 || p.x > x1 + 1 || p.y < y0 - 1 || p.y > y1 + 1) continue;
+        const [cx, cy] = this.cellCenter(p.x, p.y);
+        this.drawRobot(st, i, cx, cy, rad, p, i === sel);
+      }
+      if (this.depotCell()) this.drawDepot(st, inDepot, sel);
+    }
+
+    /** One robot at canvas point (cx, cy), disc radius `rad`, pose `p` (Replay.pose). */
+    drawRobot(st, i, cx, cy, rad, p, selected) {
+      const g = this.ctx, s = this.scale, r = this.replay, cargo = r.trace.cargo;
+      const loaded = st.rload[i] >= 0;
+      if (selected) {
+        // A ring that stands out however far the view is zoomed out.
+        g.strokeStyle = COLORS.selected;
+        g.lineWidth = Math.max(2.5, s * 0.14);
+        g.beginPath();
+        g.arc(cx, cy, Math.max(9, rad + g.lineWidth * 1.6), 0, 2 * Math.PI);
+        g.stroke();
+      }
+      if (r.isWaiting(st, i)) {
+        g.strokeStyle = COLORS.waiting;
+        g.lineWidth = Math.max(2, s * 0.12);
+        g.beginPath();
+        g.arc(cx, cy, rad + g.lineWidth / 2, 0, 2 * Math.PI);
+        g.stroke();
+      }
+      g.fillStyle = loaded ? COLORS.robotLoaded : COLORS.robot;
+      g.beginPath();
+      g.arc(cx, cy, rad, 0, 2 * Math.PI);
+      g.fill();
+      if (s >= 12 && (p.angle !== null || p.offset)) {
+        const [ux, uy] = p.offset || [Math.cos(p.angle), Math.sin(p.angle)];
+        g.fillStyle = loaded ? "#5a0630" : "#fff";
+        g.beginPath();
+        g.arc(cx + ux * rad * 0.72, cy + uy * rad * 0.72, Math.max(1.5, s * 0.06), 0, 2 * Math.PI);
+        g.fill();
+      }
+      if (s >= 14) {
+        const label = "R" + (i + 1);
+        g.font = "bold " + Math.round(s * (label.length > 3 ? 0.24 : 0.3)) + "px sans-serif";
+        g.fillStyle = loaded ? "#3a0020" : "#fff";
+        g.fillText(label, cx, cy + 0.5);
+      }
+      if (loaded && s >= 20) {
+        // The carried cargo as a small red badge with its destination number.
+        const b = s * 0.3, bx = cx + rad * 0.45, by = cy - rad - b * 0.25;
+        g.fillStyle = COLORS.cargo;
+        g.fillRect(bx, by, b, b);
+        g.fillStyle = "#fff";
+        g.font = "bold " + Math.round(b * 0.8) + "px sans-serif";
+        g.fillText(String(cargo[st.rload[i]].to + 1), bx + b / 2, by + b / 2 + 0.5);
+      }
+    }
+
+    /** The followed robot's next cells (a line from where it is) and its goal cell (a frame). */
+    drawFollowed(st, i, tau, path) {
+      const g = this.ctx, s = this.scale, r = this.replay;
+      const p = r.pose(st, i, tau);
+      g.save();
+      if (path.length) {
+        g.strokeStyle = COLORS.selected;
+        g.globalAlpha = 0.75;
+        g.lineWidth = Math.max(2, s * 0.14);
+        g.lineJoin = "round";
+        g.lineCap = "round";
+        g.beginPath();
+        g.moveTo(...this.cellCenter(p.x, p.y));
+        for (const [x, y] of path) g.lineTo(...this.cellCenter(x, y));
+        g.stroke();
+        const [ex, ey] = this.cellCenter(...path[path.length - 1]);
+        g.fillStyle = COLORS.selected;
+        g.beginPath();
+        g.arc(ex, ey, Math.max(2.5, s * 0.16), 0, 2 * Math.PI);
+        g.fill();
+      }
+      if (st.rtask[i] >= 0 && st.rtx[i] >= 0) {
+        g.globalAlpha = 1;
+        g.strokeStyle = COLORS.selected;
+        g.lineWidth = Math.max(2, s * 0.12);
+        g.setLineDash([Math.max(3, s * 0.2), Math.max(2, s * 0.12)]);
+        const px = this.ox + st.rtx[i] * s, py = this.oy + st.rty[i] * s, m = Math.max(1, s * 0.04);
+        g.strokeRect(px - m, py - m, s + 2 * m, s + 2 * m);
+      }
+      g.restore();
+    }
+
+    /** The depot of a `parking = depot` run: a box beside the entrance with the robots in it. */
+    drawDepot(st, inDepot, sel) {
+      const g = this.ctx, s = this.scale, [dx, dy] = this.depotCell();
+      const px = this.ox + dx * s, py = this.oy + dy * s;
+      g.fillStyle = COLORS.depot;
+      g.strokeStyle = "#8a8f99";
+      g.lineWidth = 1;
+      g.fillRect(px + s * 0.06, py + s * 0.06, s * 0.88, s * 0.88);
+      g.strokeRect(px + s * 0.06, py + s * 0.06, s * 0.88, s * 0.88);
+      // Up to nine robots as small discs (3 x 3), and the count.
+      const k = Math.min(9, inDepot.length), rr = Math.max(1.2, s * 0.11);
+      for (let j = 0; j < k; j++) {
+        const i = inDepot[j];
+        const cx = px + s * (0.25 + 0.25 * (j % 3)), cy = py + s * (0.25 + 0.25 * Math.floor(j / 3));
+        g.fillStyle = st.rload[i] >= 0 ? COLORS.robotLoaded : COLORS.robot;
+        g.beginPath();
+        g.arc(cx, cy, rr, 0, 2 * Math.PI);
+        g.fill();
+        if (i === sel) {
+          g.strokeStyle = COLORS.selected;
+          g.lineWidth = Math.max(1.5, s * 0.05);
           g.stroke();
         }
-        g.fillStyle = loaded ? COLORS.robotLoaded : COLORS.robot;
-        g.beginPath();
-        g.arc(cx, cy, rad, 0, 2 * Math.PI);
-        g.fill();
-        if (s >= 12 && st.rport[i] >= 0) {
-          const a = [-Math.PI / 2, 0, Math.PI / 2, Math.PI][st.rport[i]];
-          g.fillStyle = loaded ? "#5a0630" : "#fff";
-          g.beginPath();
-          g.arc(cx + Math.cos(a) * rad * 0.72, cy + Math.sin(a) * rad * 0.72, Math.max(1.5, s * 0.06), 0, 2 * Math.PI);
-          g.fill();
-        }
-        if (s >= 14) {
-          const label = "R" + (i + 1);
-          g.font = "bold " + Math.round(s * (label.length > 3 ? 0.24 : 0.3)) + "px sans-serif";
-          g.fillStyle = loaded ? "#3a0020" : "#fff";
-          g.fillText(label, cx, cy + 0.5);
-        }
-        if (loaded && s >= 20) {
-          // The carried cargo as a small red badge with its destination number.
-          const b = s * 0.3, bx = cx + rad * 0.45, by = cy - rad - b * 0.25;
-          g.fillStyle = COLORS.cargo;
-          g.fillRect(bx, by, b, b);
-          g.fillStyle = "#fff";
-          g.font = "bold " + Math.round(b * 0.8) + "px sans-serif";
-          g.fillText(String(cargo[st.rload[i]].to + 1), bx + b / 2, by + b / 2 + 0.5);
-        }
+      }
+      if (s >= 14) {
+        g.fillStyle = "#3b3f47";
+        g.font = Math.round(s * 0.24) + "px sans-serif";
+        g.fillText("depot " + inDepot.length, px + s / 2, py - s * 0.18);
       }
     }
   }
