@@ -24,6 +24,7 @@ from shelfrelay.exceptions import (
 )
 from shelfrelay.experiments import sweep
 from shelfrelay.simulation import RunResult, simulate
+from shelfrelay.world import TimeSeries, World
 
 __version__: str = _core.__version__
 
@@ -34,7 +35,9 @@ __all__ = [
     "ParameterError",
     "RunResult",
     "ShelfrelayError",
+    "TimeSeries",
     "UnknownNameError",
+    "World",
     "__version__",
     "layouts",
     "params",

@@ -16,6 +16,7 @@ from shelfrelay.exceptions import ParameterError, ShelfrelayError
 __all__ = [
     "RunResult",
     "check_robots",
+    "check_seed",
     "check_text",
     "param_pairs",
     "require_pandas",
@@ -189,12 +190,36 @@ class RunResult:
     plans: int
     plan_nodes: int
     trace_json: str | None = field(default=None, repr=False, compare=False)
+    series_json: str | None = field(default=None, repr=False, compare=False)
 
     @classmethod
     def from_json(cls, text: str, trace_json: str | None = None) -> RunResult:
         """Builds a result from the core's JSON."""
         d = json.loads(text)
-        return cls(**d, trace_json=trace_json)
+        series = d.pop("series", None)
+        return cls(
+            **d,
+            trace_json=trace_json,
+            series_json=None if series is None else json.dumps(series),
+        )
+
+    def series(self, every: int | None = None) -> Any:
+        """The run's time series (a :class:`~shelfrelay.world.TimeSeries`: deliveries so far,
+        robots moving/handling/waiting/idle/parked, waits so far, as columns; ``as_frame()`` for
+        pandas), every ``every`` steps (a multiple of the recorded interval; ``None``: as
+        recorded).
+
+        Raises:
+            ParameterError: the run recorded no series: pass ``series=N`` to ``simulate``.
+        """
+        from shelfrelay.world import TimeSeries
+
+        if self.series_json is None:
+            raise ParameterError(
+                "this run recorded no time series; run it with simulate(..., series=1) "
+                "(or series=N for a row every N steps)"
+            )
+        return TimeSeries.from_json(self.series_json, every)
 
     @property
     def t_total(self) -> int | None:
@@ -226,7 +251,7 @@ class RunResult:
         return {
             k: getattr(self, k)
             for k in self.__dataclass_fields__
-            if k != "trace_json"
+            if k not in ("trace_json", "series_json")
         }
 
     def to_frame(self) -> Any:
@@ -238,6 +263,15 @@ class RunResult:
         """
         pd = require_pandas("RunResult.to_frame()")
         return pd.DataFrame(self.robot_stats)
+
+
+def check_seed(seed: Any) -> int:
+    """``seed`` if it is a whole number from 0 to ``MAX_SEED``, else a :class:`ParameterError`."""
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= MAX_SEED:
+        raise ParameterError(
+            f"invalid parameter seed: {shown(seed)}; allowed: a whole number from 0 to {MAX_SEED}"
+        )
+    return seed
 
 
 def require_pandas(what: str) -> Any:
@@ -260,6 +294,7 @@ def simulate(
     seed: int = 1,
     *,
     trace: bool = False,
+    series: int = 0,
     **params: Any,
 ) -> RunResult:
     """Runs one simulation and returns its :class:`RunResult`.
@@ -273,6 +308,7 @@ def simulate(
         robots: number of robots (at least 1, at most the layout's parking places).
         seed: the seed of the run's random numbers (cargo destinations, waits), 0 to 2**64-1.
         trace: also record the event trace (``result.trace``) for the viewer.
+        series: record the time series (``result.series()``) every this many steps; 0: none.
         **params: model parameters by name, e.g. ``gt=22``, ``max_steps=50000``
             (``shelfrelay.params()`` lists them).
 
@@ -281,11 +317,14 @@ def simulate(
     """
     lay = resolve_layout(layout)
     tags = resolve_strategies(strategy, check_robots(robots, lay))
-    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= MAX_SEED:
-        raise ParameterError(
-            f"invalid parameter seed: {shown(seed)}; allowed: a whole number from 0 to {MAX_SEED}"
-        )
+    check_seed(seed)
     if not isinstance(trace, bool):
         raise ParameterError(f"invalid parameter trace: {shown(trace)}; allowed: True or False")
-    result, trace_text = _core.simulate(lay, tags, seed, param_pairs(params), trace)
+    if isinstance(series, bool) or not isinstance(series, int) or series < 0:
+        raise ParameterError(
+            f"invalid parameter series: {shown(series)}; allowed: a whole number, 0 (none) or more"
+        )
+    if series and trace:
+        raise ParameterError("invalid parameters: series and trace cannot be recorded in one run; run twice")
+    result, trace_text = _core.simulate(lay, tags, seed, param_pairs(params), trace, series)
     return RunResult.from_json(result, trace_text)

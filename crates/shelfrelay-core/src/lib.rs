@@ -58,6 +58,9 @@ pub struct RunResult {
     /// Path searches the planner made, and nodes it settled.
     pub plans: u64,
     pub plan_nodes: u64,
+    /// The time series, when the world recorded one ([`world::World::record_series`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub series: Option<metrics::Series>,
 }
 
 /// Runs one simulation to its end (done, or the step budget).
@@ -109,6 +112,7 @@ pub fn result_of(w: &world::World, config: &world::RunConfig) -> RunResult {
         robot_stats: w.robots.iter().map(|r| r.stats.clone()).collect(),
         plans,
         plan_nodes,
+        series: w.series(),
     }
 }
 

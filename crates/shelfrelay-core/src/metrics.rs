@@ -132,3 +132,58 @@ impl Metrics {
         }
     }
 }
+
+/// A time series of a run, one row every `every` steps (and at step 0): deliveries so far, the
+/// robots by what they are doing at the end of the step, and the waits so far. Columns, not rows,
+/// so a long run costs a few numbers per row. Recorded by
+/// [`World::record_series`](crate::world::World::record_series), cheaply: counters at the end of
+/// the steps it samples, no trace.
+#[derive(Debug, Clone, Default, PartialEq, Eq, Serialize)]
+pub struct Series {
+    /// Steps between rows.
+    pub every: u64,
+    /// The step of each row.
+    pub t: Vec<u64>,
+    /// Cargo delivered so far.
+    pub delivered: Vec<u32>,
+    /// Robots in a move (a `MOVE`, straight across or a turn on a turntable).
+    pub moving: Vec<u32>,
+    /// Robots picking or dropping a cargo.
+    pub handling: Vec<u32>,
+    /// Robots in a random wait after finding their next track occupied.
+    pub waiting: Vec<u32>,
+    /// Robots with nothing to do that are not parked (waiting for cargo, stranded, or between
+    /// operations).
+    pub idle: Vec<u32>,
+    /// Robots parked.
+    pub parked: Vec<u32>,
+    /// Waits started so far (all robots).
+    pub waits: Vec<u64>,
+}
+
+impl Series {
+    /// An empty series sampled every `every` steps (at least 1).
+    pub fn new(every: u64) -> Series {
+        Series {
+            every: every.max(1),
+            ..Default::default()
+        }
+    }
+
+    /// Appends a row: `counts` are the robots moving, handling, waiting, idle and parked.
+    pub fn push(&mut self, t: u64, delivered: usize, counts: [u32; 5], waits: u64) {
+        self.t.push(t);
+        self.delivered.push(delivered as u32);
+        self.moving.push(counts[0]);
+        self.handling.push(counts[1]);
+        self.waiting.push(counts[2]);
+        self.idle.push(counts[3]);
+        self.parked.push(counts[4]);
+        self.waits.push(waits);
+    }
+
+    /// The step of the last row.
+    pub fn last_t(&self) -> Option<u64> {
+        self.t.last().copied()
+    }
+}

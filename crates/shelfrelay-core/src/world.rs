@@ -20,7 +20,7 @@ use crate::error::{Error, Result};
 use crate::graph::planner::Planner;
 use crate::graph::Port;
 use crate::layout::Layout;
-use crate::metrics::{Metrics, RobotStats};
+use crate::metrics::{Metrics, RobotStats, Series};
 use crate::state::initial_orders;
 pub use crate::state::{Cargo, CargoId, Place, RobotId, State};
 use crate::strategy::{self, Strategy};
@@ -28,7 +28,7 @@ use crate::trace::Event;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use robot::Op;
-pub use robot::{Robot, Task};
+pub use robot::{Activity, Robot, Task};
 use serde::Serialize;
 
 /// Why a run ended.
@@ -70,6 +70,8 @@ pub struct World {
     /// The last step a cargo was picked or dropped, or a robot parked.
     last_progress: u64,
     jammed: bool,
+    /// The time series, when asked for ([`World::record_series`]).
+    series: Option<Series>,
 }
 
 /// Largest fleet a run accepts.
@@ -82,8 +84,33 @@ impl World {
     /// Errors: [`Error::Parameter`] for no robots, more robots than parking places, or a bad
     /// parameter; [`Error::UnknownName`] for an unknown strategy.
     pub fn new(config: &RunConfig) -> Result<World> {
+        let strategies = config
+            .strategies
+            .iter()
+            .map(|s| strategy::by_name(s))
+            .collect::<Result<Vec<_>>>()?;
+        World::with_strategies(config, strategies)
+    }
+
+    /// As [`World::new`], with the robots' strategies given as objects (robot `i` runs
+    /// `strategies[i]`; `config.strategies[i]` is only its label, as the results show it): how
+    /// a binding runs a strategy written outside the core. A world is `Send` (a binding steps it
+    /// with its interpreter's lock released).
+    ///
+    /// Errors: those of [`World::new`], and [`Error::Parameter`] when the two lists differ in
+    /// length.
+    pub fn with_strategies(
+        config: &RunConfig,
+        strategies: Vec<Box<dyn Strategy>>,
+    ) -> Result<World> {
         config.params.check()?;
         let n = config.strategies.len();
+        if strategies.len() != n {
+            return Err(Error::param(
+                "strategies",
+                format!("{} strategies for {n} robot labels", strategies.len()),
+            ));
+        }
         if n == 0 {
             return Err(Error::param("robots", "0 robots; a run needs at least 1"));
         }
@@ -103,18 +130,13 @@ impl World {
                 ),
             ));
         }
-        let strategies = config
-            .strategies
-            .iter()
-            .map(|s| strategy::by_name(s))
-            .collect::<Result<Vec<_>>>()?;
         let env = Env::new(config.layout.clone(), config.params);
         let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
         let mut state = State::new(&env, initial_orders(&env, &mut rng), n);
         let layout = &env.layout;
         let mut robots = Vec::new();
         let depot = env.params.parking == Parking::Depot;
-        for (i, s) in strategies.iter().enumerate() {
+        for (i, label) in config.strategies.iter().enumerate() {
             // In the depot every robot waits beside its entrance, the first parking place.
             let p = layout.parking()[if depot { 0 } else { i }];
             if !depot {
@@ -122,10 +144,10 @@ impl World {
             }
             // Robots start facing along x (the bottom corridor they park on).
             let node = env.graph.node(layout, p, Port::E);
-            robots.push(Robot::new(RobotId(i as u32), node, s.name(), depot));
+            robots.push(Robot::new(RobotId(i as u32), node, label, depot));
         }
         let planner = Planner::new(env.graph.node_slots());
-        Ok(World {
+        let mut w = World {
             env,
             state,
             robots,
@@ -138,7 +160,14 @@ impl World {
             t_parked: None,
             last_progress: 0,
             jammed: false,
-        })
+            series: None,
+        };
+        // A run with nothing to move and every robot parked is done before it starts.
+        if w.state.cargo_list().is_empty() && w.robots.iter().all(|r| r.is_parked(&w.env)) {
+            w.t_total = Some(0);
+            w.t_parked = Some(0);
+        }
+        Ok(w)
     }
 
     /// Whether every cargo is delivered and every robot parked.
@@ -169,17 +198,66 @@ impl World {
         if jam > 0 && self.t_parked.is_none() && self.state.t - self.last_progress >= jam {
             self.jammed = true;
         }
+        if self
+            .series
+            .as_ref()
+            .is_some_and(|s| self.state.t % s.every == 0)
+        {
+            self.push_series_row();
+        }
+    }
+
+    /// Whether the run is over: done (every cargo delivered, every robot parked), jammed, or out
+    /// of its step budget. [`World::run`] steps until this holds; a binding that steps the world
+    /// itself stops here too.
+    pub fn is_over(&self) -> bool {
+        self.is_done() || self.jammed || self.state.t >= self.env.params.max_steps
+    }
+
+    /// `T_total` once every cargo is delivered.
+    pub fn t_total(&self) -> Option<u64> {
+        self.t_total
+    }
+
+    /// Starts recording the time series ([`Series`]), one row every `every` steps (at least 1)
+    /// from now on, beginning with a row for the current step. Changes nothing in the run.
+    pub fn record_series(&mut self, every: u64) {
+        self.series = Some(Series::new(every));
+        self.push_series_row();
+    }
+
+    /// The time series recorded so far, with a last row for the current step when that step is
+    /// not one of the samples; `None` unless [`World::record_series`] was called.
+    pub fn series(&self) -> Option<Series> {
+        let mut s = self.series.clone()?;
+        if s.last_t() != Some(self.state.t) {
+            let (counts, waits) = self.series_counts();
+            s.push(self.state.t, self.state.delivered(), counts, waits);
+        }
+        Some(s)
+    }
+
+    fn series_counts(&self) -> ([u32; 5], u64) {
+        let mut counts = [0u32; 5];
+        let mut waits = 0;
+        for r in &self.robots {
+            counts[r.activity(&self.env) as usize] += 1;
+            waits += r.stats.waits;
+        }
+        (counts, waits)
+    }
+
+    fn push_series_row(&mut self) {
+        let (counts, waits) = self.series_counts();
+        let (t, delivered) = (self.state.t, self.state.delivered());
+        if let Some(s) = self.series.as_mut() {
+            s.push(t, delivered, counts, waits);
+        }
     }
 
     /// Steps until done or until the step budget runs out.
     pub fn run(&mut self) -> Outcome {
-        // A run with nothing to move and every robot parked is done before it starts.
-        if self.state.cargo_list().is_empty() && self.robots.iter().all(|r| r.is_parked(&self.env))
-        {
-            self.t_total = Some(0);
-            self.t_parked = Some(0);
-        }
-        while !self.is_done() && !self.jammed && self.state.t < self.env.params.max_steps {
+        while !self.is_over() {
             self.step();
         }
         self.outcome()

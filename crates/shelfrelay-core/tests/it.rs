@@ -916,3 +916,54 @@ fn a_trace_over_the_event_cap_stops_and_says_where() {
     );
     assert_eq!(cut["result"], full["result"]);
 }
+
+#[test]
+fn a_world_is_send_and_stepping_it_matches_run() {
+    fn send<T: Send>() {}
+    send::<shelfrelay_core::world::World>();
+    let cfg = config("paper-1", "cooperative", 3, 4);
+    let whole = shelfrelay_core::simulate(&cfg).unwrap();
+    let mut w = shelfrelay_core::world::World::new(&cfg).unwrap();
+    let mut steps = 0;
+    while !w.is_over() {
+        w.step();
+        steps += 1;
+        w.check_invariants().unwrap();
+    }
+    assert_eq!(steps, whole.steps);
+    let stepped = shelfrelay_core::result_of(&w, &cfg);
+    assert_eq!(
+        serde_json::to_string(&stepped).unwrap(),
+        serde_json::to_string(&whole).unwrap()
+    );
+}
+
+#[test]
+fn the_time_series_counts_every_robot_and_ends_with_the_run() {
+    let cfg = config("paper-1", "individual", 4, 2);
+    let whole = shelfrelay_core::simulate(&cfg).unwrap();
+    let mut w = shelfrelay_core::world::World::new(&cfg).unwrap();
+    w.record_series(7);
+    w.run();
+    let s = w.series().unwrap();
+    assert_eq!(s.t[0], 0);
+    assert_eq!((s.parked[0], s.delivered[0]), (4, 0), "all parked at the start");
+    assert!(s.t.windows(2).all(|p| p[1] > p[0]));
+    assert!(s.t[..s.t.len() - 1].iter().all(|t| t % 7 == 0));
+    assert_eq!(*s.t.last().unwrap(), whole.steps, "a last row at the end");
+    for k in 0..s.t.len() {
+        let n = s.moving[k] + s.handling[k] + s.waiting[k] + s.idle[k] + s.parked[k];
+        assert_eq!(n, 4, "every robot in one state at row {k}");
+    }
+    assert_eq!(*s.delivered.last().unwrap() as usize, whole.delivered);
+    assert_eq!(*s.waits.last().unwrap(), whole.metrics.waits);
+    assert!(s.delivered.windows(2).all(|p| p[1] >= p[0]));
+    assert!(s.moving.iter().any(|&m| m > 0) && s.handling.iter().any(|&h| h > 0));
+    // Recording changes nothing in the run.
+    let mut r = shelfrelay_core::result_of(&w, &cfg);
+    r.series = None;
+    assert_eq!(
+        serde_json::to_string(&r).unwrap(),
+        serde_json::to_string(&whole).unwrap()
+    );
+}

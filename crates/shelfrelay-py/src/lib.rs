@@ -278,9 +278,10 @@ fn config(
 
 /// Runs one simulation; returns `(result_json, trace_json_or_None)`.
 ///
-/// `strategies` has one tag per robot; `params` are `(name, text value)` pairs.
+/// `strategies` has one tag per robot; `params` are `(name, text value)` pairs; with
+/// `series_every > 0` (and no trace) the result has the time series every that many steps.
 #[pyfunction]
-#[pyo3(signature = (layout, strategies, seed, params, trace = false))]
+#[pyo3(signature = (layout, strategies, seed, params, trace = false, series_every = 0))]
 fn simulate(
     py: Python<'_>,
     layout: &Layout,
@@ -288,10 +289,18 @@ fn simulate(
     seed: u64,
     params: Vec<(String, String)>,
     trace: bool,
+    series_every: u64,
 ) -> PyResult<(String, Option<String>)> {
     let layout = layout.clone();
     enter(py, move || {
         let cfg = config(&layout, strategies, seed, params)?;
+        if series_every > 0 && !trace {
+            let mut w = core::world::World::new(&cfg)?;
+            w.record_series(series_every);
+            w.run();
+            let r = core::result_of(&w, &cfg);
+            return Ok((serde_json::to_string(&r).expect("result serializes"), None));
+        }
         if trace {
             let (r, t) = core::simulate_traced(&cfg)?;
             Ok((
@@ -348,6 +357,232 @@ fn simulate_many_timed(
             })
             .collect()
     })
+}
+
+/// What a task is called in a snapshot: the paper's name and the cargo it is for.
+fn task_of(t: core::world::Task) -> (&'static str, Option<u32>) {
+    use core::world::Task;
+    match t {
+        Task::Idle => ("IDLE", None),
+        Task::GotoPick(c) => ("GOTO_PICK", Some(c.0)),
+        Task::GotoDrop(c) => ("GOTO_DROP", Some(c.0)),
+        Task::ReturnToOrigin => ("RETURN_TO_ORIGIN", None),
+        Task::Withdraw => ("WITHDRAWAL_MOVE", None),
+        Task::Stranded => ("STRANDED", None),
+    }
+}
+
+/// A world that Python steps: the core's `World` with its run configuration. Stepping releases
+/// the GIL and loops in Rust (`step(100_000)` is one call). The core world is `Send` but not
+/// `Sync` (its strategies), so it sits behind a mutex; a strategy of this world that calls back
+/// into it while deciding gets an error, not a deadlock.
+#[pyclass(module = "shelfrelay._core")]
+pub struct World(std::sync::Mutex<WorldInner>);
+
+struct WorldInner {
+    w: core::world::World,
+    cfg: core::world::RunConfig,
+}
+
+impl World {
+    fn inner(&self) -> PyResult<std::sync::MutexGuard<'_, WorldInner>> {
+        self.0.try_lock().map_err(|e| match e {
+            std::sync::TryLockError::WouldBlock => ShelfrelayError::new_err(
+                "the world is busy stepping (a strategy of this world may not call it back while it decides)",
+            ),
+            std::sync::TryLockError::Poisoned(_) => InternalError::new_err(
+                "internal error in shelfrelay (please report it): the world panicked while stepping",
+            ),
+        })
+    }
+}
+
+impl WorldInner {
+    fn over_error(&self) -> PyErr {
+        ShelfrelayError::new_err(format!(
+            "the world is over (it ended at step {}: {}); nothing is left to step: make a new World",
+            self.w.state.t,
+            self.outcome_name()
+        ))
+    }
+
+    fn outcome_name(&self) -> &'static str {
+        match self.w.outcome() {
+            core::world::Outcome::Finished => "finished",
+            core::world::Outcome::Jam => "jam",
+            core::world::Outcome::StepBudget => "step_budget",
+        }
+    }
+}
+
+#[pymethods]
+impl World {
+    /// A world at step 0: `strategies` one tag per robot, `params` `(name, text value)` pairs;
+    /// with `series_every > 0` it records the time series every that many steps.
+    #[new]
+    #[pyo3(signature = (layout, strategies, seed, params, series_every = 1))]
+    fn new(
+        py: Python<'_>,
+        layout: &Layout,
+        strategies: Vec<String>,
+        seed: u64,
+        params: Vec<(String, String)>,
+        series_every: u64,
+    ) -> PyResult<World> {
+        let layout = layout.clone();
+        enter(py, move || {
+            let cfg = config(&layout, strategies, seed, params)?;
+            let mut w = core::world::World::new(&cfg)?;
+            if series_every > 0 {
+                w.record_series(series_every);
+            }
+            Ok(World(std::sync::Mutex::new(WorldInner { w, cfg })))
+        })
+    }
+
+    /// Steps up to `n` times, stopping early when the run ends; returns the steps made. Stepping a
+    /// world that is already over is an error.
+    fn step(&self, py: Python<'_>, n: u64) -> PyResult<u64> {
+        let mut g = self.inner()?;
+        if g.w.is_over() {
+            return Err(g.over_error());
+        }
+        let w = &mut g.w;
+        enter(py, move || {
+            let mut made = 0;
+            while made < n && !w.is_over() {
+                w.step();
+                made += 1;
+            }
+            Ok(made)
+        })
+    }
+
+    /// Steps to the end of the run (no-op when it is over); returns the steps made.
+    fn run(&self, py: Python<'_>) -> PyResult<u64> {
+        let mut g = self.inner()?;
+        let w = &mut g.w;
+        enter(py, move || {
+            let t0 = w.state.t;
+            w.run();
+            Ok(w.state.t - t0)
+        })
+    }
+
+    /// Whether the run is over (finished, jammed or out of its step budget).
+    #[getter]
+    fn done(&self) -> PyResult<bool> {
+        Ok(self.inner()?.w.is_over())
+    }
+
+    /// `finished`, `jam` or `step_budget` once the run is over, else `None`.
+    #[getter]
+    fn outcome(&self) -> PyResult<Option<&'static str>> {
+        let g = self.inner()?;
+        Ok(g.w.is_over().then(|| g.outcome_name()))
+    }
+
+    /// The current step.
+    #[getter]
+    fn t(&self) -> PyResult<u64> {
+        Ok(self.inner()?.w.state.t)
+    }
+
+    /// The result so far, as `simulate` returns it (JSON).
+    fn result(&self) -> PyResult<String> {
+        let g = self.inner()?;
+        let r = core::result_of(&g.w, &g.cfg);
+        Ok(serde_json::to_string(&r).expect("result serializes"))
+    }
+
+    /// The time series so far (JSON of columns), or `None` when it is not recorded.
+    fn series(&self) -> PyResult<Option<String>> {
+        Ok(self
+            .inner()?
+            .w
+            .series()
+            .map(|s| serde_json::to_string(&s).expect("series serializes")))
+    }
+
+    /// The state now (JSON): robots, cargo and alley holders.
+    fn snapshot(&self) -> PyResult<String> {
+        use core::world::Place;
+        let g = self.inner()?;
+        let w = &g.w;
+        let robots: Vec<serde_json::Value> = w
+            .robots
+            .iter()
+            .map(|r| {
+                let p = w.env.graph.cell_of(r.node);
+                let (task, for_cargo) = task_of(r.task);
+                serde_json::json!({
+                    "id": r.id.0,
+                    "strategy": r.stats.strategy,
+                    "x": p.x, "y": p.y,
+                    "port": r.port(&w.env).map(|p| format!("{p:?}")),
+                    "heading": if matches!(w.env.graph.port_of(r.node), core::graph::Port::N | core::graph::Port::S) { "y" } else { "x" },
+                    "in_depot": r.in_depot,
+                    "task": task,
+                    "task_cargo": for_cargo,
+                    "carrying": r.carrying.map(|c| c.0),
+                    "activity": r.activity(&w.env),
+                    "hold": r.hold,
+                    "queued_moves": r.queued_moves(),
+                    "moves": r.stats.moves,
+                    "waits": r.stats.waits,
+                    "wait_steps": r.stats.wait_steps,
+                    "picks": r.stats.picks,
+                    "deliveries": r.stats.deliveries,
+                })
+            })
+            .collect();
+        let cargo: Vec<serde_json::Value> = w
+            .state
+            .cargo_list()
+            .iter()
+            .map(|c| {
+                let (place, x, y, robot) = match c.place {
+                    Place::Shelf(p) => ("shelf", Some(p.x), Some(p.y), None),
+                    Place::Robot(r) => {
+                        let p = w.env.graph.cell_of(w.robots[r.0 as usize].node);
+                        ("robot", Some(p.x), Some(p.y), Some(r.0))
+                    }
+                    Place::Delivered(d) => {
+                        let p = w.env.layout.destinations()[d as usize];
+                        ("delivered", Some(p.x), Some(p.y), None)
+                    }
+                };
+                serde_json::json!({
+                    "id": c.id.0, "place": place, "x": x, "y": y, "robot": robot,
+                    "to": c.to, "taken_by": c.taken_by.map(|r| r.0),
+                })
+            })
+            .collect();
+        let alleys: Vec<serde_json::Value> = w
+            .env
+            .alleys
+            .iter()
+            .enumerate()
+            .map(|(a, al)| serde_json::json!({"x": al.x, "holder": w.state.alley_holder(a).map(|r| r.0)}))
+            .collect();
+        Ok(serde_json::json!({
+            "t": w.state.t,
+            "delivered": w.state.delivered(),
+            "robots": robots,
+            "cargo": cargo,
+            "alleys": alleys,
+        })
+        .to_string())
+    }
+
+    /// Checks the world's invariants (one robot per track cell, every cargo in one place);
+    /// raises `InternalError` naming the broken one. For tests.
+    fn check_invariants(&self) -> PyResult<()> {
+        self.inner()?
+            .w
+            .check_invariants()
+            .map_err(|e| InternalError::new_err(format!("broken invariant: {e}")))
+    }
 }
 
 /// Checks parameters without running anything (raises on an unknown name or a bad value);
@@ -410,6 +645,7 @@ fn _debug_panic(py: Python<'_>, message: String) -> PyResult<()> {
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
     m.add_class::<Layout>()?;
+    m.add_class::<World>()?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(simulate_many, m)?)?;
     m.add_function(wrap_pyfunction!(simulate_many_timed, m)?)?;

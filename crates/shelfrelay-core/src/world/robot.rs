@@ -51,6 +51,33 @@ pub enum Task {
     Stranded,
 }
 
+/// What a robot is doing at the end of a step (the time series and the snapshot of a world).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Activity {
+    /// In a move: `MOVE`, straight across or a turn on a turntable.
+    Moving,
+    /// In a `PICK_CARGO` or `DROP_CARGO`.
+    Handling,
+    /// In a random wait after finding its next track occupied.
+    Waiting,
+    /// Nothing in progress and not parked (between operations, waiting for cargo, stranded).
+    Idle,
+    /// Resting on a parking place (or in the depot) with nothing to do.
+    Parked,
+}
+
+impl Activity {
+    /// Every activity, in the order of the time series' columns.
+    pub const ALL: [Activity; 5] = [
+        Activity::Moving,
+        Activity::Handling,
+        Activity::Waiting,
+        Activity::Idle,
+        Activity::Parked,
+    ];
+}
+
 /// A robot: its place on the graph, its load, its task and moves queues, and its counters.
 #[derive(Debug, Clone)]
 pub struct Robot {
@@ -145,5 +172,26 @@ impl Robot {
     /// Whether it is in a random wait.
     pub fn is_waiting(&self) -> bool {
         self.wait > 0
+    }
+
+    /// What it is doing now.
+    pub fn activity(&self, env: &Env) -> Activity {
+        if self.busy > 0 {
+            match self.current {
+                Some(Op::Pick(_) | Op::Drop(_)) => Activity::Handling,
+                _ => Activity::Moving,
+            }
+        } else if self.wait > 0 {
+            Activity::Waiting
+        } else if self.is_parked(env) {
+            Activity::Parked
+        } else {
+            Activity::Idle
+        }
+    }
+
+    /// Primary operations left in its moves queue (the operation in progress not counted).
+    pub fn queued_moves(&self) -> usize {
+        self.moves.len()
     }
 }

@@ -1,0 +1,209 @@
+"""A world you step: :class:`World` runs one simulation a step (or many steps) at a time, and shows
+its state (:meth:`World.snapshot`), its metrics so far and its time series (:class:`TimeSeries`).
+
+The loop runs in the native core with the GIL released: ``w.step(100_000)`` is one call.
+``World(...).run()`` gives the same :class:`~shelfrelay.simulation.RunResult` as
+:func:`~shelfrelay.simulate` with the same arguments.
+
+>>> import shelfrelay
+>>> w = shelfrelay.World("paper-1", "individual", robots=2, seed=1)
+>>> w.step(100)
+100
+>>> w.t, w.done
+(100, False)
+>>> r = w.run()
+>>> r.finished, w.done, w.outcome
+(True, True, 'finished')
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Iterator, Mapping, Sequence
+from typing import Any
+
+from shelfrelay import _core
+from shelfrelay._core import Layout
+from shelfrelay.exceptions import ParameterError
+from shelfrelay.simulation import (
+    RunResult,
+    check_robots,
+    check_seed,
+    param_pairs,
+    require_pandas,
+    resolve_layout,
+    resolve_strategies,
+    shown,
+)
+
+__all__ = ["SERIES_COLUMNS", "TimeSeries", "World"]
+
+#: The columns of a time series, in order: the step, cargo delivered so far, robots by what they
+#: are doing at the end of the step (the five add up to the fleet), and waits started so far.
+SERIES_COLUMNS = ("t", "delivered", "moving", "handling", "waiting", "idle", "parked", "waits")
+
+
+class TimeSeries(Mapping[str, list[int]]):
+    """A run's time series as columns: a read-only mapping from each of :data:`SERIES_COLUMNS` to
+    its list of values, one per row. Rows are every ``every`` steps from step 0, and the last step
+    of the run (or of the world so far). ``as_frame()`` gives a pandas ``DataFrame``.
+    """
+
+    def __init__(self, columns: Mapping[str, list[int]], every: int) -> None:
+        self._columns = {k: list(columns[k]) for k in SERIES_COLUMNS}
+        #: Steps between rows (the last row may be closer: it is the last step).
+        self.every = every
+
+    @classmethod
+    def from_json(cls, text: str, every: int | None = None) -> TimeSeries:
+        """The series the core recorded (JSON), keeping every ``every``-th step (a multiple of the
+        recorded interval; ``None``: all rows) and the last row."""
+        d = json.loads(text)
+        recorded = int(d["every"])
+        if every is None:
+            return cls(d, recorded)
+        if isinstance(every, bool) or not isinstance(every, int) or every < 1:
+            raise ParameterError(f"invalid parameter every: {shown(every)}; allowed: a whole number, 1 or more")
+        if every % recorded:
+            raise ParameterError(
+                f"invalid parameter every: {every}; this series was recorded every {recorded} "
+                f"step(s), so allowed: a multiple of {recorded}"
+            )
+        ts = d["t"]
+        keep = [i for i, t in enumerate(ts) if t % every == 0 or i == len(ts) - 1]
+        return cls({k: [d[k][i] for i in keep] for k in SERIES_COLUMNS}, every)
+
+    def __getitem__(self, key: str) -> list[int]:
+        return self._columns[key]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._columns)
+
+    def __len__(self) -> int:
+        return len(self._columns)
+
+    @property
+    def rows(self) -> int:
+        """The number of rows."""
+        return len(self._columns["t"])
+
+    def as_dict(self) -> dict[str, list[int]]:
+        """The columns as a plain dict of lists."""
+        return {k: list(v) for k, v in self._columns.items()}
+
+    def as_frame(self) -> Any:
+        """The series as a pandas ``DataFrame`` indexed by step ``t`` (the ``shelfrelay[frames]``
+        extra).
+
+        Raises:
+            ShelfrelayError: pandas is not installed, naming the extra.
+        """
+        pd = require_pandas("TimeSeries.as_frame()")
+        return pd.DataFrame(self._columns).set_index("t")
+
+    def __repr__(self) -> str:
+        return f"TimeSeries(rows={self.rows}, every={self.every})"
+
+
+class World:
+    """One run you step through.
+
+    Args:
+        layout, strategy, robots, seed, **params: as :func:`shelfrelay.simulate`.
+        series_every: record the time series every this many steps (0: not at all). Recording
+            costs a few counters per sampled step and changes nothing in the run.
+
+    Raises:
+        UnknownNameError, ParameterError, LayoutError: bad input, as :func:`shelfrelay.simulate`.
+    """
+
+    def __init__(
+        self,
+        layout: str | os.PathLike[str] | Layout = "paper-1",
+        strategy: str | Sequence[Any] = "cooperative",
+        robots: int = 4,
+        seed: int = 1,
+        *,
+        series_every: int = 1,
+        **params: Any,
+    ) -> None:
+        lay = resolve_layout(layout)
+        tags = resolve_strategies(strategy, check_robots(robots, lay))
+        check_seed(seed)
+        if isinstance(series_every, bool) or not isinstance(series_every, int) or series_every < 0:
+            raise ParameterError(
+                f"invalid parameter series_every: {shown(series_every)}; allowed: a whole number, "
+                "0 (no series) or more"
+            )
+        self.layout = lay
+        self._w = _core.World(lay, tags, seed, param_pairs(params), series_every)
+
+    def step(self, n: int = 1) -> int:
+        """Advances the world by up to ``n`` steps (one call into the core, however large ``n``),
+        stopping early when the run ends. Returns the steps made.
+
+        Raises:
+            ParameterError: ``n`` is not a whole number from 1.
+            ShelfrelayError: the world is already over (:attr:`done`); make a new one.
+        """
+        if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+            raise ParameterError(f"invalid parameter n: {shown(n)}; allowed: a whole number, 1 or more")
+        return self._w.step(min(n, 2**64 - 1))
+
+    def run(self) -> RunResult:
+        """Steps to the end of the run and returns its :class:`RunResult` (on a world that is
+        already over: its result, nothing stepped)."""
+        self._w.run()
+        return self.result()
+
+    @property
+    def done(self) -> bool:
+        """Whether the run is over: finished, jammed, or out of its step budget."""
+        return self._w.done
+
+    @property
+    def outcome(self) -> str | None:
+        """``"finished"``, ``"jam"`` or ``"step_budget"`` once :attr:`done`, else ``None``."""
+        return self._w.outcome
+
+    @property
+    def t(self) -> int:
+        """The current step (0 before the first)."""
+        return self._w.t
+
+    def result(self) -> RunResult:
+        """The :class:`RunResult` as it stands (the final one once :attr:`done`)."""
+        return RunResult.from_json(self._w.result())
+
+    def metrics(self) -> dict[str, Any]:
+        """The paper's metrics so far (``RunResult.metrics``: ``t_total``, ``tr``, ``eu``, ...)."""
+        return self.result().metrics
+
+    def snapshot(self) -> dict[str, Any]:
+        """The state now, as plain data: ``t``, ``delivered``; ``robots`` (each one's ``x``, ``y``,
+        turntable ``port`` or ``None``, ``heading`` ``"x"``/``"y"``, ``task`` and ``task_cargo``,
+        ``carrying``, ``activity``, held alley ``hold``, ``moves``, ``waits``, ...); ``cargo``
+        (``place`` ``"shelf"``/``"robot"``/``"delivered"`` with its cell, ``robot``, destination
+        ``to``, ``taken_by``); ``alleys`` (column ``x`` and ``holder``)."""
+        return json.loads(self._w.snapshot())
+
+    def series(self, every: int | None = None) -> TimeSeries:
+        """The time series so far (see :class:`TimeSeries`), every ``every`` steps (a multiple of
+        ``series_every``; ``None``: as recorded).
+
+        Raises:
+            ShelfrelayError: the world records no series (``series_every=0``).
+        """
+        text = self._w.series()
+        if text is None:
+            raise ParameterError("this World records no time series (series_every=0); make it with series_every=1 or more")
+        return TimeSeries.from_json(text, every)
+
+    def check_invariants(self) -> None:
+        """Raises ``InternalError`` if an invariant of the world is broken (one robot per track
+        cell, every cargo in exactly one place). For tests."""
+        self._w.check_invariants()
+
+    def __repr__(self) -> str:
+        return f"World(layout={self.layout.name!r}, t={self.t}, done={self.done})"
