@@ -47,8 +47,11 @@ def test_quick_bench_writes_every_case_with_positive_numbers(tmp_path, capsys):
     for g in doc["growth"]:
         assert g["robot_steps_x"] > 0 and g["wall_x"] > 0
     assert doc["speedup"]["threads"] == 2 and doc["speedup"]["x"] > 0
+    py = doc["python_strategy"]
+    assert py["runs"] == 2 * 5 and py["builtin_s"] > 0 and py["ratio"] > 0
     printed = capsys.readouterr().out
     assert "paper-grid" in printed and "growth (vs base)" in printed
+    assert "python-strategy: 10 individual runs" in printed
 
 
 def test_full_case_list_has_the_paper_grid_and_the_large_presets():

@@ -20,6 +20,7 @@ from shelfrelay.exceptions import (
     LayoutError,
     ParameterError,
     ShelfrelayError,
+    StrategyError,
     UnknownNameError,
 )
 from shelfrelay.experiments import sweep
@@ -35,6 +36,7 @@ __all__ = [
     "ParameterError",
     "RunResult",
     "ShelfrelayError",
+    "StrategyError",
     "TimeSeries",
     "UnknownNameError",
     "World",

@@ -8,7 +8,10 @@ robot-steps (steps x robots) per second, the plans made and their mean time, and
 * ``paper-1/<strategy>``: one run of 4 robots per strategy;
 * ``grow/<strategy>/...``: a base warehouse, then its cells, its robots and its cargo each doubled
   in turn (cargo grows by stocking more of the same shelves), and a table of the growth factors;
-* ``large-*``: the large presets with fleets of 20 to 100 robots.
+* ``large-*``: the large presets with fleets of 20 to 100 robots;
+* ``python-strategy``: the paper grid's individual runs (2 layouts x 1-5 robots x 10 seeds) with the
+  built-in ``individual`` and with its Python copy ``examples/strategies/individual.py`` (both
+  through ``shelfrelay.World``), and the ratio of their times (found next to a source checkout).
 
 ``--quick`` runs a short version (seconds). Timings are of the native core through the binding;
 the same cases without Python: ``cargo run --release --example bench``. Peak memory is the
@@ -299,6 +302,37 @@ def row(m: Measure) -> str:
     )
 
 
+#: The Python copy of Algorithm 1 the ``python-strategy`` case runs (in a source checkout).
+PY_INDIVIDUAL = Path(__file__).resolve().parents[2] / "examples" / "strategies" / "individual.py"
+
+
+def python_strategy_case(quick: bool = False) -> dict[str, Any] | None:
+    """Times the paper grid's individual runs with the built-in strategy and with its Python copy
+    (best of 3 rounds each, ``quick``: 1 seed, 1 round); ``None`` when the example file is not
+    there (an installed package)."""
+    if not PY_INDIVIDUAL.is_file():
+        return None
+    import runpy
+
+    from shelfrelay.world import World
+
+    individual = runpy.run_path(str(PY_INDIVIDUAL))["Individual"]
+    seeds = range(1, 2 if quick else 11)
+    runs = [(lay, n, s) for lay in ("paper-1", "paper-2") for n in range(1, 6) for s in seeds]
+    layouts = {name: _core.Layout.named(name) for name in ("paper-1", "paper-2")}
+
+    def grid(strategy: Any) -> float:
+        t0 = time.perf_counter()
+        for lay, n, s in runs:
+            World(layouts[lay], strategy, n, s, series_every=0).run()
+        return time.perf_counter() - t0
+
+    rounds = 1 if quick else 3
+    builtin = min(grid("individual") for _ in range(rounds))
+    python = min(grid(individual) for _ in range(rounds))
+    return {"runs": len(runs), "builtin_s": builtin, "python_s": python, "ratio": python / builtin}
+
+
 def run_bench(quick: bool = False, jobs: int = 1, out: TextIO | None = None) -> dict[str, Any]:
     """Runs every case, prints the tables to ``out`` (standard output by default) and returns the
     JSON document."""
@@ -341,6 +375,15 @@ def run_bench(quick: bool = False, jobs: int = 1, out: TextIO | None = None) -> 
             f"{g['series'] + ', ' + g['doubled'] + ' x2':<28}{g['robot_steps_x']:>14.2f}"
             f"{g['wall_x']:>9.2f}{g['time_per_robot_step_x']:>14.2f}{g['plans_x']:>9.2f}"
             f"{g['mean_plan_time_x']:>12.2f}",
+            file=out,
+        )
+    py = python_strategy_case(quick=quick)
+    if py is not None:
+        doc["python_strategy"] = py
+        print(
+            f"\npython-strategy: {py['runs']} individual runs of the paper grid: built-in "
+            f"{py['builtin_s']:.3f} s, Python copy (examples/strategies/individual.py) "
+            f"{py['python_s']:.3f} s: x{py['ratio']:.2f}",
             file=out,
         )
     return doc

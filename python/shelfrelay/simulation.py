@@ -21,6 +21,7 @@ __all__ = [
     "param_pairs",
     "require_pandas",
     "resolve_layout",
+    "resolve_fleet",
     "resolve_strategies",
     "shown",
     "simulate",
@@ -82,6 +83,64 @@ def resolve_layout(layout: str | os.PathLike[str] | Layout) -> Layout:
     if looks_like_path or (os.path.isfile(layout) and layout not in _core.layout_names()):
         return Layout.from_file(Path(layout))
     return Layout.named(layout)
+
+
+def is_strategy_object(s: Any) -> bool:
+    """Whether ``s`` is given as a strategy written in Python (anything but a tag string)."""
+    return not isinstance(s, str)
+
+
+def check_strategy_object(s: Any) -> Any:
+    """``s`` if it is a Python strategy: an object (or a class, made once per robot by the
+    caller) with ``choose_pick(view)`` and ``choose_drop(view, cargo)`` methods (``stay(view)``
+    optional); else a :class:`ParameterError` naming what is missing."""
+    kind = s if isinstance(s, type) else type(s)
+    missing = [m for m in ("choose_pick", "choose_drop") if not callable(getattr(s, m, None))]
+    if missing:
+        raise ParameterError(
+            f"invalid parameter strategy: {shown(s)} ({kind.__name__}) has no "
+            f"{' and no '.join(m + ('(view)' if m == 'choose_pick' else '(view, cargo)') for m in missing)} "
+            "method; allowed: a strategy tag, or an object with choose_pick(view) and "
+            "choose_drop(view, cargo) (stay(view) optional)"
+        )
+    if hasattr(s, "stay") and not callable(s.stay):
+        raise ParameterError(f"invalid parameter strategy: {shown(s)} has a stay that is not a method")
+    return s
+
+
+def strategy_label(s: Any) -> str:
+    """The name results show for a strategy: its tag, or a Python strategy's ``name`` attribute
+    (a string), else its class name."""
+    if isinstance(s, str):
+        return s
+    name = getattr(s, "name", None)
+    if isinstance(name, str) and name.strip():
+        return check_text(name, "strategy name")
+    return (s if isinstance(s, type) else type(s)).__name__
+
+
+def resolve_fleet(strategy: Any, robots: int) -> tuple[list[Any], list[str]]:
+    """The per-robot strategies for :class:`~shelfrelay.World`: tags and Python strategy objects
+    (see :func:`check_strategy_object`), one for all robots or one per robot, and their labels. A
+    class given is made once per robot; an object given for several robots is shared by them (it
+    sees which robot decides as ``view.robot``)."""
+    if isinstance(strategy, str):
+        items: list[Any] = list(resolve_strategies(strategy, robots))
+    else:
+        given = list(strategy) if isinstance(strategy, Sequence) else [strategy]
+        objects = {i: check_strategy_object(s) for i, s in enumerate(given) if is_strategy_object(s)}
+        placeholder = [s if isinstance(s, str) else "individual" for s in given]
+        tags = resolve_strategies(placeholder, robots)
+        if len(given) == 1:
+            items = [given[0]] * robots if 0 in objects else list(tags)
+        else:
+            items = [objects.get(i, t) for i, t in enumerate(tags)]
+    labels = [strategy_label(s) for s in items]
+    items = [s() if isinstance(s, type) else s for s in items]
+    for s in items:
+        if is_strategy_object(s):
+            check_strategy_object(s)
+    return items, labels
 
 
 def resolve_strategies(strategy: str | Sequence[str], robots: int) -> list[str]:
@@ -304,7 +363,9 @@ def simulate(
     Args:
         layout: a shipped layout name, a map/TOML file path, or a :class:`Layout`.
         strategy: ``"individual"``, ``"cooperative"`` or ``"adaptive"`` for every robot, or one tag
-            per robot (a mixed fleet: a list, or tags separated by commas).
+            per robot (a mixed fleet: a list, or tags separated by commas). A strategy written in
+            Python (an object with ``choose_pick(view)`` and ``choose_drop(view, cargo)``, see
+            ``docs/stepping.md``) goes wherever a tag goes: ``[MyRule(), "cooperative"]``.
         robots: number of robots (at least 1, at most the layout's parking places).
         seed: the seed of the run's random numbers (cargo destinations, waits), 0 to 2**64-1.
         trace: also record the event trace (``result.trace``) for the viewer.
@@ -314,9 +375,19 @@ def simulate(
 
     Raises:
         UnknownNameError, ParameterError, LayoutError: bad input, with a message saying which.
+        StrategyError: a Python strategy raised or answered against the rules (the run ends).
     """
     lay = resolve_layout(layout)
-    tags = resolve_strategies(strategy, check_robots(robots, lay))
+    robots = check_robots(robots, lay)
+    if not isinstance(strategy, str) and (
+        not isinstance(strategy, Sequence) or any(is_strategy_object(s) for s in strategy)
+    ):
+        if trace:
+            raise ParameterError("invalid parameter trace: a run with Python strategies records no trace yet")
+        from shelfrelay.world import World
+
+        return World(lay, strategy, robots, seed, series_every=series, **params).run()
+    tags = resolve_strategies(strategy, robots)
     check_seed(seed)
     if not isinstance(trace, bool):
         raise ParameterError(f"invalid parameter trace: {shown(trace)}; allowed: True or False")

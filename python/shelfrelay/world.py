@@ -32,8 +32,8 @@ from shelfrelay.simulation import (
     check_seed,
     param_pairs,
     require_pandas,
+    resolve_fleet,
     resolve_layout,
-    resolve_strategies,
     shown,
 )
 
@@ -110,7 +110,8 @@ class World:
     """One run you step through.
 
     Args:
-        layout, strategy, robots, seed, **params: as :func:`shelfrelay.simulate`.
+        layout, strategy, robots, seed, **params: as :func:`shelfrelay.simulate`; a strategy may
+            be one written in Python (``docs/stepping.md``), wherever a tag goes.
         series_every: record the time series every this many steps (0: not at all). Recording
             costs a few counters per sampled step and changes nothing in the run.
 
@@ -129,7 +130,7 @@ class World:
         **params: Any,
     ) -> None:
         lay = resolve_layout(layout)
-        tags = resolve_strategies(strategy, check_robots(robots, lay))
+        items, labels = resolve_fleet(strategy, check_robots(robots, lay))
         check_seed(seed)
         if isinstance(series_every, bool) or not isinstance(series_every, int) or series_every < 0:
             raise ParameterError(
@@ -137,7 +138,7 @@ class World:
                 "0 (no series) or more"
             )
         self.layout = lay
-        self._w = _core.World(lay, tags, seed, param_pairs(params), series_every)
+        self._w = _core.World(lay, items, seed, param_pairs(params), series_every, labels)
 
     def step(self, n: int = 1) -> int:
         """Advances the world by up to ``n`` steps (one call into the core, however large ``n``),
@@ -146,6 +147,8 @@ class World:
         Raises:
             ParameterError: ``n`` is not a whole number from 1.
             ShelfrelayError: the world is already over (:attr:`done`); make a new one.
+            StrategyError: a Python strategy raised or answered against the rules; the world
+                ends after that step (:attr:`outcome` ``"strategy_error"``), its invariants kept.
         """
         if isinstance(n, bool) or not isinstance(n, int) or n < 1:
             raise ParameterError(f"invalid parameter n: {shown(n)}; allowed: a whole number, 1 or more")
@@ -164,7 +167,8 @@ class World:
 
     @property
     def outcome(self) -> str | None:
-        """``"finished"``, ``"jam"`` or ``"step_budget"`` once :attr:`done`, else ``None``."""
+        """``"finished"``, ``"jam"``, ``"step_budget"`` or ``"strategy_error"`` once :attr:`done`,
+        else ``None``."""
         return self._w.outcome
 
     @property

@@ -7,6 +7,9 @@ use pyo3::prelude::*;
 use pyo3::types::PyString;
 use shelfrelay_core as core;
 use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::Arc;
+
+mod pystrategy;
 
 create_exception!(
     _core,
@@ -31,6 +34,12 @@ create_exception!(
     ParameterError,
     ShelfrelayError,
     "A parameter value out of its allowed range."
+);
+create_exception!(
+    _core,
+    StrategyError,
+    ShelfrelayError,
+    "A strategy written in Python raised or gave an answer the rules do not allow; it names the robot and the step (the Python exception is its __cause__)."
 );
 create_exception!(
     _core,
@@ -372,6 +381,23 @@ fn task_of(t: core::world::Task) -> (&'static str, Option<u32>) {
     }
 }
 
+/// The axis a robot on `node` faces along: `"x"` or `"y"`.
+fn heading(env: &core::env::Env, node: core::graph::Node) -> &'static str {
+    use core::layout::{Axis, Cell};
+    match env.layout.cell(env.graph.cell_of(node)) {
+        Cell::Track(Axis::Vertical) => "y",
+        Cell::Turntable
+            if matches!(
+                env.graph.port_of(node),
+                core::graph::Port::N | core::graph::Port::S
+            ) =>
+        {
+            "y"
+        }
+        _ => "x",
+    }
+}
+
 /// A world that Python steps: the core's `World` with its run configuration. Stepping releases
 /// the GIL and loops in Rust (`step(100_000)` is one call). The core world is `Send` but not
 /// `Sync` (its strategies), so it sits behind a mutex; a strategy of this world that calls back
@@ -382,6 +408,8 @@ pub struct World(std::sync::Mutex<WorldInner>);
 struct WorldInner {
     w: core::world::World,
     cfg: core::world::RunConfig,
+    /// Where its Python strategies report a failure; the step loop stops on one.
+    shared: Arc<pystrategy::Shared>,
 }
 
 impl World {
@@ -398,7 +426,22 @@ impl World {
 }
 
 impl WorldInner {
-    fn over_error(&self) -> PyErr {
+    fn is_over(&self) -> bool {
+        self.w.is_over() || self.shared.failed()
+    }
+
+    /// The `StrategyError` of a failed Python strategy, its Python exception chained.
+    fn strategy_error(&self, py: Python<'_>) -> Option<PyErr> {
+        let f = self.shared.take()?;
+        let e = StrategyError::new_err(f.message);
+        e.set_cause(py, f.cause);
+        Some(e)
+    }
+
+    fn over_error(&self, py: Python<'_>) -> PyErr {
+        if let Some(e) = self.strategy_error(py) {
+            return e;
+        }
         ShelfrelayError::new_err(format!(
             "the world is over (it ended at step {}: {}); nothing is left to step: make a new World",
             self.w.state.t,
@@ -406,7 +449,24 @@ impl WorldInner {
         ))
     }
 
+    /// Steps up to `n` times with the GIL released, stopping at the end of the run or after the
+    /// step in which a Python strategy failed.
+    fn advance(&mut self, py: Python<'_>, n: u64) -> PyResult<u64> {
+        let (w, shared) = (&mut self.w, &self.shared);
+        enter(py, move || {
+            let mut made = 0;
+            while made < n && !w.is_over() && !shared.failed() {
+                w.step();
+                made += 1;
+            }
+            Ok(made)
+        })
+    }
+
     fn outcome_name(&self) -> &'static str {
+        if self.shared.failed() {
+            return "strategy_error";
+        }
         match self.w.outcome() {
             core::world::Outcome::Finished => "finished",
             core::world::Outcome::Jam => "jam",
@@ -417,69 +477,112 @@ impl WorldInner {
 
 #[pymethods]
 impl World {
-    /// A world at step 0: `strategies` one tag per robot, `params` `(name, text value)` pairs;
-    /// with `series_every > 0` it records the time series every that many steps.
+    /// A world at step 0: `strategies` one per robot, a tag or a Python strategy object (with
+    /// `choose_pick(view)` and `choose_drop(view, cargo)`, optionally `stay(view)`, checked by
+    /// the caller), labelled by `labels`; `params` `(name, text value)` pairs; with
+    /// `series_every > 0` it records the time series every that many steps.
     #[new]
-    #[pyo3(signature = (layout, strategies, seed, params, series_every = 1))]
+    #[pyo3(signature = (layout, strategies, seed, params, series_every = 1, labels = None))]
     fn new(
         py: Python<'_>,
         layout: &Layout,
-        strategies: Vec<String>,
+        strategies: Vec<Bound<'_, PyAny>>,
         seed: u64,
         params: Vec<(String, String)>,
         series_every: u64,
+        labels: Option<Vec<String>>,
     ) -> PyResult<World> {
+        enum Given {
+            Tag(String),
+            Object(Py<PyAny>, bool),
+        }
+        let mut given = Vec::with_capacity(strategies.len());
+        for s in &strategies {
+            if let Ok(t) = s.cast::<PyString>() {
+                given.push(Given::Tag(t.to_str()?.to_owned()));
+            } else {
+                given.push(Given::Object(s.clone().unbind(), s.hasattr("stay")?));
+            }
+        }
+        let labels: Vec<String> = match labels {
+            Some(l) if l.len() == given.len() => l,
+            _ => given
+                .iter()
+                .map(|g| match g {
+                    Given::Tag(t) => t.clone(),
+                    Given::Object(..) => "python".into(),
+                })
+                .collect(),
+        };
         let layout = layout.clone();
         enter(py, move || {
-            let cfg = config(&layout, strategies, seed, params)?;
-            let mut w = core::world::World::new(&cfg)?;
+            let cfg = config(&layout, labels, seed, params)?;
+            let shared = Arc::new(pystrategy::Shared::default());
+            let env = Arc::new(core::env::Env::new(cfg.layout.clone(), cfg.params));
+            let objects = given
+                .into_iter()
+                .zip(&cfg.strategies)
+                .map(|(g, label)| match g {
+                    Given::Tag(t) => core::strategy::by_name(&t),
+                    Given::Object(o, stay) => Ok(Box::new(pystrategy::PyStrategy::new(
+                        o,
+                        label.clone(),
+                        stay,
+                        env.clone(),
+                        shared.clone(),
+                    )) as Box<dyn core::strategy::Strategy>),
+                })
+                .collect::<core::Result<Vec<_>>>()?;
+            let mut w = core::world::World::with_strategies(&cfg, objects)?;
             if series_every > 0 {
                 w.record_series(series_every);
             }
-            Ok(World(std::sync::Mutex::new(WorldInner { w, cfg })))
+            Ok(World(std::sync::Mutex::new(WorldInner { w, cfg, shared })))
         })
     }
 
     /// Steps up to `n` times, stopping early when the run ends; returns the steps made. Stepping a
     /// world that is already over is an error.
+    /// Steps up to `n` times, stopping early when the run ends; returns the steps made. Stepping a
+    /// world that is already over is an error; a Python strategy's failure ends the step it
+    /// happened in and raises `StrategyError`.
     fn step(&self, py: Python<'_>, n: u64) -> PyResult<u64> {
         let mut g = self.inner()?;
-        if g.w.is_over() {
-            return Err(g.over_error());
+        if g.is_over() {
+            return Err(g.over_error(py));
         }
-        let w = &mut g.w;
-        enter(py, move || {
-            let mut made = 0;
-            while made < n && !w.is_over() {
-                w.step();
-                made += 1;
-            }
-            Ok(made)
-        })
+        let made = g.advance(py, n)?;
+        match g.strategy_error(py) {
+            Some(e) => Err(e),
+            None => Ok(made),
+        }
     }
 
-    /// Steps to the end of the run (no-op when it is over); returns the steps made.
+    /// Steps to the end of the run (no-op when it is over); returns the steps made. A Python
+    /// strategy's failure raises `StrategyError`.
     fn run(&self, py: Python<'_>) -> PyResult<u64> {
         let mut g = self.inner()?;
-        let w = &mut g.w;
-        enter(py, move || {
-            let t0 = w.state.t;
-            w.run();
-            Ok(w.state.t - t0)
-        })
+        if let Some(e) = g.strategy_error(py) {
+            return Err(e);
+        }
+        let made = g.advance(py, u64::MAX)?;
+        match g.strategy_error(py) {
+            Some(e) => Err(e),
+            None => Ok(made),
+        }
     }
 
     /// Whether the run is over (finished, jammed or out of its step budget).
     #[getter]
     fn done(&self) -> PyResult<bool> {
-        Ok(self.inner()?.w.is_over())
+        Ok(self.inner()?.is_over())
     }
 
     /// `finished`, `jam` or `step_budget` once the run is over, else `None`.
     #[getter]
     fn outcome(&self) -> PyResult<Option<&'static str>> {
         let g = self.inner()?;
-        Ok(g.w.is_over().then(|| g.outcome_name()))
+        Ok(g.is_over().then(|| g.outcome_name()))
     }
 
     /// The current step.
@@ -520,7 +623,7 @@ impl World {
                     "strategy": r.stats.strategy,
                     "x": p.x, "y": p.y,
                     "port": r.port(&w.env).map(|p| format!("{p:?}")),
-                    "heading": if matches!(w.env.graph.port_of(r.node), core::graph::Port::N | core::graph::Port::S) { "y" } else { "x" },
+                    "heading": heading(&w.env, r.node),
                     "in_depot": r.in_depot,
                     "task": task,
                     "task_cargo": for_cargo,
@@ -660,6 +763,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("UnknownNameError", py.get_type::<UnknownNameError>())?;
     m.add("ParameterError", py.get_type::<ParameterError>())?;
     m.add("InternalError", py.get_type::<InternalError>())?;
+    m.add("StrategyError", py.get_type::<StrategyError>())?;
+    m.add_class::<pystrategy::View>()?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -1,0 +1,225 @@
+"""Strategies written in Python: the view, identity of the Python copy of Algorithm 1 with the
+built-in, mixed fleets, and every bad answer as a StrategyError that ends the run cleanly."""
+
+from __future__ import annotations
+
+import runpy
+from pathlib import Path
+
+import pytest
+import shelfrelay
+from shelfrelay import ParameterError, ShelfrelayError, StrategyError, World
+
+EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "strategies" / "individual.py"
+Individual = runpy.run_path(str(EXAMPLE))["Individual"]
+
+
+def same_run(a: shelfrelay.RunResult, b: shelfrelay.RunResult) -> None:
+    """Equal in everything but the strategies' labels."""
+    da, db = a.to_dict(), b.to_dict()
+    for d in (da, db):
+        d.pop("strategies")
+        for s in d["robot_stats"]:
+            s.pop("strategy")
+    assert da == db
+
+
+def test_python_individual_equals_the_builtin_on_the_paper_grid():
+    for layout in ("paper-1", "paper-2"):
+        for robots in range(1, 6):
+            for seed in range(1, 11):
+                builtin = shelfrelay.simulate(layout, "individual", robots, seed)
+                python = shelfrelay.simulate(layout, Individual(), robots, seed)
+                assert python.strategies == ["individual.py"] * robots
+                same_run(builtin, python)
+
+
+def test_mixed_fleet_and_a_class_given():
+    builtin = shelfrelay.simulate("paper-2", ["individual", "cooperative", "individual"], 3, 4)
+    mixed = shelfrelay.simulate("paper-2", [Individual(), "cooperative", Individual], 3, 4)
+    assert mixed.strategies == ["individual.py", "cooperative", "individual.py"]
+    same_run(builtin, mixed)
+    # One shared object for every robot; it sees which robot decides.
+    seen = set()
+
+    class Recording(Individual):
+        def choose_pick(self, view):
+            seen.add(view.robot)
+            return super().choose_pick(view)
+
+    r = shelfrelay.simulate("paper-1", Recording(), 3, 1)
+    assert r.finished and seen == {0, 1, 2} and r.strategies == ["individual.py"] * 3
+
+
+def test_the_view_shows_what_a_robot_may_observe():
+    notes = []
+
+    class Probe:
+        name = "probe"
+
+        def choose_pick(self, view):
+            free = view.free_cargo()
+            nearest = view.nearest_free_cargo()
+            if nearest is not None:
+                costs = {c: view.pick_cost(c) for c in free}
+                assert nearest in free and costs[nearest] == min(v for v in costs.values() if v is not None)
+                k = view.cargo(nearest)
+                assert k["place"] == "shelf" and k["taken_by"] is None and k["id"] == nearest
+                assert view.destination_of(nearest) == view.destinations[k["to"]]
+                assert view.on_shelf(k["cell"]) == nearest
+            assert view.position not in view.occupied()
+            assert view.occupant(view.position) == view.robot
+            assert view.cost_to(view.position) == 0
+            alleys = view.alleys()
+            assert sum(a["free_left"] for a in alleys) <= len(free)
+            total, delivered = view.cargo_count()
+            notes.append((view.step, view.robot, len(free), delivered, total))
+            return nearest
+
+        def choose_drop(self, view, cargo):
+            assert view.cargo(cargo)["place"] == "robot" and view.cargo(cargo)["robot"] == view.robot
+            assert view.drop_cost(view.destination_of(cargo)) is not None
+            return view.destination_of(cargo)
+
+    r = shelfrelay.simulate("paper-1", Probe(), 2, 3)
+    same_run(r, shelfrelay.simulate("paper-1", "individual", 2, 3))
+    assert notes[0] == (1, 0, 50, 0, 50)
+    assert len(notes) < r.steps, "Python is called at decision points, not every step"
+
+
+def test_an_exception_in_a_strategy_is_a_strategy_error_with_the_traceback():
+    class Broken(Individual):
+        name = "broken"
+
+        def choose_pick(self, view):
+            if view.step >= 100:
+                raise ValueError("no idea")
+            return super().choose_pick(view)
+
+    w = World("paper-1", ["cooperative", Broken()], 2, 1)
+    with pytest.raises(StrategyError, match=r"strategy broken of robot 1 failed at step 1\d\d in choose_pick: raised ValueError: no idea") as e:
+        w.run()
+    assert isinstance(e.value.__cause__, ValueError)
+    assert e.value.__cause__.__traceback__ is not None
+    assert (w.done, w.outcome) == (True, "strategy_error")
+    w.check_invariants()
+    with pytest.raises(StrategyError, match="failed at step"):
+        w.step()
+    with pytest.raises(StrategyError, match="raised ValueError"):
+        shelfrelay.simulate("paper-1", Broken(), 1, 1)
+
+
+class Answer:
+    """Picks what ``pick`` says, drops where ``drop`` says (each a function of the view)."""
+
+    name = "answer"
+
+    def __init__(self, pick=None, drop=None):
+        self.pick, self.drop = pick, drop
+
+    def choose_pick(self, view):
+        return self.pick(view) if self.pick else view.nearest_free_cargo()
+
+    def choose_drop(self, view, cargo):
+        return self.drop(view, cargo) if self.drop else view.destination_of(cargo)
+
+
+def full_shelf(view, cargo):
+    return next(c["cell"] for c in map(view.cargo, view.free_cargo()))
+
+
+def other_destination(view, cargo):
+    mine = view.destination_of(cargo)
+    return next(d for d in view.destinations if d != mine)
+
+
+@pytest.mark.parametrize(
+    ("strategy", "message"),
+    [
+        (Answer(pick=lambda v: 999), r"choose_pick: there is no cargo 999; allowed: 0 to 49"),
+        (Answer(pick=lambda v: -1), r"there is no cargo -1"),
+        (Answer(pick=lambda v: "x"), r"it returned 'x'; allowed: a free cargo id"),
+        (Answer(pick=lambda v: (v.nearest_free_cargo(), 99)), r"there is no alley 99"),
+        (Answer(drop=lambda v, c: (0, 0)), r"choose_drop: \(0, 0\) is a Turntable cell|choose_drop: \(0, 0\) is a"),
+        (Answer(drop=full_shelf), r"choose_drop: the shelf at \(\d+, \d+\) is full \(cargo \d+ is on it\)"),
+        (Answer(drop=other_destination), r"is destination \d, but cargo \d+ goes to destination \d"),
+        (Answer(drop=lambda v, c: (99, 0)), r"cell \(99, 0\) is off the map"),
+        (Answer(drop=lambda v, c: None), r"it returned None; allowed: a cell \(x, y\)"),
+    ],
+)
+def test_bad_answers_are_clear_errors_and_keep_the_invariants(strategy, message):
+    w = World("paper-1", strategy, 2, 1)
+    with pytest.raises(StrategyError, match=message):
+        w.run()
+    w.check_invariants()
+    assert w.outcome == "strategy_error"
+
+
+def test_a_taken_cargo_is_refused():
+    # Robot 1 asks for the cargo robot 0 has just taken.
+    taken = {}
+
+    def pick(view):
+        c = view.nearest_free_cargo()
+        if view.robot == 0:
+            taken["c"] = c
+            return c
+        return taken.get("c", c)
+
+    w = World("paper-1", Answer(pick=pick), 2, 1)
+    with pytest.raises(StrategyError, match=r"robot 1 failed at step \d+ in choose_pick: cargo \d+ is not free: robot 0 has taken it"):
+        w.step(10)
+    w.check_invariants()
+
+
+def test_missing_methods_and_a_kept_view_are_errors():
+    class NoDrop:
+        def choose_pick(self, view):
+            return None
+
+    with pytest.raises(ParameterError, match=r"NoDrop\) has no choose_drop\(view, cargo\) method; allowed"):
+        World("paper-1", NoDrop())
+    with pytest.raises(ParameterError, match="has no choose_pick"):
+        shelfrelay.simulate("paper-1", [object()], 1)
+    kept = []
+
+    class Keeper(Individual):
+        def choose_pick(self, view):
+            kept.append(view)
+            return super().choose_pick(view)
+
+    shelfrelay.simulate("paper-1", Keeper(), 1, 1)
+    with pytest.raises(ShelfrelayError, match="this view belongs to a decision that has ended"):
+        kept[0].free_cargo()
+    assert repr(kept[0]) == "View(<ended>)"
+
+
+def test_stay_is_asked_when_there_is_no_work_and_may_hold_an_alley():
+    asked = []
+
+    class Holder(Individual):
+        def choose_pick(self, view):
+            return None if view.robot == 1 else super().choose_pick(view)
+
+        def stay(self, view):
+            asked.append(view.robot)
+            return 0
+
+    w = World("paper-1", Holder(), 2, 1, max_steps=400)
+    w.step(50)
+    assert set(asked) == {1}
+    assert w.snapshot()["alleys"][0]["holder"] == 1
+    w.check_invariants()
+
+
+def test_a_strategy_calling_its_own_world_gets_an_error_not_a_deadlock():
+    box = {}
+
+    class Reentrant(Individual):
+        def choose_pick(self, view):
+            box["w"].snapshot()
+            return super().choose_pick(view)
+
+    box["w"] = w = World("paper-1", Reentrant(), 1, 1)
+    with pytest.raises(StrategyError, match="the world is busy stepping"):
+        w.step()
