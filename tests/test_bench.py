@@ -52,6 +52,9 @@ def test_quick_bench_writes_every_case_with_positive_numbers(tmp_path, capsys):
     printed = capsys.readouterr().out
     assert "paper-grid" in printed and "growth (vs base)" in printed
     assert "python-strategy: 10 individual runs" in printed
+    assert [(r["layout"], r["robots"]) for r in doc["rl"]] == [("paper-1", 4), ("large-20x20", 20)]
+    assert all(r["decisions"] > 0 and r["decisions_per_s"] > 0 for r in doc["rl"])
+    assert "decisions/s" in printed
 
 
 def test_full_case_list_has_the_paper_grid_and_the_large_presets():

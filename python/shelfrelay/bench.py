@@ -11,7 +11,10 @@ robot-steps (steps x robots) per second, the plans made and their mean time, and
 * ``large-*``: the large presets with fleets of 20 to 100 robots;
 * ``python-strategy``: the paper grid's individual runs (2 layouts x 1-5 robots x 10 seeds) with the
   built-in ``individual`` and with its Python copy ``examples/strategies/individual.py`` (both
-  through ``shelfrelay.World``), and the ratio of their times (found next to a source checkout).
+  through ``shelfrelay.World``), and the ratio of their times (found next to a source checkout);
+* ``rl``: decisions per second through the PettingZoo AEC API (``shelfrelay.rl.aec_env``) with a
+  random policy over the action mask, on ``paper-1`` with 4 robots and ``large-20x20`` with 20
+  (needs the ``rl`` extra; left out without it).
 
 ``--quick`` runs a short version (seconds). Timings are of the native core through the binding;
 the same cases without Python: ``cargo run --release --example bench``. Peak memory is the
@@ -333,6 +336,41 @@ def python_strategy_case(quick: bool = False) -> dict[str, Any] | None:
     return {"runs": len(runs), "builtin_s": builtin, "python_s": python, "ratio": python / builtin}
 
 
+def rl_case(quick: bool = False) -> list[dict[str, Any]] | None:
+    """Decisions per second through the AEC API with a random policy (seeded), whole episodes
+    (``quick``: up to 2,000 decisions each); ``None`` without the ``rl`` extra."""
+    try:
+        import numpy as np
+
+        from shelfrelay.rl import aec_env
+    except (ImportError, ShelfrelayError):
+        return None
+    rows = []
+    for layout, robots in (("paper-1", 4), ("large-20x20", 20)):
+        env = aec_env(layout, robots)
+        rng = np.random.default_rng(0)
+        limit = 2_000 if quick else 200_000
+        decisions, episodes = 0, 0
+        t0 = time.perf_counter()
+        while decisions < limit and (episodes == 0 or time.perf_counter() - t0 < (0.5 if quick else 3.0)):
+            env.reset(seed=episodes + 1)
+            episodes += 1
+            for _agent in env.agent_iter():
+                obs, _r, term, trunc, _info = env.last()
+                if term or trunc:
+                    env.step(None)
+                    continue
+                env.step(int(rng.choice(np.flatnonzero(obs["action_mask"]))))
+                decisions += 1
+                if decisions >= limit:
+                    break
+        wall = time.perf_counter() - t0
+        env.close()
+        rows.append({"layout": layout, "robots": robots, "episodes": episodes, "decisions": decisions,
+                     "wall_s": wall, "decisions_per_s": decisions / wall})
+    return rows
+
+
 def run_bench(quick: bool = False, jobs: int = 1, out: TextIO | None = None) -> dict[str, Any]:
     """Runs every case, prints the tables to ``out`` (standard output by default) and returns the
     JSON document."""
@@ -386,6 +424,16 @@ def run_bench(quick: bool = False, jobs: int = 1, out: TextIO | None = None) -> 
             f"{py['python_s']:.3f} s: x{py['ratio']:.2f}",
             file=out,
         )
+    rl = rl_case(quick=quick)
+    if rl is not None:
+        doc["rl"] = rl
+        for r in rl:
+            print(
+                f"rl: {r['layout']} with {r['robots']} robots, random policy through the AEC API: "
+                f"{r['decisions']} decisions in {r['wall_s']:.2f} s ({r['episodes']} episodes): "
+                f"{r['decisions_per_s']:,.0f} decisions/s",
+                file=out,
+            )
     return doc
 
 

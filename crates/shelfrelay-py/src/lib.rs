@@ -10,6 +10,7 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::Arc;
 
 mod pystrategy;
+mod rl;
 
 create_exception!(
     _core,
@@ -765,6 +766,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("InternalError", py.get_type::<InternalError>())?;
     m.add("StrategyError", py.get_type::<StrategyError>())?;
     m.add_class::<pystrategy::View>()?;
+    m.add_class::<rl::Dispatch>()?;
+    m.add_function(wrap_pyfunction!(rl::dispatch_observation_size, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }
