@@ -20,10 +20,12 @@ from shelfrelay.exceptions import (
     LayoutError,
     ParameterError,
     ShelfrelayError,
+    StrategyError,
     UnknownNameError,
 )
 from shelfrelay.experiments import sweep
 from shelfrelay.simulation import RunResult, simulate
+from shelfrelay.world import TimeSeries, World
 
 __version__: str = _core.__version__
 
@@ -34,7 +36,10 @@ __all__ = [
     "ParameterError",
     "RunResult",
     "ShelfrelayError",
+    "StrategyError",
+    "TimeSeries",
     "UnknownNameError",
+    "World",
     "__version__",
     "layouts",
     "params",

@@ -8,7 +8,13 @@ robot-steps (steps x robots) per second, the plans made and their mean time, and
 * ``paper-1/<strategy>``: one run of 4 robots per strategy;
 * ``grow/<strategy>/...``: a base warehouse, then its cells, its robots and its cargo each doubled
   in turn (cargo grows by stocking more of the same shelves), and a table of the growth factors;
-* ``large-*``: the large presets with fleets of 20 to 100 robots.
+* ``large-*``: the large presets with fleets of 20 to 100 robots;
+* ``python-strategy``: the paper grid's individual runs (2 layouts x 1-5 robots x 10 seeds) with the
+  built-in ``individual`` and with its Python copy ``examples/strategies/individual.py`` (both
+  through ``shelfrelay.World``), and the ratio of their times (found next to a source checkout);
+* ``rl``: decisions per second through the PettingZoo AEC API (``shelfrelay.rl.aec_env``) with a
+  random policy over the action mask, on ``paper-1`` with 4 robots and ``large-20x20`` with 20
+  (needs the ``rl`` extra; left out without it).
 
 ``--quick`` runs a short version (seconds). Timings are of the native core through the binding;
 the same cases without Python: ``cargo run --release --example bench``. Peak memory is the
@@ -299,6 +305,72 @@ def row(m: Measure) -> str:
     )
 
 
+#: The Python copy of Algorithm 1 the ``python-strategy`` case runs (in a source checkout).
+PY_INDIVIDUAL = Path(__file__).resolve().parents[2] / "examples" / "strategies" / "individual.py"
+
+
+def python_strategy_case(quick: bool = False) -> dict[str, Any] | None:
+    """Times the paper grid's individual runs with the built-in strategy and with its Python copy
+    (best of 3 rounds each, ``quick``: 1 seed, 1 round); ``None`` when the example file is not
+    there (an installed package)."""
+    if not PY_INDIVIDUAL.is_file():
+        return None
+    import runpy
+
+    from shelfrelay.world import World
+
+    individual = runpy.run_path(str(PY_INDIVIDUAL))["Individual"]
+    seeds = range(1, 2 if quick else 11)
+    runs = [(lay, n, s) for lay in ("paper-1", "paper-2") for n in range(1, 6) for s in seeds]
+    layouts = {name: _core.Layout.named(name) for name in ("paper-1", "paper-2")}
+
+    def grid(strategy: Any) -> float:
+        t0 = time.perf_counter()
+        for lay, n, s in runs:
+            World(layouts[lay], strategy, n, s, series_every=0).run()
+        return time.perf_counter() - t0
+
+    rounds = 1 if quick else 3
+    builtin = min(grid("individual") for _ in range(rounds))
+    python = min(grid(individual) for _ in range(rounds))
+    return {"runs": len(runs), "builtin_s": builtin, "python_s": python, "ratio": python / builtin}
+
+
+def rl_case(quick: bool = False) -> list[dict[str, Any]] | None:
+    """Decisions per second through the AEC API with a random policy (seeded), whole episodes
+    (``quick``: up to 2,000 decisions each); ``None`` without the ``rl`` extra."""
+    try:
+        import numpy as np
+
+        from shelfrelay.rl import aec_env
+    except (ImportError, ShelfrelayError):
+        return None
+    rows = []
+    for layout, robots in (("paper-1", 4), ("large-20x20", 20)):
+        env = aec_env(layout, robots)
+        rng = np.random.default_rng(0)
+        limit = 2_000 if quick else 200_000
+        decisions, episodes = 0, 0
+        t0 = time.perf_counter()
+        while decisions < limit and (episodes == 0 or time.perf_counter() - t0 < (0.5 if quick else 3.0)):
+            env.reset(seed=episodes + 1)
+            episodes += 1
+            for _agent in env.agent_iter():
+                obs, _r, term, trunc, _info = env.last()
+                if term or trunc:
+                    env.step(None)
+                    continue
+                env.step(int(rng.choice(np.flatnonzero(obs["action_mask"]))))
+                decisions += 1
+                if decisions >= limit:
+                    break
+        wall = time.perf_counter() - t0
+        env.close()
+        rows.append({"layout": layout, "robots": robots, "episodes": episodes, "decisions": decisions,
+                     "wall_s": wall, "decisions_per_s": decisions / wall})
+    return rows
+
+
 def run_bench(quick: bool = False, jobs: int = 1, out: TextIO | None = None) -> dict[str, Any]:
     """Runs every case, prints the tables to ``out`` (standard output by default) and returns the
     JSON document."""
@@ -343,6 +415,25 @@ def run_bench(quick: bool = False, jobs: int = 1, out: TextIO | None = None) -> 
             f"{g['mean_plan_time_x']:>12.2f}",
             file=out,
         )
+    py = python_strategy_case(quick=quick)
+    if py is not None:
+        doc["python_strategy"] = py
+        print(
+            f"\npython-strategy: {py['runs']} individual runs of the paper grid: built-in "
+            f"{py['builtin_s']:.3f} s, Python copy (examples/strategies/individual.py) "
+            f"{py['python_s']:.3f} s: x{py['ratio']:.2f}",
+            file=out,
+        )
+    rl = rl_case(quick=quick)
+    if rl is not None:
+        doc["rl"] = rl
+        for r in rl:
+            print(
+                f"rl: {r['layout']} with {r['robots']} robots, random policy through the AEC API: "
+                f"{r['decisions']} decisions in {r['wall_s']:.2f} s ({r['episodes']} episodes): "
+                f"{r['decisions_per_s']:,.0f} decisions/s",
+                file=out,
+            )
     return doc
 
 

@@ -7,6 +7,10 @@ use pyo3::prelude::*;
 use pyo3::types::PyString;
 use shelfrelay_core as core;
 use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::Arc;
+
+mod pystrategy;
+mod rl;
 
 create_exception!(
     _core,
@@ -31,6 +35,12 @@ create_exception!(
     ParameterError,
     ShelfrelayError,
     "A parameter value out of its allowed range."
+);
+create_exception!(
+    _core,
+    StrategyError,
+    ShelfrelayError,
+    "A strategy written in Python raised or gave an answer the rules do not allow; it names the robot and the step (the Python exception is its __cause__)."
 );
 create_exception!(
     _core,
@@ -283,9 +293,10 @@ fn config(
 
 /// Runs one simulation; returns `(result_json, trace_json_or_None)`.
 ///
-/// `strategies` has one tag per robot; `params` are `(name, text value)` pairs.
+/// `strategies` has one tag per robot; `params` are `(name, text value)` pairs; with
+/// `series_every > 0` (and no trace) the result has the time series every that many steps.
 #[pyfunction]
-#[pyo3(signature = (layout, strategies, seed, params, trace = false))]
+#[pyo3(signature = (layout, strategies, seed, params, trace = false, series_every = 0))]
 fn simulate(
     py: Python<'_>,
     layout: &Layout,
@@ -293,10 +304,18 @@ fn simulate(
     seed: u64,
     params: Vec<(String, String)>,
     trace: bool,
+    series_every: u64,
 ) -> PyResult<(String, Option<String>)> {
     let layout = layout.clone();
     enter(py, move || {
         let cfg = config(&layout, strategies, seed, params)?;
+        if series_every > 0 && !trace {
+            let mut w = core::world::World::new(&cfg)?;
+            w.record_series(series_every);
+            w.run();
+            let r = core::result_of(&w, &cfg);
+            return Ok((serde_json::to_string(&r).expect("result serializes"), None));
+        }
         if trace {
             let (r, t) = core::simulate_traced(&cfg)?;
             Ok((
@@ -353,6 +372,326 @@ fn simulate_many_timed(
             })
             .collect()
     })
+}
+
+/// What a task is called in a snapshot: the paper's name and the cargo it is for.
+fn task_of(t: core::world::Task) -> (&'static str, Option<u32>) {
+    use core::world::Task;
+    match t {
+        Task::Idle => ("IDLE", None),
+        Task::GotoPick(c) => ("GOTO_PICK", Some(c.0)),
+        Task::GotoDrop(c) => ("GOTO_DROP", Some(c.0)),
+        Task::ReturnToOrigin => ("RETURN_TO_ORIGIN", None),
+        Task::Withdraw => ("WITHDRAWAL_MOVE", None),
+        Task::Stranded => ("STRANDED", None),
+    }
+}
+
+/// The axis a robot on `node` faces along: `"x"` or `"y"`.
+fn heading(env: &core::env::Env, node: core::graph::Node) -> &'static str {
+    use core::layout::{Axis, Cell};
+    match env.layout.cell(env.graph.cell_of(node)) {
+        Cell::Track(Axis::Vertical) => "y",
+        Cell::Turntable
+            if matches!(
+                env.graph.port_of(node),
+                core::graph::Port::N | core::graph::Port::S
+            ) =>
+        {
+            "y"
+        }
+        _ => "x",
+    }
+}
+
+/// A world that Python steps: the core's `World` with its run configuration. Stepping releases
+/// the GIL and loops in Rust (`step(100_000)` is one call). The core world is `Send` but not
+/// `Sync` (its strategies), so it sits behind a mutex; a strategy of this world that calls back
+/// into it while deciding gets an error, not a deadlock.
+#[pyclass(module = "shelfrelay._core")]
+pub struct World(std::sync::Mutex<WorldInner>);
+
+struct WorldInner {
+    w: core::world::World,
+    cfg: core::world::RunConfig,
+    /// Where its Python strategies report a failure; the step loop stops on one.
+    shared: Arc<pystrategy::Shared>,
+}
+
+impl World {
+    fn inner(&self) -> PyResult<std::sync::MutexGuard<'_, WorldInner>> {
+        self.0.try_lock().map_err(|e| match e {
+            std::sync::TryLockError::WouldBlock => ShelfrelayError::new_err(
+                "the world is busy stepping (a strategy of this world may not call it back while it decides)",
+            ),
+            std::sync::TryLockError::Poisoned(_) => InternalError::new_err(
+                "internal error in shelfrelay (please report it): the world panicked while stepping",
+            ),
+        })
+    }
+}
+
+impl WorldInner {
+    fn is_over(&self) -> bool {
+        self.w.is_over() || self.shared.failed()
+    }
+
+    /// The `StrategyError` of a failed Python strategy, its Python exception chained.
+    fn strategy_error(&self, py: Python<'_>) -> Option<PyErr> {
+        let f = self.shared.take()?;
+        let e = StrategyError::new_err(f.message);
+        e.set_cause(py, f.cause);
+        Some(e)
+    }
+
+    fn over_error(&self, py: Python<'_>) -> PyErr {
+        if let Some(e) = self.strategy_error(py) {
+            return e;
+        }
+        ShelfrelayError::new_err(format!(
+            "the world is over (it ended at step {}: {}); nothing is left to step: make a new World",
+            self.w.state.t,
+            self.outcome_name()
+        ))
+    }
+
+    /// Steps up to `n` times with the GIL released, stopping at the end of the run or after the
+    /// step in which a Python strategy failed.
+    fn advance(&mut self, py: Python<'_>, n: u64) -> PyResult<u64> {
+        let (w, shared) = (&mut self.w, &self.shared);
+        enter(py, move || {
+            let mut made = 0;
+            while made < n && !w.is_over() && !shared.failed() {
+                w.step();
+                made += 1;
+            }
+            Ok(made)
+        })
+    }
+
+    fn outcome_name(&self) -> &'static str {
+        if self.shared.failed() {
+            return "strategy_error";
+        }
+        match self.w.outcome() {
+            core::world::Outcome::Finished => "finished",
+            core::world::Outcome::Jam => "jam",
+            core::world::Outcome::StepBudget => "step_budget",
+        }
+    }
+}
+
+#[pymethods]
+impl World {
+    /// A world at step 0: `strategies` one per robot, a tag or a Python strategy object (with
+    /// `choose_pick(view)` and `choose_drop(view, cargo)`, optionally `stay(view)`, checked by
+    /// the caller), labelled by `labels`; `params` `(name, text value)` pairs; with
+    /// `series_every > 0` it records the time series every that many steps.
+    #[new]
+    #[pyo3(signature = (layout, strategies, seed, params, series_every = 1, labels = None))]
+    fn new(
+        py: Python<'_>,
+        layout: &Layout,
+        strategies: Vec<Bound<'_, PyAny>>,
+        seed: u64,
+        params: Vec<(String, String)>,
+        series_every: u64,
+        labels: Option<Vec<String>>,
+    ) -> PyResult<World> {
+        enum Given {
+            Tag(String),
+            Object(Py<PyAny>, bool),
+        }
+        let mut given = Vec::with_capacity(strategies.len());
+        for s in &strategies {
+            if let Ok(t) = s.cast::<PyString>() {
+                given.push(Given::Tag(t.to_str()?.to_owned()));
+            } else {
+                given.push(Given::Object(s.clone().unbind(), s.hasattr("stay")?));
+            }
+        }
+        let labels: Vec<String> = match labels {
+            Some(l) if l.len() == given.len() => l,
+            _ => given
+                .iter()
+                .map(|g| match g {
+                    Given::Tag(t) => t.clone(),
+                    Given::Object(..) => "python".into(),
+                })
+                .collect(),
+        };
+        let layout = layout.clone();
+        enter(py, move || {
+            let cfg = config(&layout, labels, seed, params)?;
+            let shared = Arc::new(pystrategy::Shared::default());
+            let env = Arc::new(core::env::Env::new(cfg.layout.clone(), cfg.params));
+            let objects = given
+                .into_iter()
+                .zip(&cfg.strategies)
+                .map(|(g, label)| match g {
+                    Given::Tag(t) => core::strategy::by_name(&t),
+                    Given::Object(o, stay) => Ok(Box::new(pystrategy::PyStrategy::new(
+                        o,
+                        label.clone(),
+                        stay,
+                        env.clone(),
+                        shared.clone(),
+                    )) as Box<dyn core::strategy::Strategy>),
+                })
+                .collect::<core::Result<Vec<_>>>()?;
+            let mut w = core::world::World::with_strategies(&cfg, objects)?;
+            if series_every > 0 {
+                w.record_series(series_every);
+            }
+            Ok(World(std::sync::Mutex::new(WorldInner { w, cfg, shared })))
+        })
+    }
+
+    /// Steps up to `n` times, stopping early when the run ends; returns the steps made. Stepping a
+    /// world that is already over is an error.
+    /// Steps up to `n` times, stopping early when the run ends; returns the steps made. Stepping a
+    /// world that is already over is an error; a Python strategy's failure ends the step it
+    /// happened in and raises `StrategyError`.
+    fn step(&self, py: Python<'_>, n: u64) -> PyResult<u64> {
+        let mut g = self.inner()?;
+        if g.is_over() {
+            return Err(g.over_error(py));
+        }
+        let made = g.advance(py, n)?;
+        match g.strategy_error(py) {
+            Some(e) => Err(e),
+            None => Ok(made),
+        }
+    }
+
+    /// Steps to the end of the run (no-op when it is over); returns the steps made. A Python
+    /// strategy's failure raises `StrategyError`.
+    fn run(&self, py: Python<'_>) -> PyResult<u64> {
+        let mut g = self.inner()?;
+        if let Some(e) = g.strategy_error(py) {
+            return Err(e);
+        }
+        let made = g.advance(py, u64::MAX)?;
+        match g.strategy_error(py) {
+            Some(e) => Err(e),
+            None => Ok(made),
+        }
+    }
+
+    /// Whether the run is over (finished, jammed or out of its step budget).
+    #[getter]
+    fn done(&self) -> PyResult<bool> {
+        Ok(self.inner()?.is_over())
+    }
+
+    /// `finished`, `jam` or `step_budget` once the run is over, else `None`.
+    #[getter]
+    fn outcome(&self) -> PyResult<Option<&'static str>> {
+        let g = self.inner()?;
+        Ok(g.is_over().then(|| g.outcome_name()))
+    }
+
+    /// The current step.
+    #[getter]
+    fn t(&self) -> PyResult<u64> {
+        Ok(self.inner()?.w.state.t)
+    }
+
+    /// The result so far, as `simulate` returns it (JSON).
+    fn result(&self) -> PyResult<String> {
+        let g = self.inner()?;
+        let r = core::result_of(&g.w, &g.cfg);
+        Ok(serde_json::to_string(&r).expect("result serializes"))
+    }
+
+    /// The time series so far (JSON of columns), or `None` when it is not recorded.
+    fn series(&self) -> PyResult<Option<String>> {
+        Ok(self
+            .inner()?
+            .w
+            .series()
+            .map(|s| serde_json::to_string(&s).expect("series serializes")))
+    }
+
+    /// The state now (JSON): robots, cargo and alley holders.
+    fn snapshot(&self) -> PyResult<String> {
+        use core::world::Place;
+        let g = self.inner()?;
+        let w = &g.w;
+        let robots: Vec<serde_json::Value> = w
+            .robots
+            .iter()
+            .map(|r| {
+                let p = w.env.graph.cell_of(r.node);
+                let (task, for_cargo) = task_of(r.task);
+                serde_json::json!({
+                    "id": r.id.0,
+                    "strategy": r.stats.strategy,
+                    "x": p.x, "y": p.y,
+                    "port": r.port(&w.env).map(|p| format!("{p:?}")),
+                    "heading": heading(&w.env, r.node),
+                    "in_depot": r.in_depot,
+                    "task": task,
+                    "task_cargo": for_cargo,
+                    "carrying": r.carrying.map(|c| c.0),
+                    "activity": r.activity(&w.env),
+                    "hold": r.hold,
+                    "queued_moves": r.queued_moves(),
+                    "moves": r.stats.moves,
+                    "waits": r.stats.waits,
+                    "wait_steps": r.stats.wait_steps,
+                    "picks": r.stats.picks,
+                    "deliveries": r.stats.deliveries,
+                })
+            })
+            .collect();
+        let cargo: Vec<serde_json::Value> = w
+            .state
+            .cargo_list()
+            .iter()
+            .map(|c| {
+                let (place, x, y, robot) = match c.place {
+                    Place::Shelf(p) => ("shelf", Some(p.x), Some(p.y), None),
+                    Place::Robot(r) => {
+                        let p = w.env.graph.cell_of(w.robots[r.0 as usize].node);
+                        ("robot", Some(p.x), Some(p.y), Some(r.0))
+                    }
+                    Place::Delivered(d) => {
+                        let p = w.env.layout.destinations()[d as usize];
+                        ("delivered", Some(p.x), Some(p.y), None)
+                    }
+                };
+                serde_json::json!({
+                    "id": c.id.0, "place": place, "x": x, "y": y, "robot": robot,
+                    "to": c.to, "taken_by": c.taken_by.map(|r| r.0),
+                })
+            })
+            .collect();
+        let alleys: Vec<serde_json::Value> = w
+            .env
+            .alleys
+            .iter()
+            .enumerate()
+            .map(|(a, al)| serde_json::json!({"x": al.x, "holder": w.state.alley_holder(a).map(|r| r.0)}))
+            .collect();
+        Ok(serde_json::json!({
+            "t": w.state.t,
+            "delivered": w.state.delivered(),
+            "robots": robots,
+            "cargo": cargo,
+            "alleys": alleys,
+        })
+        .to_string())
+    }
+
+    /// Checks the world's invariants (one robot per track cell, every cargo in one place);
+    /// raises `InternalError` naming the broken one. For tests.
+    fn check_invariants(&self) -> PyResult<()> {
+        self.inner()?
+            .w
+            .check_invariants()
+            .map_err(|e| InternalError::new_err(format!("broken invariant: {e}")))
+    }
 }
 
 /// Checks parameters without running anything (raises on an unknown name or a bad value);
@@ -415,6 +754,7 @@ fn _debug_panic(py: Python<'_>, message: String) -> PyResult<()> {
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
     m.add_class::<Layout>()?;
+    m.add_class::<World>()?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(simulate_many, m)?)?;
     m.add_function(wrap_pyfunction!(simulate_many_timed, m)?)?;
@@ -429,6 +769,10 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("UnknownNameError", py.get_type::<UnknownNameError>())?;
     m.add("ParameterError", py.get_type::<ParameterError>())?;
     m.add("InternalError", py.get_type::<InternalError>())?;
+    m.add("StrategyError", py.get_type::<StrategyError>())?;
+    m.add_class::<pystrategy::View>()?;
+    m.add_class::<rl::Dispatch>()?;
+    m.add_function(wrap_pyfunction!(rl::dispatch_observation_size, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }
