@@ -30,8 +30,9 @@ chromium:
 	  else echo "chromium is missing: run 'sudo apt-get install chromium'"; exit 1; fi; \
 	fi
 
+# The main job; run again, it replaces its own out/reproduce (--force), as a make target should.
 reproduce: setup
-	shelfrelay reproduce --out out/reproduce
+	shelfrelay reproduce --out out/reproduce --force
 
 test: setup-test chromium test-rust test-python
 
