@@ -185,7 +185,8 @@ impl World {
         // Having given way, it stays off until the robot it gave way to has got on.
         if let Some((r, then)) = self.robots[i].yield_to {
             let other = &self.robots[r.0 as usize];
-            if other.handlings() == then && !other.is_parked(&self.env) {
+            // (Not once that robot has nothing to do either: parked, stranded or idle.)
+            if other.handlings() == then && !other.is_idle() && !other.is_parked(&self.env) {
                 if self.robots[i].task != Task::Idle {
                     self.robots[i].task = Task::Idle;
                 }
