@@ -120,7 +120,16 @@ impl Dispatched {
             ctx.state.delivered() as f32 / n,
             (ctx.state.t as f32 / env.params.max_steps.max(1) as f32).min(1.0),
         ]);
-        for (dx, dy) in [(-1, -1), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1)] {
+        for (dx, dy) in [
+            (-1, -1),
+            (0, -1),
+            (1, -1),
+            (-1, 0),
+            (1, 0),
+            (-1, 1),
+            (0, 1),
+            (1, 1),
+        ] {
             let (x, y) = (at.x as i64 + dx, at.y as i64 + dy);
             let v = if x < 0 || y < 0 || x >= l.width() as i64 || y >= l.height() as i64 {
                 -1.0
@@ -154,8 +163,57 @@ impl Dispatched {
 
     /// The cheapest of `nodes` in the distance table (`u32::MAX`: none reachable).
     fn cheapest(dist: &[u32], nodes: &[Node]) -> u32 {
-        nodes.iter().map(|n| dist[n.0 as usize]).min().unwrap_or(u32::MAX)
+        nodes
+            .iter()
+            .map(|n| dist[n.0 as usize])
+            .min()
+            .unwrap_or(u32::MAX)
     }
+}
+
+/// The pick candidates from node `at`: `first` and then the other free cargo nearest by path cost
+/// (ties: the smaller cargo id), `k` at most, each with its cost (the cheapest of its pick nodes,
+/// obstacles ignored). One Dijkstra's search from `at`, stopped once `first` and `k - 1` others
+/// are settled and every node at that last distance too (so a tie at the bound is sorted by id as
+/// a whole-graph search would): the same list as sorting every free cargo by its cost (tested
+/// against that), but it searches only the part of the graph nearer than the k-th cargo.
+fn nearest_free(
+    planner: &mut Planner,
+    env: &Env,
+    state: &State,
+    at: Node,
+    first: CargoId,
+    k: usize,
+) -> Vec<(u32, CargoId)> {
+    let want = k - 1;
+    let mut first_cost = u32::MAX;
+    let mut others: Vec<(u32, CargoId)> = Vec::with_capacity(k + 4);
+    let mut bound = u32::MAX;
+    planner.settle_until(
+        &env.graph,
+        at,
+        |n, d| {
+            if d > bound {
+                return true;
+            }
+            if let Some(c) = env.pick_shelf(n).and_then(|p| state.free_cargo_on(env, p)) {
+                if c == first {
+                    first_cost = first_cost.min(d);
+                } else if !others.iter().any(|&(_, o)| o == c) {
+                    others.push((d, c));
+                }
+            }
+            if bound == u32::MAX && first_cost != u32::MAX && others.len() >= want {
+                bound = d;
+            }
+            false
+        },
+        |_| false,
+    );
+    others.sort_unstable_by_key(|&(cost, c)| (cost, c.0));
+    let mut chosen = vec![(first_cost, first)];
+    chosen.extend(others.into_iter().take(want));
+    chosen
 }
 
 fn shelf_of(state: &State, c: CargoId) -> Option<Pos> {
@@ -180,24 +238,12 @@ impl Strategy for Dispatched {
         }
         let env = self.env.clone();
         let dests = env.layout.destinations();
-        // Costs of every free cargo from the robot's own planner first (it does not disturb the
-        // world's), then the built-in's search last, so the world reuses its path as it would.
-        let dist = self.own.distances(&env.graph, ctx.at);
-        let mut others: Vec<(u32, CargoId)> = ctx
-            .state
-            .free_cargo()
-            .iter()
-            .filter_map(|&c| shelf_of(ctx.state, c).map(|p| (Self::cheapest(&dist, &env.pick_nodes(p)), c)))
-            .filter(|&(cost, _)| cost != u32::MAX)
-            .collect();
-        others.sort_unstable_by_key(|&(cost, c)| (cost, c.0));
-        let first = core::strategy::individual::Individual.choose_pick(ctx)?.cargo;
-        let mut chosen: Vec<(u32, CargoId)> = others.iter().copied().filter(|&(_, c)| c == first).collect();
-        if chosen.is_empty() {
-            let p = shelf_of(ctx.state, first).expect("a free cargo is on a shelf");
-            chosen.push((Self::cheapest(&dist, &env.pick_nodes(p)), first));
-        }
-        chosen.extend(others.iter().copied().filter(|&(_, c)| c != first).take(self.k - 1));
+        // The built-in's search first (on the world's planner, so the world reuses its path as it
+        // would), then the candidates' costs from the robot's own planner.
+        let first = core::strategy::individual::Individual
+            .choose_pick(ctx)?
+            .cargo;
+        let chosen = nearest_free(&mut self.own, &env, ctx.state, ctx.at, first, self.k);
         let cands: Vec<Candidate> = chosen
             .iter()
             .map(|&(cost, c)| Candidate {
@@ -267,7 +313,9 @@ impl Strategy for Dispatched {
             obs,
             mask,
         }) {
-            Some(a) if a >= 1 && (a as usize) < cands.len() => DropTarget::Shelf(cands[a as usize].cell),
+            Some(a) if a >= 1 && (a as usize) < cands.len() => {
+                DropTarget::Shelf(cands[a as usize].cell)
+            }
             _ => DropTarget::Destination(to),
         }
     }
@@ -350,7 +398,8 @@ impl Dispatch {
             } else {
                 "step_budget"
             };
-            let result = serde_json::to_string(&core::result_of(&w, &cfg)).expect("result serializes");
+            let result =
+                serde_json::to_string(&core::result_of(&w, &cfg)).expect("result serializes");
             let _ = tx.send(Msg::End {
                 t: w.state.t,
                 delivered: w.state.delivered(),
@@ -390,16 +439,18 @@ impl Dispatch {
                         "invalid action {a}: not allowed now; allowed: {allowed:?} (the action mask)"
                     )));
                 }
-                let tx = g.answers.as_ref().expect("answers open while running").clone();
+                let tx = g
+                    .answers
+                    .as_ref()
+                    .expect("answers open while running")
+                    .clone();
                 py.detach(|| tx.send(a as u32))
                     .map_err(|_| crate::InternalError::new_err("the world thread has stopped"))?;
                 g.pending = None;
             }
-            (Some(_), None) => {
-                return Err(crate::ParameterError::new_err(
-                    "invalid action None: a decision is pending; allowed: an action the mask allows",
-                ))
-            }
+            (Some(_), None) => return Err(crate::ParameterError::new_err(
+                "invalid action None: a decision is pending; allowed: an action the mask allows",
+            )),
             (None, Some(a)) => {
                 return Err(crate::ParameterError::new_err(format!(
                     "invalid action {a}: no decision is pending yet"
@@ -441,7 +492,9 @@ impl Dispatch {
                     py.detach(|| th.join())
                         .map_err(|_| crate::InternalError::new_err("internal error in shelfrelay (please report it): the world thread panicked"))?;
                 }
-                Ok(("end", outcome, t, delivered, result).into_pyobject(py)?.into_any())
+                Ok(("end", outcome, t, delivered, result)
+                    .into_pyobject(py)?
+                    .into_any())
             }
             Err(_) => {
                 g.ended = true;
@@ -457,4 +510,78 @@ impl Dispatch {
 #[pyfunction]
 pub fn dispatch_observation_size(k: usize) -> usize {
     observation_size(k)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The reference: every free cargo's cost from a whole-graph distance table, sorted.
+    fn nearest_free_full(
+        planner: &mut Planner,
+        env: &Env,
+        state: &State,
+        at: Node,
+        first: CargoId,
+        k: usize,
+    ) -> Vec<(u32, CargoId)> {
+        let dist = planner.distances(&env.graph, at);
+        let cost =
+            |c: CargoId| Dispatched::cheapest(&dist, &env.pick_nodes(shelf_of(state, c).unwrap()));
+        let mut others: Vec<(u32, CargoId)> = state
+            .free_cargo()
+            .iter()
+            .filter(|&&c| c != first && shelf_of(state, c).is_some())
+            .map(|&c| (cost(c), c))
+            .filter(|&(d, _)| d != u32::MAX)
+            .collect();
+        others.sort_unstable_by_key(|&(d, c)| (d, c.0));
+        let mut chosen = vec![(cost(first), first)];
+        chosen.extend(others.into_iter().take(k - 1));
+        chosen
+    }
+
+    #[test]
+    fn bounded_candidates_equal_the_whole_graph_sort() {
+        let mut compared = 0;
+        for (name, robots) in [("paper-1", 4), ("large-20x20", 20)] {
+            let cfg = core::world::RunConfig {
+                layout: core::layout::named::get(name).unwrap(),
+                strategies: vec!["individual".to_string(); robots],
+                seed: 3,
+                params: core::config::Params::default(),
+                trace: false,
+            };
+            let mut w = core::world::World::new(&cfg).unwrap();
+            let mut p = Planner::new(w.env.graph.node_slots());
+            let slots = w.env.graph.node_slots();
+            for step in 0..400 {
+                if step % 40 == 0 {
+                    for i in (0..slots).step_by(41) {
+                        let at = Node(i as u32);
+                        if !w.env.graph.is_node(at) {
+                            continue;
+                        }
+                        // `first`: as individual's choice could be any free cargo; take a far one
+                        // too, so the bound must reach past the k nearest.
+                        for first in [w.state.free_cargo().first(), w.state.free_cargo().last()]
+                            .into_iter()
+                            .flatten()
+                            .copied()
+                        {
+                            for k in [1, 2, 4, 9] {
+                                let got = nearest_free(&mut p, &w.env, &w.state, at, first, k);
+                                let want =
+                                    nearest_free_full(&mut p, &w.env, &w.state, at, first, k);
+                                assert_eq!(got, want, "{name} step {step} node {i} k {k}");
+                                compared += 1;
+                            }
+                        }
+                    }
+                }
+                w.step();
+            }
+        }
+        assert!(compared > 1000, "{compared}");
+    }
 }

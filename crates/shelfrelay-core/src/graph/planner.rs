@@ -162,6 +162,46 @@ impl Planner {
         is_goal: impl Fn(Node) -> bool,
         blocked: impl Fn(Pos) -> bool,
     ) -> Option<(Node, u32)> {
+        self.dijkstra_visit(graph, start, |n, _| is_goal(n), blocked)
+    }
+
+    /// Dijkstra's search from `start` that shows `stop(node, distance)` every node as it settles
+    /// them, in `(distance, node id)` order, and ends at the first node for which it returns
+    /// `true` (that node and its distance), or `None` when every reachable node was shown: a
+    /// search bounded by what the caller is looking for, such as the `k` nearest of many goals.
+    ///
+    /// Arguments: `blocked(cell)` as [`Planner::shortest_path`].
+    /// Complexity: O((V + E) log V) in the part of the graph nearer than where it stops.
+    ///
+    /// Example:
+    /// ```
+    /// use shelfrelay_core::{graph::{Graph, Weights, Port, planner::Planner}, layout::{named, Pos}};
+    /// let layout = named::get("paper-1").unwrap();
+    /// let g = Graph::new(&layout, Weights::default());
+    /// let mut planner = Planner::new(g.node_slots());
+    /// let a = g.node(&layout, Pos::new(2, 1), Port::N);
+    /// let mut order = Vec::new();
+    /// planner.settle_until(&g, a, |n, d| { order.push(d); order.len() == 5 }, |_| false);
+    /// assert_eq!(order.len(), 5);
+    /// assert!(order.windows(2).all(|w| w[0] <= w[1]));
+    /// ```
+    pub fn settle_until(
+        &mut self,
+        graph: &Graph,
+        start: Node,
+        stop: impl FnMut(Node, u32) -> bool,
+        blocked: impl Fn(Pos) -> bool,
+    ) -> Option<(Node, u32)> {
+        self.timed(|p| p.dijkstra_visit(graph, start, stop, blocked))
+    }
+
+    fn dijkstra_visit(
+        &mut self,
+        graph: &Graph,
+        start: Node,
+        mut stop: impl FnMut(Node, u32) -> bool,
+        blocked: impl Fn(Pos) -> bool,
+    ) -> Option<(Node, u32)> {
         self.searches += 1;
         let gen = self.next_generation();
         self.heap.clear();
@@ -177,7 +217,7 @@ impl Planner {
             }
             self.settled += 1;
             let node = Node(n);
-            if is_goal(node) {
+            if stop(node, d) {
                 return Some((node, d));
             }
             let here = graph.cell_of(node);
