@@ -947,7 +947,11 @@ fn the_time_series_counts_every_robot_and_ends_with_the_run() {
     w.run();
     let s = w.series().unwrap();
     assert_eq!(s.t[0], 0);
-    assert_eq!((s.parked[0], s.delivered[0]), (4, 0), "all parked at the start");
+    assert_eq!(
+        (s.parked[0], s.delivered[0]),
+        (4, 0),
+        "all parked at the start"
+    );
     assert!(s.t.windows(2).all(|p| p[1] > p[0]));
     assert!(s.t[..s.t.len() - 1].iter().all(|t| t % 7 == 0));
     assert_eq!(*s.t.last().unwrap(), whole.steps, "a last row at the end");

@@ -536,7 +536,8 @@ impl World {
                         stay,
                         env.clone(),
                         shared.clone(),
-                    )) as Box<dyn core::strategy::Strategy>),
+                    ))
+                        as Box<dyn core::strategy::Strategy>),
                 })
                 .collect::<core::Result<Vec<_>>>()?;
             let mut w = core::world::World::with_strategies(&cfg, objects)?;

@@ -126,7 +126,10 @@ impl ViewData {
     fn cargo_id_or(&self, c: i64) -> Result<CargoId, String> {
         let n = self.state.cargo_list().len();
         if c < 0 || c as usize >= n {
-            return Err(format!("there is no cargo {c}; allowed: 0 to {}", n as i64 - 1));
+            return Err(format!(
+                "there is no cargo {c}; allowed: 0 to {}",
+                n as i64 - 1
+            ));
         }
         Ok(CargoId(c as u32))
     }
@@ -193,7 +196,14 @@ impl View {
     /// The destinations' cells, by index (a cargo's `to`).
     #[getter]
     fn destinations(&self) -> PyResult<Vec<(u32, u32)>> {
-        self.with(|d| Ok(d.env.layout.destinations().iter().map(|&p| cell(p)).collect()))
+        self.with(|d| {
+            Ok(d.env
+                .layout
+                .destinations()
+                .iter()
+                .map(|&p| cell(p))
+                .collect())
+        })
     }
 
     /// The free cargo (on a shelf, taken by no robot), by id, smallest first.
@@ -224,7 +234,11 @@ impl View {
             let (place, at, robot) = match k.place {
                 Place::Shelf(p) => ("shelf", Some(cell(p)), None),
                 Place::Robot(r) => ("robot", None, Some(r.0)),
-                Place::Delivered(t) => ("delivered", Some(cell(d.env.layout.destinations()[t as usize])), None),
+                Place::Delivered(t) => (
+                    "delivered",
+                    Some(cell(d.env.layout.destinations()[t as usize])),
+                    None,
+                ),
             };
             out.set_item("place", place)?;
             out.set_item("cell", at)?;
@@ -237,7 +251,9 @@ impl View {
     fn destination_of(&self, c: i64) -> PyResult<(u32, u32)> {
         self.with(|d| {
             let id = d.cargo_id(c)?;
-            Ok(cell(d.env.layout.destinations()[d.state.cargo(id).to as usize]))
+            Ok(cell(
+                d.env.layout.destinations()[d.state.cargo(id).to as usize],
+            ))
         })
     }
 
@@ -263,7 +279,10 @@ impl View {
                     let (l, r, f) = d.state.alley_counts(a);
                     out.set_item("x", al.x)?;
                     out.set_item("left", al.left.iter().map(|&p| cell(p)).collect::<Vec<_>>())?;
-                    out.set_item("right", al.right.iter().map(|&p| cell(p)).collect::<Vec<_>>())?;
+                    out.set_item(
+                        "right",
+                        al.right.iter().map(|&p| cell(p)).collect::<Vec<_>>(),
+                    )?;
                     out.set_item("holder", d.state.alley_holder(a).map(|r| r.0))?;
                     out.set_item("on_left", l)?;
                     out.set_item("on_right", r)?;
@@ -387,7 +406,13 @@ pub struct PyStrategy {
 impl PyStrategy {
     /// The strategy `obj` (already checked to have `choose_pick` and `choose_drop`) labelled
     /// `label`, in the world of `env`, reporting failures to `shared`.
-    pub fn new(obj: Py<PyAny>, label: String, has_stay: bool, env: Arc<Env>, shared: Arc<Shared>) -> PyStrategy {
+    pub fn new(
+        obj: Py<PyAny>,
+        label: String,
+        has_stay: bool,
+        env: Arc<Env>,
+        shared: Arc<Shared>,
+    ) -> PyStrategy {
         let own = Mutex::new(Some(Planner::new(env.graph.node_slots())));
         PyStrategy {
             obj,
@@ -440,13 +465,23 @@ impl PyStrategy {
         let (out, data) = Python::attach(|py| {
             let view = match Py::new(py, View(Mutex::new(Some(data)))) {
                 Ok(v) => v,
-                Err(e) => return (Err((format!("could not make its view: {e}"), Some(e))), None),
+                Err(e) => {
+                    return (
+                        Err((format!("could not make its view: {e}"), Some(e))),
+                        None,
+                    )
+                }
             };
             let answer = match cargo {
                 Some(c) => self.obj.call_method1(py, method, (view.clone_ref(py), c.0)),
                 None => self.obj.call_method1(py, method, (view.clone_ref(py),)),
             };
-            let data = view.get().0.lock().unwrap_or_else(|e| e.into_inner()).take();
+            let data = view
+                .get()
+                .0
+                .lock()
+                .unwrap_or_else(|e| e.into_inner())
+                .take();
             let out = match (answer, &data) {
                 (Err(e), _) => {
                     let what = e.to_string();
@@ -480,7 +515,9 @@ impl PyStrategy {
 }
 
 fn shown(a: &Bound<'_, PyAny>) -> String {
-    a.repr().map(|r| r.to_string()).unwrap_or_else(|_| "an object".into())
+    a.repr()
+        .map(|r| r.to_string())
+        .unwrap_or_else(|_| "an object".into())
 }
 
 /// `c` as a cargo a robot may pick now, or why not.
@@ -489,7 +526,9 @@ fn free_cargo(d: &ViewData, c: i64) -> Result<CargoId, String> {
     let k = d.state.cargo(id);
     match (k.place, k.taken_by) {
         (Place::Shelf(_), None) => Ok(id),
-        (Place::Shelf(_), Some(r)) => Err(format!("cargo {c} is not free: robot {} has taken it", r.0)),
+        (Place::Shelf(_), Some(r)) => {
+            Err(format!("cargo {c} is not free: robot {} has taken it", r.0))
+        }
         (Place::Robot(r), _) => Err(format!("cargo {c} is not free: robot {} carries it", r.0)),
         (Place::Delivered(_), _) => Err(format!("cargo {c} is not free: it is delivered")),
     }
@@ -499,7 +538,10 @@ fn free_cargo(d: &ViewData, c: i64) -> Result<CargoId, String> {
 fn alley(d: &ViewData, a: i64) -> Result<usize, String> {
     let n = d.env.alleys.len();
     if a < 0 || a as usize >= n {
-        return Err(format!("there is no alley {a}; allowed: 0 to {} (view.alleys())", n as i64 - 1));
+        return Err(format!(
+            "there is no alley {a}; allowed: 0 to {} (view.alleys())",
+            n as i64 - 1
+        ));
     }
     match d.state.alley_holder(a as usize) {
         Some(r) if r != d.robot => Err(format!("alley {a} is held by robot {}", r.0)),
