@@ -308,3 +308,10 @@ def test_formats_and_all_params(tmp_path: Path, capsys: pytest.CaptureFixture[st
         cli.main(["reproduce", "--out", str(tmp_path / "g"), "--format", "gif"])
     assert e.value.code == 2
     assert "unknown format 'gif'; allowed: png, svg, parquet" in capsys.readouterr().err
+
+
+def test_reproduce_draws_one_run_per_configuration_and_strategy_over_time(full: tuple[Path, str]) -> None:
+    out, _ = full
+    assert png_size(out / "fig_series.png")[0] > 0
+    page = (out / "report.html").read_text(encoding="utf-8")
+    assert "Over time, one run per configuration and strategy" in page

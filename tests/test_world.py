@@ -131,3 +131,21 @@ def test_series_as_frame():
     df = w.series(every=50).as_frame()
     assert df.index.name == "t" and list(df.columns) == list(shelfrelay.world.SERIES_COLUMNS[1:])
     assert df["delivered"].iloc[-1] == 50
+
+
+def test_series_counts_what_each_robot_did_in_each_step():
+    # A state per robot and step, as the core's per-robot counters count steps: the series'
+    # moving + handling over all steps equal the busy steps, waiting the wait steps, idle + parked
+    # the idle steps (the row at step 0 is the start).
+    r = shelfrelay.simulate("paper-1", "individual", 4, seed=2, series=1)
+    ts = r.series()
+    rows = range(1, ts.rows)
+    assert all(sum(ts[k][i] for k in ("moving", "handling", "waiting", "idle", "parked")) == 4 for i in rows)
+    stats = r.robot_stats
+    assert sum(ts["moving"][i] + ts["handling"][i] for i in rows) == sum(s["busy_steps"] for s in stats)
+    assert sum(ts["waiting"][i] for i in rows) == sum(s["wait_steps"] for s in stats)
+    assert sum(ts["idle"][i] + ts["parked"][i] for i in rows) == sum(s["idle_steps"] for s in stats)
+    # One-step MOVEs count as moving: a lone robot is never idle between its first move and parking.
+    lone = shelfrelay.simulate("paper-1", "individual", 1, seed=2, series=1).series()
+    busy = [i for i in range(1, lone.rows) if lone["parked"][i] == 0]
+    assert all(lone["idle"][i] == 0 for i in busy)

@@ -293,6 +293,10 @@ impl World {
         }
         let r = &mut self.robots[i];
         if r.busy > 0 {
+            r.last = match r.current {
+                Some(Op::Pick(_) | Op::Drop(_)) => Activity::Handling,
+                _ => Activity::Moving,
+            };
             r.stats.busy_steps += 1;
             let loaded = match r.current {
                 Some(Op::Pick(_)) => false,
@@ -315,12 +319,14 @@ impl World {
                 }
             }
         } else if r.wait > 0 {
+            r.last = Activity::Waiting;
             r.stats.wait_steps += 1;
             r.wait -= 1;
             if r.wait == 0 {
                 r.waited = true;
             }
         } else {
+            r.last = Activity::Idle;
             r.stats.idle_steps += 1;
         }
     }

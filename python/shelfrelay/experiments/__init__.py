@@ -143,6 +143,32 @@ def six_robot_grid(grid: Grid) -> Grid | None:
     return Grid([grid.layout("paper-1")], ["cooperative"], [6], list(grid.seeds), dict(grid.params))
 
 
+#: Steps between the rows of the representative runs' series in the report.
+SERIES_EVERY = 10
+
+
+def representative_series(grid: Grid) -> list[tuple[str, str, int, int, Any]]:
+    """One run per layout and strategy of the grid, with its time series, for the report's
+    ``fig_series.png``: 4 robots (or the grid's largest count below that, or its smallest), the
+    grid's first seed and first parameter setting; ``(layout, strategy, robots, seed,
+    TimeSeries)``. Grids with more than 8 such panels draw none (the figure would be unreadable)."""
+    from shelfrelay.simulation import simulate
+
+    if len(grid.layouts) * len(grid.strategies) > 8:
+        return []
+    below = [n for n in grid.robots if n <= 4]
+    robots = max(below) if below else min(grid.robots)
+    seed = grid.seeds[0]
+    params = dict(grid.param_combos()[0])
+    out = []
+    for spec in grid.layouts:
+        lay = spec.load()
+        for strategy in grid.strategies:
+            r = simulate(lay, strategy, robots, seed, series=SERIES_EVERY, **params)
+            out.append((spec.label, strategy, robots, seed, r.series()))
+    return out
+
+
 def run_experiment(
     grid: Grid,
     out: str | os.PathLike[str],
@@ -218,11 +244,12 @@ def run_experiment(
                 )
         finally:
             results.close()
+        series = representative_series(grid)
         title = "shelfrelay reproduce: the paper's experiment" if paper else (
             f"shelfrelay sweep{': ' + grid.title if grid.title else ''}")
         report = write_report(
             d, rows, params=grid.varied_columns, all_params=all_param_values(grid), command=command,
             version=__version__, paper=paper, title=title, six_robot_rows=six_rows, notes=notes,
-            formats=formats,
+            formats=formats, series=series,
         )
     return Experiment(grid, rows, report, d, csv_path, time.perf_counter() - t0, len(six_rows))

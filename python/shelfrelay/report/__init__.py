@@ -20,7 +20,7 @@ from shelfrelay.report.paper import (
     paper_values,
     targets,
 )
-from shelfrelay.report.plots import PAPER_FIGURES, SWEEP_FIGURES, write_figures
+from shelfrelay.report.plots import PAPER_FIGURES, SWEEP_FIGURES, series_figure, write_figures
 from shelfrelay.report.table import (
     Section,
     comparison_sections,
@@ -133,6 +133,7 @@ def write_report(
     six_robot_rows: Sequence[dict[str, Any]] = (),
     notes: Sequence[str] = (),
     formats: Sequence[str] = ("png",),
+    series: Sequence[tuple[str, str, int, int, Any]] = (),
 ) -> Report:
     """Writes ``table.md``, ``summary.csv``, the four figures and ``report.html`` into ``out_dir``.
 
@@ -155,6 +156,8 @@ def write_report(
         notes: remarks for the report (e.g. that extra runs were made).
         formats: output formats: ``"svg"`` adds an SVG beside each figure's PNG, ``"parquet"``
             writes ``results.parquet`` beside ``results.csv`` (the ``frames`` extra).
+        series: representative runs' time series, ``(layout, strategy, robots, seed,
+            TimeSeries)``, drawn as ``fig_series.png`` (none: no such figure).
     """
     from shelfrelay.report import html as html_mod
 
@@ -174,6 +177,10 @@ def write_report(
     if "parquet" in formats:
         write_parquet(out / "results.parquet", rows)
     captions = [f"{names[c][1] or c}: {c} against the number of robots" for c in names]
+    if series:
+        figures.append(series_figure(series, out / "fig_series.png", formats))
+        captions.append("Over time, one run per configuration and strategy: the robots by state "
+                        "(moving, handling, waiting, idle, parked; stacked) and the cargo delivered so far")
     findings = check_findings(rows, six_robot_rows) if paper else None
     unfinished = unfinished_runs(rows, params)
     page = html_mod.render(

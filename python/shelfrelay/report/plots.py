@@ -190,3 +190,67 @@ def write_figures(
         title = f"{number}: {_TITLES[m.column]}" if number else _TITLES[m.column]
         paths.append(metric_figure(rows, m, Path(out_dir) / file, title, paper, params, formats))
     return paths
+
+
+#: The robot states of a time series, in the order they are stacked in :func:`series_figure`.
+SERIES_STATES = ("moving", "handling", "waiting", "idle", "parked")
+
+
+def series_figure(
+    series: Sequence[tuple[str, str, int, int, Any]],
+    path: str | Path,
+    formats: Sequence[str] = ("png",),
+) -> Path:
+    """One representative run per (layout, strategy) over time: cargo delivered so far (a line,
+    right axis) and the robots by state (stacked areas: moving, handling, waiting, idle, parked),
+    from the run's :class:`~shelfrelay.world.TimeSeries` (each state's mean over 60 windows of the
+    run: states change every few steps). ``series`` holds ``(layout, strategy,
+    robots, seed, TimeSeries)``; one panel each, in that order. Writes a PNG to ``path`` (and an
+    SVG beside it when ``formats`` has ``"svg"``)."""
+    require_plotting()
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib.figure import Figure
+
+    n = len(series)
+    cols = 2 if n > 1 else 1
+    rows_ = (n + cols - 1) // cols
+    fig = Figure(figsize=(PANEL_WIDTH * cols, HEIGHT * 0.8 * rows_), dpi=DPI, layout="constrained")
+    axes = fig.subplots(rows_, cols, squeeze=False).ravel()
+    colors = {"moving": "tab:blue", "handling": "tab:orange", "waiting": "tab:red", "idle": "tab:gray",
+              "parked": "tab:green"}
+    for ax, (layout, strategy, robots, seed, ts) in zip(axes, series, strict=False):
+        t = ts["t"]
+        # States flicker from step to step: draw each state's mean over 60 windows of the run.
+        bins = max(1, min(60, len(t)))
+        edges = [round(i * len(t) / bins) for i in range(bins + 1)]
+        spans = [(a, b) for a, b in zip(edges, edges[1:], strict=False) if b > a]
+        mid = [t[(a + b - 1) // 2] for a, b in spans]
+        means = {k: [sum(ts[k][a:b]) / (b - a) for a, b in spans] for k in SERIES_STATES}
+        ax.stackplot(mid, *[means[k] for k in SERIES_STATES], labels=SERIES_STATES,
+                     colors=[colors[k] for k in SERIES_STATES], alpha=0.75)
+        ax.set_xlabel("step")
+        ax.set_ylabel("robots")
+        ax.set_ylim(0, robots)
+        ax.set_title(f"{display_name(layout)}, {short_strategy(strategy)}, {robots} robots, seed {seed}",
+                     fontsize=9)
+        right = ax.twinx()
+        right.plot(t, ts["delivered"], color="black", lw=1.5, label="delivered")
+        right.set_ylabel("cargo delivered")
+        right.set_ylim(bottom=0)
+        ax.grid(alpha=0.3)
+    for ax in axes[n:]:
+        ax.set_visible(False)
+    handles, labels = axes[0].get_legend_handles_labels()
+    from matplotlib.lines import Line2D
+
+    handles.append(Line2D([], [], color="black", lw=1.5))
+    labels.append("delivered (right axis)")
+    fig.legend(handles, labels, loc="outside lower center", ncols=6, fontsize=8)
+    fig.suptitle("Robots by state and cargo delivered over time (one run each)")
+    out = Path(path)
+    fig.savefig(out, format="png", metadata={"Software": None})
+    if "svg" in formats:
+        fig.savefig(out.with_suffix(".svg"), format="svg", metadata={"Date": None, "Creator": None})
+    return out

@@ -51,7 +51,9 @@ pub enum Task {
     Stranded,
 }
 
-/// What a robot is doing at the end of a step (the time series and the snapshot of a world).
+/// What a robot did during the last step (the time series and the snapshot of a world): the
+/// operation it executed in that step, its wait, or nothing. A one-step `MOVE` counts as moving in
+/// the step it took, although it is over when the step ends.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Activity {
@@ -61,7 +63,7 @@ pub enum Activity {
     Handling,
     /// In a random wait after finding its next track occupied.
     Waiting,
-    /// Nothing in progress and not parked (between operations, waiting for cargo, stranded).
+    /// Nothing executed and not parked (no work, waiting for cargo, stranded).
     Idle,
     /// Resting on a parking place (or in the depot) with nothing to do.
     Parked,
@@ -118,6 +120,8 @@ pub struct Robot {
     pub(super) yield_to: Option<(RobotId, u64)>,
     /// A pick or a drop finished since it last parked: parking again then counts as progress.
     pub(super) worked: bool,
+    /// What it did in the last step (see [`Activity`]; `Idle` before the first).
+    pub(super) last: Activity,
 }
 
 impl Robot {
@@ -160,6 +164,7 @@ impl Robot {
             give_way: None,
             yield_to: None,
             worked: false,
+            last: Activity::Idle,
         }
     }
 
@@ -195,19 +200,13 @@ impl Robot {
         self.wait > 0
     }
 
-    /// What it is doing now.
+    /// What it did in the last step: moving, handling, waiting, or nothing (idle, or parked when it
+    /// rests on a parking place).
     pub fn activity(&self, env: &Env) -> Activity {
-        if self.busy > 0 {
-            match self.current {
-                Some(Op::Pick(_) | Op::Drop(_)) => Activity::Handling,
-                _ => Activity::Moving,
-            }
-        } else if self.wait > 0 {
-            Activity::Waiting
-        } else if self.is_parked(env) {
-            Activity::Parked
-        } else {
-            Activity::Idle
+        match self.last {
+            Activity::Idle | Activity::Parked if self.is_parked(env) => Activity::Parked,
+            Activity::Parked => Activity::Idle,
+            a => a,
         }
     }
 
