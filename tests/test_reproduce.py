@@ -166,7 +166,7 @@ def test_default_reproduce_report_holds_table_findings_and_provenance(full: tupl
 
     out, _ = full
     page = (out / "report.html").read_text(encoding="utf-8")
-    assert page.count("data:image/png;base64,") == 4
+    assert page.count("data:image/png;base64,") == 5  # Figures 8-11 and the runs over time
     assert "src=\"fig" not in page  # self-contained
     assert "<table>" in page and "Configuration 1 (paper-1)" in page and "Configuration 2 (paper-2)" in page
     for line in md_tables((out / "table.md").read_text(encoding="utf-8"))["Configuration 1 (paper-1)"][1]:
