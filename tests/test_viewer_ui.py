@@ -455,3 +455,27 @@ def test_robots_in_the_depot_are_drawn_beside_the_entrance_not_on_the_track(serv
     assert page.evaluate(f"window.shelfrelay.state({parked['t'] - 1})")["robots"][parked["r"]]["depot"] is False
     assert page.evaluate(f"window.shelfrelay.state({parked['t']})")["robots"][parked["r"]]["depot"] is True
     assert console.errors == []
+
+
+def test_the_panel_counts_robots_by_state_as_the_series_does(tmp_path, chromium) -> None:
+    # Issue 12: the viewer's side panel and RunResult.series() count the same way.
+    import shelfrelay
+    from shelfrelay.viewer.export import build_html
+
+    traced = shelfrelay.simulate("paper-1", "individual", 4, seed=2, trace=True)
+    series = shelfrelay.simulate("paper-1", "individual", 4, seed=2, series=1).series()
+    out = tmp_path / "run.html"
+    out.write_text(build_html(traced.trace_json), encoding="utf-8")
+    page = chromium.new_page()
+    try:
+        page.goto(out.as_uri())
+        page.wait_for_function("window.shelfrelay && window.shelfrelay.loaded()", timeout=20_000)
+        steps = list(range(1, series.rows - 1, 37)) + [series["t"][-1]]
+        counts = page.evaluate("(s) => window.shelfrelay.stateCountsAt(s)", steps)
+        for s, c in zip(steps, counts):
+            i = series["t"].index(s)
+            want = {k: series[k][i] for k in ("moving", "handling", "waiting", "idle", "parked")}
+            assert c == want, (s, c, want)
+        assert "moving" in page.text_content("#stat-states")
+    finally:
+        page.close()

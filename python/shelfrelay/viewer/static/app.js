@@ -283,6 +283,9 @@
     $("stat-outcome").textContent = o.outcome;
     $("stat-tr").textContent = fmtNum(m.tr, 1);
     $("stat-eu").textContent = fmtNum(m.eu, 1);
+    const sc = r.stateCounts(app.state);
+    $("stat-states").textContent = sc.moving + " moving, " + sc.handling + " handling, " + sc.waiting +
+      " waiting, " + sc.idle + " idle, " + sc.parked + " parked";
     for (let i = 0; i < r.nr; i++) {
       const row = app.rows[i], c = row.cells;
       const waiting = r.isWaiting(st, i);
@@ -1003,6 +1006,8 @@
         throw e;
       }
     },
+    /** Robots by what they did in step `s` (see Replay.stateCounts), for each step of `steps`. */
+    stateCountsAt: (steps) => steps.map((s) => app.replay.stateCounts(app.replay.seek(null, s))),
     /** What the loaded replay holds: effects, snapshots and the snapshot interval (in steps). */
     replayInfo: () => (app.replay ? { effects: app.replay.nfx, snapshots: app.replay.snapshots.length, interval: app.replay.interval } : null),
   });

@@ -356,6 +356,24 @@
       };
     }
 
+    /**
+     * Robots by what they did in the state's step, as the core's time series counts them
+     * (`RunResult.series()`): moving (a move, turn or crossing covers the step), handling (a pick
+     * or drop), waiting, parked (no task since the start, or PARKED the last), idle (else).
+     */
+    stateCounts(st) {
+      const c = { moving: 0, handling: 0, waiting: 0, idle: 0, parked: 0 };
+      const s = st.step;
+      for (let r = 0; r < this.nr; r++) {
+        const inOp = st.ropD[r] > 0 && st.ropT[r] <= s && s <= st.ropT[r] + st.ropD[r] - 1;
+        if (inOp) c[st.ropKind[r] === OP_HANDLE ? "handling" : "moving"]++;
+        else if (this.isWaiting(st, r)) c.waiting++;
+        else if (st.rtask[r] < 0 || this.taskNames[st.rtask[r]] === "PARKED") c.parked++;
+        else c.idle++;
+      }
+      return c;
+    }
+
     isWaiting(st, r) {
       return st.rwaitEnd[r] >= st.step && st.rwaitT[r] <= st.step;
     }
