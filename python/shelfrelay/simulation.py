@@ -19,6 +19,7 @@ __all__ = [
     "check_seed",
     "check_text",
     "param_pairs",
+    "require_extra",
     "require_pandas",
     "resolve_layout",
     "resolve_fleet",
@@ -333,17 +334,25 @@ def check_seed(seed: Any) -> int:
     return seed
 
 
+def require_extra(module: str, extra: str, who: str) -> Any:
+    """The optional ``module`` (imported), or a :class:`ShelfrelayError` saying that ``who``
+    (e.g. ``"RunResult.to_frame() needs"``) needs it and naming the extra that installs it."""
+    import importlib
+
+    try:
+        return importlib.import_module(module)
+    except ImportError:
+        name = module.split(".")[0]
+        raise ShelfrelayError(
+            f"{who} {name}, which is not installed; install the {extra} extra: "
+            f"pip install 'shelfrelay[{extra}]'"
+        ) from None
+
+
 def require_pandas(what: str) -> Any:
     """The ``pandas`` module, or a :class:`ShelfrelayError` naming the ``frames`` extra that
     ``what`` needs."""
-    try:
-        import pandas
-    except ImportError:
-        raise ShelfrelayError(
-            f"{what} needs pandas, which is not installed; install the frames extra: "
-            "pip install 'shelfrelay[frames]'"
-        ) from None
-    return pandas
+    return require_extra("pandas", "frames", f"{what} needs")
 
 
 def simulate(

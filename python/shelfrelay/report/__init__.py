@@ -107,17 +107,10 @@ def write_parquet(path: Path, rows: Sequence[dict[str, Any]]) -> Path:
 def require_pyarrow() -> tuple[Any, Any]:
     """``(pyarrow.parquet, pyarrow)``, or a :class:`~shelfrelay.ShelfrelayError` naming the
     ``frames`` extra."""
-    from shelfrelay.exceptions import ShelfrelayError
+    from shelfrelay.simulation import require_extra
 
-    try:
-        import pyarrow as pa
-        import pyarrow.parquet as pq
-    except ImportError:
-        raise ShelfrelayError(
-            "--format parquet needs pyarrow, which is not installed; install the frames extra: "
-            "pip install 'shelfrelay[frames]'"
-        ) from None
-    return pq, pa
+    pq = require_extra("pyarrow.parquet", "frames", "--format parquet needs")
+    return pq, require_extra("pyarrow", "frames", "--format parquet needs")
 
 
 def write_report(

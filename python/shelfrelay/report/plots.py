@@ -15,7 +15,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from shelfrelay.exceptions import ShelfrelayError
+from shelfrelay.simulation import require_extra
 from shelfrelay.experiments.grid import display_name, short_strategy
 from shelfrelay.report.stats import mean_ci
 from shelfrelay.report.table import METRICS, Metric, param_columns_of
@@ -94,13 +94,7 @@ def require_plotting() -> None:
     Raises:
         ShelfrelayError: naming the extra to install.
     """
-    try:
-        import matplotlib  # noqa: F401
-    except ImportError:
-        raise ShelfrelayError(
-            "the figures of reproduce and sweep need matplotlib, which is not installed; install "
-            "the report extra: pip install 'shelfrelay[report]'"
-        ) from None
+    require_extra("matplotlib", "report", "the figures of reproduce and sweep need")
 
 
 def draw(
