@@ -147,6 +147,17 @@ impl Planner {
         best
     }
 
+    /// Counts a search and builds the cell-geometry table for `graph` if needed; returns the
+    /// weights the heuristics use, `(gf, gt)`.
+    fn begin_geo_search(&mut self, graph: &Graph) -> (u64, u64) {
+        self.searches += 1;
+        if self.geo.len() != graph.node_slots() {
+            self.build_geo(graph);
+        }
+        let w = graph.weights();
+        (w.gf as u64, w.gt as u64)
+    }
+
     /// A* towards the current `targets` (see [`Planner::astar`]).
     pub(super) fn astar_search(
         &mut self,
@@ -155,12 +166,7 @@ impl Planner {
         goals: &[Node],
         blocked: &impl Fn(Pos) -> bool,
     ) -> Option<(Node, u32)> {
-        self.searches += 1;
-        if self.geo.len() != graph.node_slots() {
-            self.build_geo(graph);
-        }
-        let w = graph.weights();
-        let (gf, gt) = (w.gf as u64, w.gt as u64);
+        let (gf, gt) = self.begin_geo_search(graph);
         let mut targets = std::mem::take(&mut self.targets);
         targets.clear();
         for &g in goals {
@@ -189,12 +195,7 @@ impl Planner {
         is_goal: impl Fn(Node) -> bool,
         blocked: impl Fn(Pos) -> bool,
     ) -> Option<(Node, u32)> {
-        self.searches += 1;
-        if self.geo.len() != graph.node_slots() {
-            self.build_geo(graph);
-        }
-        let w = graph.weights();
-        let (gf, gt) = (w.gf as u64, w.gt as u64);
+        let (gf, gt) = self.begin_geo_search(graph);
         // near[x]: columns to the nearest goal column (0 if x is one); other[x]: to the nearest
         // goal column other than x. u32::MAX / 4 where there is none.
         const FAR: u64 = u32::MAX as u64 / 4;
