@@ -118,3 +118,43 @@ def test_bad_actions_and_arguments_are_clear_errors():
     g = DispatchEnv("paper-1", 2)
     with pytest.raises(ParameterError, match="no episode is running"):
         g.step(0)
+
+
+def test_episodes_abandoned_mid_way_and_resumed_from_another_thread():
+    """An episode is a suspended world (a coroutine on the caller's thread): resetting in the
+    middle drops it cleanly, and the next episode is the same as on a fresh environment; an
+    episode may be continued from another Python thread."""
+    import threading
+
+    from shelfrelay.rl.core import End, Episode
+
+    env = aec_env("paper-1", 4)
+    for seed in range(1, 30):
+        env.reset(seed=seed)
+        for _ in range(seed % 7):
+            env.step(0)
+    fresh = rollout(aec_env("paper-1", 4), lambda obs, info: 0, seed=3)
+    assert rollout(env, lambda obs, info: 0, seed=3) == fresh
+
+    ep = Episode("paper-1", 4)
+    out = ep.start(3)
+    for _ in range(5):
+        out = ep.act(0)
+    box = []
+
+    def finish():
+        d = out
+        while not isinstance(d, End):
+            d = ep.act(0)
+        box.append(d)
+
+    th = threading.Thread(target=finish)
+    th.start()
+    th.join()
+    assert box and box[0].outcome == "finished"
+    assert box[0].t == shelfrelay.simulate("paper-1", "individual", 4, 3).t_total
+    del ep  # a finished episode; and one dropped while suspended:
+    ep2 = Episode("paper-1", 4)
+    ep2.start(3)
+    ep2.act(0)
+    del ep2

@@ -338,7 +338,9 @@ def python_strategy_case(quick: bool = False) -> dict[str, Any] | None:
 
 def rl_case(quick: bool = False) -> list[dict[str, Any]] | None:
     """Decisions per second through the AEC API with a random policy (seeded), whole episodes
-    (``quick``: up to 2,000 decisions each); ``None`` without the ``rl`` extra."""
+    (``quick``: up to 2,000 decisions each), by wall time and by the CPU time of this process (the
+    world runs on the calling thread); ``None`` without the ``rl`` extra. ``large-20x20`` runs with
+    ``replan_avoid=blocked``, as the other large cases (a crowd gridlocks under ``occupied``)."""
     try:
         import numpy as np
 
@@ -346,12 +348,12 @@ def rl_case(quick: bool = False) -> list[dict[str, Any]] | None:
     except (ImportError, ShelfrelayError):
         return None
     rows = []
-    for layout, robots in (("paper-1", 4), ("large-20x20", 20)):
-        env = aec_env(layout, robots)
+    for layout, robots, params in (("paper-1", 4, {}), ("large-20x20", 20, {"replan_avoid": "blocked"})):
+        env = aec_env(layout, robots, **params)
         rng = np.random.default_rng(0)
         limit = 2_000 if quick else 200_000
         decisions, episodes = 0, 0
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         while decisions < limit and (episodes == 0 or time.perf_counter() - t0 < (0.5 if quick else 3.0)):
             env.reset(seed=episodes + 1)
             episodes += 1
@@ -364,10 +366,11 @@ def rl_case(quick: bool = False) -> list[dict[str, Any]] | None:
                 decisions += 1
                 if decisions >= limit:
                     break
-        wall = time.perf_counter() - t0
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
         env.close()
-        rows.append({"layout": layout, "robots": robots, "episodes": episodes, "decisions": decisions,
-                     "wall_s": wall, "decisions_per_s": decisions / wall})
+        rows.append({"layout": layout, "robots": robots, "params": params, "episodes": episodes,
+                     "decisions": decisions, "wall_s": wall, "cpu_s": cpu,
+                     "decisions_per_s": decisions / wall, "decisions_per_cpu_s": decisions / max(cpu, 1e-9)})
     return rows
 
 
@@ -429,9 +432,11 @@ def run_bench(quick: bool = False, jobs: int = 1, out: TextIO | None = None) -> 
         doc["rl"] = rl
         for r in rl:
             print(
-                f"rl: {r['layout']} with {r['robots']} robots, random policy through the AEC API: "
-                f"{r['decisions']} decisions in {r['wall_s']:.2f} s ({r['episodes']} episodes): "
-                f"{r['decisions_per_s']:,.0f} decisions/s",
+                f"rl: {r['layout']} with {r['robots']} robots"
+                + "".join(f", {k}={v}" for k, v in r["params"].items())
+                + f", random policy through the AEC API: {r['decisions']} decisions in "
+                f"{r['wall_s']:.2f} s wall, {r['cpu_s']:.2f} s CPU ({r['episodes']} episodes): "
+                f"{r['decisions_per_s']:,.0f} decisions/s, {r['decisions_per_cpu_s']:,.0f} per CPU-second",
                 file=out,
             )
     return doc

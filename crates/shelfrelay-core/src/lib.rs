@@ -16,6 +16,9 @@
 //! assert_eq!(result.delivered, 50);
 //! ```
 
+// The simulator has no unsafe code (the workspace denies it; here it cannot be allowed either).
+#![forbid(unsafe_code)]
+
 pub mod config;
 pub mod env;
 pub mod error;

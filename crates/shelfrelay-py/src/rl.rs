@@ -1,9 +1,10 @@
 //! The decision loop of the reinforcement-learning environments (`shelfrelay.rl`): a world whose
 //! every robot runs [`Dispatched`], a strategy that hands each decision (what to pick, where to
-//! drop) to Python and waits for the answer. The world runs on a thread of its own and stops at
-//! each decision point; [`Dispatch::next`] answers the pending decision and waits (GIL released)
-//! for the next one. The simulation itself is untouched: a decision is the core's `choose_pick` /
-//! `choose_drop` of that robot, with a fixed-size candidate list:
+//! drop) to Python and waits for the answer. The world runs in a coroutine (a stack of its own on
+//! the caller's thread, `corosensei`): at each decision point the strategy suspends it, and
+//! [`Dispatch::next`] resumes it with the answer, so a decision costs two stack switches rather
+//! than two thread wake-ups. The simulation itself is untouched: a decision is the core's
+//! `choose_pick` / `choose_drop` of that robot, with a fixed-size candidate list:
 //!
 //! - a pick: candidate 0 is the cargo the built-in `individual` strategy would take (the same
 //!   search, so always answering 0 reproduces `individual` exactly), then the other free cargo
@@ -14,13 +15,13 @@
 //! A decision with one allowed action is taken without asking. The observation is a fixed-shape
 //! `f32` array of what the robot may observe (see `OBS_HEAD` and [`observation_size`]).
 
+use corosensei::stack::DefaultStack;
+use corosensei::{Coroutine, CoroutineResult, Yielder};
 use pyo3::prelude::*;
 use pyo3::types::PyBytes;
 use shelfrelay_core as core;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc::{sync_channel, Receiver, SyncSender};
-use std::sync::{Arc, Mutex};
-use std::thread::JoinHandle;
+use std::sync::atomic::{AtomicPtr, Ordering};
+use std::sync::Arc;
 
 use core::env::Env;
 use core::graph::planner::Planner;
@@ -54,18 +55,24 @@ struct Decision {
     mask: Vec<u8>,
 }
 
-/// What the world thread sends.
-enum Msg {
-    Decide(Decision),
-    /// The episode is over: the step, `T_total` if every cargo was delivered, the outcome, the
-    /// result JSON.
-    End {
-        t: u64,
-        delivered: usize,
-        outcome: &'static str,
-        result: String,
-    },
+/// How an episode ended: the step, cargo delivered, the outcome, the result JSON.
+struct End {
+    t: u64,
+    delivered: usize,
+    outcome: &'static str,
+    result: String,
 }
+
+/// The world's coroutine: resumed with an action, it suspends with the next [`Decision`] or
+/// returns the [`End`].
+type Run = Coroutine<u32, Decision, End, DefaultStack>;
+
+/// The yielder of the running coroutine, shared by its robots' strategies: set when the coroutine
+/// starts, used only on the coroutine's own stack (a strategy runs only inside `World::step`).
+type Suspender = Arc<AtomicPtr<Yielder<u32, Decision>>>;
+
+/// The stack of an episode's coroutine (mapped lazily; the world's thread used to have 2 MiB).
+const STACK_BYTES: usize = 4 << 20;
 
 /// A candidate: its cell, its cargo's destination cell, its path cost.
 #[derive(Clone, Copy)]
@@ -78,27 +85,25 @@ struct Candidate {
 /// The strategy of every robot of a dispatched world.
 struct Dispatched {
     k: usize,
-    tx: SyncSender<Msg>,
-    answers: Arc<Mutex<Receiver<u32>>>,
-    aborted: Arc<AtomicBool>,
+    suspend: Suspender,
     env: Arc<Env>,
     own: Planner,
 }
 
 impl Dispatched {
-    /// Sends the decision and waits for the action; `None` when the episode was abandoned.
-    fn ask(&self, d: Decision) -> Option<u32> {
-        if self.aborted.load(Ordering::Relaxed) || self.tx.send(Msg::Decide(d)).is_err() {
-            self.aborted.store(true, Ordering::Relaxed);
-            return None;
-        }
-        let rx = self.answers.lock().unwrap_or_else(|e| e.into_inner());
-        match rx.recv() {
-            Ok(a) => Some(a),
-            Err(_) => {
-                self.aborted.store(true, Ordering::Relaxed);
-                None
-            }
+    /// Suspends the world with the decision; returns the action it is resumed with.
+    fn ask(&self, d: Decision) -> u32 {
+        let y = self.suspend.load(Ordering::Relaxed);
+        assert!(
+            !y.is_null(),
+            "a dispatched strategy runs inside its episode's coroutine"
+        );
+        #[allow(unsafe_code)]
+        // SAFETY: `y` is the yielder of the coroutine this call runs in: the coroutine stores it
+        // before it steps the world, and the world calls its strategies only from there, so the
+        // yielder is alive and this is its coroutine's stack.
+        unsafe {
+            (*y).suspend(d)
         }
     }
 
@@ -160,23 +165,15 @@ impl Dispatched {
         }
         o
     }
-
-    /// The cheapest of `nodes` in the distance table (`u32::MAX`: none reachable).
-    fn cheapest(dist: &[u32], nodes: &[Node]) -> u32 {
-        nodes
-            .iter()
-            .map(|n| dist[n.0 as usize])
-            .min()
-            .unwrap_or(u32::MAX)
-    }
 }
 
 /// The pick candidates from node `at`: `first` and then the other free cargo nearest by path cost
 /// (ties: the smaller cargo id), `k` at most, each with its cost (the cheapest of its pick nodes,
 /// obstacles ignored). One Dijkstra's search from `at`, stopped once `first` and `k - 1` others
 /// are settled and every node at that last distance too (so a tie at the bound is sorted by id as
-/// a whole-graph search would): the same list as sorting every free cargo by its cost (tested
-/// against that), but it searches only the part of the graph nearer than the k-th cargo.
+/// a whole-graph search would), or once every free cargo is found: the same list as sorting every
+/// free cargo by its cost (tested against that), but it searches only the part of the graph nearer
+/// than the k-th cargo.
 fn nearest_free(
     planner: &mut Planner,
     env: &Env,
@@ -186,6 +183,7 @@ fn nearest_free(
     k: usize,
 ) -> Vec<(u32, CargoId)> {
     let want = k - 1;
+    let free = state.free_on_shelves();
     let mut first_cost = u32::MAX;
     let mut others: Vec<(u32, CargoId)> = Vec::with_capacity(k + 4);
     let mut bound = u32::MAX;
@@ -203,6 +201,10 @@ fn nearest_free(
                     others.push((d, c));
                 }
             }
+            if first_cost != u32::MAX && others.len() + 1 >= free {
+                // Every free cargo is found: no later node can change the list.
+                return true;
+            }
             if bound == u32::MAX && first_cost != u32::MAX && others.len() >= want {
                 bound = d;
             }
@@ -214,6 +216,87 @@ fn nearest_free(
     let mut chosen = vec![(first_cost, first)];
     chosen.extend(others.into_iter().take(want));
     chosen
+}
+
+/// The drop candidates of a robot on node `at` carrying a cargo for destination `to`: the
+/// destination first, then up to `k - 1` empty shelves on alleys' right sides strictly between
+/// the robot's column and the destination's (not dropped onto from the avoided cell), nearest by
+/// path cost (ties: y, then x), each with its cost (obstacles ignored; `u32::MAX` for an
+/// unreachable destination; unreachable shelves are left out). One Dijkstra's search from `at`,
+/// stopped once the destination and `k - 1` shelves are settled and every node at that distance
+/// too, or once every shelf is: the same list as costing every shelf from a whole-graph distance
+/// table and sorting (tested against that).
+fn drop_candidates(
+    planner: &mut Planner,
+    env: &Env,
+    state: &State,
+    at: Node,
+    to: u32,
+    avoid: Option<Pos>,
+    k: usize,
+) -> Vec<Candidate> {
+    let dest = env.layout.destinations()[to as usize];
+    let x = env.graph.cell_of(at).x;
+    let shelves: Vec<Pos> = env
+        .alleys
+        .iter()
+        .flat_map(|a| a.right.iter().copied())
+        .filter(|p| p.x > x && p.x < dest.x && state.on_shelf(env, *p).is_none())
+        .filter(|&p| env.layout.handling_cell(p, -1) != avoid)
+        .collect();
+    // Which targets each node drops onto: index 0 the destination, i + 1 shelf i.
+    let mut targets: std::collections::HashMap<u32, Vec<usize>> = Default::default();
+    for (i, p) in std::iter::once(dest)
+        .chain(shelves.iter().copied())
+        .enumerate()
+    {
+        for n in env.handling_nodes(p, -1) {
+            targets.entry(n.0).or_default().push(i);
+        }
+    }
+    let mut cost = vec![u32::MAX; shelves.len() + 1];
+    let (want, mut found, mut bound) = (k - 1, 0usize, u32::MAX);
+    planner.settle_until(
+        &env.graph,
+        at,
+        |n, d| {
+            if d > bound {
+                return true;
+            }
+            for &i in targets.get(&n.0).map(Vec::as_slice).unwrap_or(&[]) {
+                if cost[i] == u32::MAX {
+                    cost[i] = d;
+                    found += (i > 0) as usize;
+                }
+            }
+            if cost[0] != u32::MAX && found == shelves.len() {
+                return true;
+            }
+            if bound == u32::MAX && cost[0] != u32::MAX && found >= want {
+                bound = d;
+            }
+            false
+        },
+        |_| false,
+    );
+    let mut cands = vec![Candidate {
+        cell: dest,
+        dest,
+        cost: cost[0],
+    }];
+    let mut near: Vec<Candidate> = shelves
+        .iter()
+        .zip(&cost[1..])
+        .filter(|(_, &c)| c != u32::MAX)
+        .map(|(&p, &c)| Candidate {
+            cell: p,
+            dest,
+            cost: c,
+        })
+        .collect();
+    near.sort_unstable_by_key(|c| (c.cost, c.cell.y, c.cell.x));
+    cands.extend(near.into_iter().take(want));
+    cands
 }
 
 fn shelf_of(state: &State, c: CargoId) -> Option<Pos> {
@@ -229,13 +312,10 @@ impl Strategy for Dispatched {
     }
 
     fn has_work(&self, ctx: &Ctx) -> bool {
-        ctx.state.free_on_shelves() > 0 && !self.aborted.load(Ordering::Relaxed)
+        ctx.state.free_on_shelves() > 0
     }
 
     fn choose_pick(&mut self, ctx: &mut Ctx) -> Option<PickChoice> {
-        if self.aborted.load(Ordering::Relaxed) {
-            return None;
-        }
         let env = self.env.clone();
         let dests = env.layout.destinations();
         // The built-in's search first (on the world's planner, so the world reuses its path as it
@@ -263,7 +343,7 @@ impl Strategy for Dispatched {
             delivered: ctx.state.delivered(),
             obs,
             mask,
-        })? as usize;
+        }) as usize;
         (a < chosen.len()).then(|| PickChoice {
             cargo: chosen[a].1,
             hold: None,
@@ -272,33 +352,16 @@ impl Strategy for Dispatched {
 
     fn choose_drop(&mut self, ctx: &mut Ctx, cargo: CargoId, _held: Option<usize>) -> DropTarget {
         let to = ctx.state.cargo(cargo).to;
-        if self.aborted.load(Ordering::Relaxed) {
-            return DropTarget::Destination(to);
-        }
         let env = self.env.clone();
-        let dest = env.layout.destinations()[to as usize];
-        let at = env.graph.cell_of(ctx.at);
-        let dist = self.own.distances(&env.graph, ctx.at);
-        let mut cands = vec![Candidate {
-            cell: dest,
-            dest,
-            cost: Self::cheapest(&dist, &env.handling_nodes(dest, -1)),
-        }];
-        let mut shelves: Vec<Candidate> = env
-            .alleys
-            .iter()
-            .flat_map(|a| a.right.iter().copied())
-            .filter(|p| p.x > at.x && p.x < dest.x && ctx.state.on_shelf(&env, *p).is_none())
-            .filter(|&p| env.layout.handling_cell(p, -1) != ctx.avoid)
-            .map(|p| Candidate {
-                cell: p,
-                dest,
-                cost: Self::cheapest(&dist, &env.handling_nodes(p, -1)),
-            })
-            .filter(|c| c.cost != u32::MAX)
-            .collect();
-        shelves.sort_unstable_by_key(|c| (c.cost, c.cell.y, c.cell.x));
-        cands.extend(shelves.into_iter().take(self.k - 1));
+        let cands = drop_candidates(
+            &mut self.own,
+            &env,
+            ctx.state,
+            ctx.at,
+            to,
+            ctx.avoid,
+            self.k,
+        );
         if cands.len() == 1 {
             return DropTarget::Destination(to);
         }
@@ -313,9 +376,7 @@ impl Strategy for Dispatched {
             obs,
             mask,
         }) {
-            Some(a) if a >= 1 && (a as usize) < cands.len() => {
-                DropTarget::Shelf(cands[a as usize].cell)
-            }
+            a if a >= 1 && (a as usize) < cands.len() => DropTarget::Shelf(cands[a as usize].cell),
             _ => DropTarget::Destination(to),
         }
     }
@@ -323,34 +384,28 @@ impl Strategy for Dispatched {
 
 /// One episode of a dispatched world (see the module's doc). Python drives it with `next`.
 #[pyclass(module = "shelfrelay._core")]
-pub struct Dispatch(Mutex<DispatchInner>);
-
-struct DispatchInner {
-    answers: Option<SyncSender<u32>>,
-    msgs: Option<Receiver<Msg>>,
-    aborted: Arc<AtomicBool>,
-    thread: Option<JoinHandle<()>>,
+pub struct Dispatch {
+    /// The world's coroutine; `None` once the episode is over.
+    run: Option<Episode>,
     /// The mask of the decision waiting for an answer.
     pending: Option<Vec<u8>>,
-    ended: bool,
 }
 
-impl Drop for DispatchInner {
-    fn drop(&mut self) {
-        // Abandon the episode: the world thread's next send or receive fails and it ends.
-        self.aborted.store(true, Ordering::Relaxed);
-        self.answers.take();
-        self.msgs.take();
-        if let Some(t) = self.thread.take() {
-            let _ = t.join();
-        }
-    }
-}
+/// A running episode's coroutine, movable between threads.
+struct Episode(Run);
+
+// SAFETY: what a suspended coroutine keeps on its stack is the world's step down to a strategy's
+// `suspend`: the `World` (which is `Send`), references into it, the strategy and its `Decision`
+// (plain data). No thread-bound value (`Rc`, a lock guard, a thread-local's reference) is held
+// across a suspension, so resuming it on another thread (Python may call from any) is sound, as
+// corosensei's documentation of `Send` states.
+#[allow(unsafe_code)]
+unsafe impl Send for Episode {}
 
 #[pymethods]
 impl Dispatch {
     /// A new episode: `robots` robots on `layout`, seed, parameters, `k` candidates per
-    /// decision. The world starts on its own thread and runs to the first decision.
+    /// decision. Nothing runs until the first `next`.
     #[new]
     fn new(
         py: Python<'_>,
@@ -369,26 +424,26 @@ impl Dispatch {
             crate::config(layout, vec!["dispatched".to_string(); robots], seed, params)
         })?;
         let env = Arc::new(Env::new(cfg.layout.clone(), cfg.params));
-        let (tx, msgs) = sync_channel::<Msg>(1);
-        let (answers, rx) = sync_channel::<u32>(1);
-        let rx = Arc::new(Mutex::new(rx));
-        let aborted = Arc::new(AtomicBool::new(false));
+        let suspend: Suspender = Arc::new(AtomicPtr::new(std::ptr::null_mut()));
         let strategies: Vec<Box<dyn Strategy>> = (0..robots)
             .map(|_| {
                 Box::new(Dispatched {
                     k,
-                    tx: tx.clone(),
-                    answers: rx.clone(),
-                    aborted: aborted.clone(),
+                    suspend: suspend.clone(),
                     env: env.clone(),
                     own: Planner::new(env.graph.node_slots()),
                 }) as Box<dyn Strategy>
             })
             .collect();
-        let mut w = crate::enter(py, || core::world::World::with_strategies(&cfg, strategies))?;
-        let stop = aborted.clone();
-        let thread = std::thread::spawn(move || {
-            while !w.is_over() && w.t_total().is_none() && !stop.load(Ordering::Relaxed) {
+        let w = crate::enter(py, || core::world::World::with_strategies(&cfg, strategies))?;
+        let stack = DefaultStack::new(STACK_BYTES).map_err(|e| {
+            crate::InternalError::new_err(format!("no memory for an episode's stack: {e}"))
+        })?;
+        // Boxed: the closure is moved onto the coroutine's stack, which takes small values only.
+        let (mut w, cfg) = (Box::new(w), Box::new(cfg));
+        let run = Coroutine::with_stack(stack, move |yielder: &Yielder<u32, Decision>, _: u32| {
+            suspend.store(yielder as *const _ as *mut _, Ordering::Relaxed);
+            while !w.is_over() && w.t_total().is_none() {
                 w.step();
             }
             let outcome = if w.t_total().is_some() {
@@ -398,74 +453,61 @@ impl Dispatch {
             } else {
                 "step_budget"
             };
-            let result =
-                serde_json::to_string(&core::result_of(&w, &cfg)).expect("result serializes");
-            let _ = tx.send(Msg::End {
+            End {
                 t: w.state.t,
                 delivered: w.state.delivered(),
                 outcome,
-                result,
-            });
+                result: serde_json::to_string(&core::result_of(&w, &cfg))
+                    .expect("result serializes"),
+            }
         });
-        Ok(Dispatch(Mutex::new(DispatchInner {
-            answers: Some(answers),
-            msgs: Some(msgs),
-            aborted,
-            thread: Some(thread),
+        Ok(Dispatch {
+            run: Some(Episode(run)),
             pending: None,
-            ended: false,
-        })))
+        })
     }
 
     /// Answers the pending decision with `action` (`None` before the first) and runs to the next
     /// one. Returns `("decide", robot, is_drop, t, delivered, obs_bytes, mask_bytes)` (the arrays
     /// as little-endian `float32` and `uint8`), or `("end", outcome, t, delivered, result_json)`.
     #[pyo3(signature = (action = None))]
-    fn next<'py>(&self, py: Python<'py>, action: Option<i64>) -> PyResult<Bound<'py, PyAny>> {
-        let mut g = self
-            .0
-            .try_lock()
-            .map_err(|_| crate::ShelfrelayError::new_err("this episode is busy in another call"))?;
-        if g.ended {
+    fn next<'py>(&mut self, py: Python<'py>, action: Option<i64>) -> PyResult<Bound<'py, PyAny>> {
+        let Some(mut run) = self.run.take() else {
             return Err(crate::ShelfrelayError::new_err(
                 "the episode is over; reset the environment to start another",
             ));
-        }
-        match (&g.pending, action) {
+        };
+        let answer = match (&self.pending, action) {
             (Some(mask), Some(a)) => {
                 if a < 0 || a as usize >= mask.len() || mask[a as usize] == 0 {
                     let allowed: Vec<usize> = (0..mask.len()).filter(|&i| mask[i] == 1).collect();
+                    self.run = Some(run);
                     return Err(crate::ParameterError::new_err(format!(
                         "invalid action {a}: not allowed now; allowed: {allowed:?} (the action mask)"
                     )));
                 }
-                let tx = g
-                    .answers
-                    .as_ref()
-                    .expect("answers open while running")
-                    .clone();
-                py.detach(|| tx.send(a as u32))
-                    .map_err(|_| crate::InternalError::new_err("the world thread has stopped"))?;
-                g.pending = None;
+                a as u32
             }
-            (Some(_), None) => return Err(crate::ParameterError::new_err(
-                "invalid action None: a decision is pending; allowed: an action the mask allows",
-            )),
+            (Some(_), None) => {
+                self.run = Some(run);
+                return Err(crate::ParameterError::new_err(
+                    "invalid action None: a decision is pending; allowed: an action the mask allows",
+                ));
+            }
             (None, Some(a)) => {
+                self.run = Some(run);
                 return Err(crate::ParameterError::new_err(format!(
                     "invalid action {a}: no decision is pending yet"
-                )))
+                )));
             }
-            (None, None) => {}
-        }
-        let rx = g.msgs.take().expect("messages open while running");
-        let (rx, msg) = py.detach(move || {
-            let m = rx.recv();
-            (rx, m)
-        });
-        g.msgs = Some(rx);
-        match msg {
-            Ok(Msg::Decide(d)) => {
+            (None, None) => 0,
+        };
+        self.pending = None;
+        // A panic in the world ends the episode (the coroutine is finished) as an InternalError.
+        let out = crate::enter(py, || Ok((run.0.resume(answer), run)))?;
+        match out {
+            (CoroutineResult::Yield(d), run) => {
+                self.run = Some(run);
                 let obs: Vec<u8> = d.obs.iter().flat_map(|v| v.to_le_bytes()).collect();
                 let out = (
                     "decide",
@@ -478,30 +520,12 @@ impl Dispatch {
                 )
                     .into_pyobject(py)?
                     .into_any();
-                g.pending = Some(d.mask);
+                self.pending = Some(d.mask);
                 Ok(out)
             }
-            Ok(Msg::End {
-                t,
-                delivered,
-                outcome,
-                result,
-            }) => {
-                g.ended = true;
-                if let Some(th) = g.thread.take() {
-                    py.detach(|| th.join())
-                        .map_err(|_| crate::InternalError::new_err("internal error in shelfrelay (please report it): the world thread panicked"))?;
-                }
-                Ok(("end", outcome, t, delivered, result)
-                    .into_pyobject(py)?
-                    .into_any())
-            }
-            Err(_) => {
-                g.ended = true;
-                Err(crate::InternalError::new_err(
-                    "internal error in shelfrelay (please report it): the world thread stopped without a result (a panic)",
-                ))
-            }
+            (CoroutineResult::Return(e), _) => Ok(("end", e.outcome, e.t, e.delivered, e.result)
+                .into_pyobject(py)?
+                .into_any()),
         }
     }
 }
@@ -516,6 +540,93 @@ pub fn dispatch_observation_size(k: usize) -> usize {
 mod tests {
     use super::*;
 
+    /// The cheapest of `nodes` in the distance table (`u32::MAX`: none reachable).
+    fn cheapest(dist: &[u32], nodes: &[Node]) -> u32 {
+        nodes
+            .iter()
+            .map(|n| dist[n.0 as usize])
+            .min()
+            .unwrap_or(u32::MAX)
+    }
+
+    /// The reference: every shelf's cost from a whole-graph distance table, sorted.
+    fn drop_candidates_full(
+        planner: &mut Planner,
+        env: &Env,
+        state: &State,
+        at: Node,
+        to: u32,
+        avoid: Option<Pos>,
+        k: usize,
+    ) -> Vec<(Pos, u32)> {
+        let dest = env.layout.destinations()[to as usize];
+        let x = env.graph.cell_of(at).x;
+        let dist = planner.distances(&env.graph, at);
+        let mut cands = vec![(dest, cheapest(&dist, &env.handling_nodes(dest, -1)))];
+        let mut shelves: Vec<(Pos, u32)> = env
+            .alleys
+            .iter()
+            .flat_map(|a| a.right.iter().copied())
+            .filter(|p| p.x > x && p.x < dest.x && state.on_shelf(env, *p).is_none())
+            .filter(|&p| env.layout.handling_cell(p, -1) != avoid)
+            .map(|p| (p, cheapest(&dist, &env.handling_nodes(p, -1))))
+            .filter(|&(_, c)| c != u32::MAX)
+            .collect();
+        shelves.sort_unstable_by_key(|&(p, c)| (c, p.y, p.x));
+        cands.extend(shelves.into_iter().take(k - 1));
+        cands
+    }
+
+    #[test]
+    fn bounded_drop_candidates_equal_the_whole_graph_sort() {
+        let mut compared = 0;
+        for (name, robots) in [("paper-1", 4), ("paper-2", 5), ("large-20x20", 20)] {
+            let cfg = core::world::RunConfig {
+                layout: core::layout::named::get(name).unwrap(),
+                strategies: vec!["cooperative".to_string(); robots],
+                seed: 5,
+                params: core::config::Params::default(),
+                trace: false,
+            };
+            let mut w = core::world::World::new(&cfg).unwrap();
+            let mut p = Planner::new(w.env.graph.node_slots());
+            let slots = w.env.graph.node_slots();
+            let dests = w.env.layout.destinations().len() as u32;
+            for step in 0..600 {
+                if step % 60 == 0 {
+                    for i in (0..slots).step_by(37) {
+                        let at = Node(i as u32);
+                        if !w.env.graph.is_node(at) {
+                            continue;
+                        }
+                        let here = w.env.graph.cell_of(at);
+                        let beside = Pos::new(here.x + 1, here.y);
+                        for to in 0..dests {
+                            for avoid in [None, Some(beside)] {
+                                for k in [1, 2, 4, 9] {
+                                    let got =
+                                        drop_candidates(&mut p, &w.env, &w.state, at, to, avoid, k);
+                                    let got: Vec<(Pos, u32)> =
+                                        got.iter().map(|c| (c.cell, c.cost)).collect();
+                                    let want = drop_candidates_full(
+                                        &mut p, &w.env, &w.state, at, to, avoid, k,
+                                    );
+                                    assert_eq!(
+                                        got, want,
+                                        "{name} step {step} node {i} to {to} k {k}"
+                                    );
+                                    compared += 1;
+                                }
+                            }
+                        }
+                    }
+                }
+                w.step();
+            }
+        }
+        assert!(compared > 1000, "{compared}");
+    }
+
     /// The reference: every free cargo's cost from a whole-graph distance table, sorted.
     fn nearest_free_full(
         planner: &mut Planner,
@@ -526,8 +637,7 @@ mod tests {
         k: usize,
     ) -> Vec<(u32, CargoId)> {
         let dist = planner.distances(&env.graph, at);
-        let cost =
-            |c: CargoId| Dispatched::cheapest(&dist, &env.pick_nodes(shelf_of(state, c).unwrap()));
+        let cost = |c: CargoId| cheapest(&dist, &env.pick_nodes(shelf_of(state, c).unwrap()));
         let mut others: Vec<(u32, CargoId)> = state
             .free_cargo()
             .iter()

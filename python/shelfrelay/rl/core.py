@@ -84,7 +84,7 @@ class Episode:
     def start(self, seed: int) -> Decision | End:
         """A new episode with this seed, run to its first decision."""
         check_seed(seed)
-        self._d = None  # ends the previous episode's thread first
+        self._d = None  # drops the previous episode's world first
         self._d = _core.Dispatch(self.layout, self.robots, seed, self.params, self.k)
         return self._decode(self._d.next(None))
 

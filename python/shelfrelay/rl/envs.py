@@ -158,17 +158,17 @@ class ShelfrelayAEC(AECEnv):
         out = self._ep.act(action)  # type: ignore[arg-type]
         r = _reward(self._reward, out.t - self._t, out.delivered - self._delivered)
         self._t, self._delivered = out.t, out.delivered
-        for a in self.agents:
-            self.rewards[a] = r
+        # The team's reward goes to every agent (what _accumulate_rewards does, without its loop).
+        self.rewards = dict.fromkeys(self.agents, r)
+        self._cumulative_rewards = {a: v + r for a, v in self._cumulative_rewards.items()}
         self._show(out)
-        self._accumulate_rewards()
 
     def render(self) -> None:
         """No rendering here: record a trace with ``shelfrelay run --trace`` and ``shelfrelay view``."""
         return None
 
     def close(self) -> None:
-        """Ends a running episode's world thread."""
+        """Ends a running episode (its world is dropped)."""
         self._ep._d = None
 
 
@@ -256,5 +256,5 @@ class DispatchEnv(gymnasium.Env):
         return obs, r, terminated, truncated, info
 
     def close(self) -> None:
-        """Ends a running episode's world thread."""
+        """Ends a running episode (its world is dropped)."""
         self._ep._d = None
