@@ -223,3 +223,129 @@ def test_a_strategy_calling_its_own_world_gets_an_error_not_a_deadlock():
     box["w"] = w = World("paper-1", Reentrant(), 1, 1)
     with pytest.raises(StrategyError, match="the world is busy stepping"):
         w.step()
+
+
+# --- Python strategies by name (FILE.py:NAME, MODULE:NAME): wherever a tag goes -------------------
+
+SPEC = f"{EXAMPLE}:Individual"
+
+
+def test_a_strategy_by_file_name_runs_and_is_labelled_by_it():
+    builtin = shelfrelay.simulate("paper-1", "individual", 3, 2)
+    named = shelfrelay.simulate("paper-1", SPEC, 3, 2)
+    assert named.strategies == [SPEC] * 3
+    same_run(builtin, named)
+    mixed = shelfrelay.simulate("paper-1", f"{SPEC},cooperative", 2, 2)
+    assert mixed.strategies == [SPEC, "cooperative"]
+    same_run(mixed, shelfrelay.simulate("paper-1", "individual,cooperative", 2, 2))
+    w = World("paper-1", [SPEC, "cooperative"], 2, 2)
+    same_run(w.run(), mixed)
+
+
+def test_a_strategy_by_module_name(tmp_path, monkeypatch):
+    (tmp_path / "my_rules.py").write_text(EXAMPLE.read_text(encoding="utf-8"), encoding="utf-8")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    r = shelfrelay.simulate("paper-2", "my_rules:Individual", 2, 5)
+    assert r.strategies == ["my_rules:Individual"] * 2
+    same_run(r, shelfrelay.simulate("paper-2", "individual", 2, 5))
+
+
+@pytest.mark.parametrize(
+    ("name", "message"),
+    [
+        ("no_such_file.py:X", "cannot read no_such_file.py"),
+        (f"{EXAMPLE}:Nope", "has no 'Nope'; its classes: Individual"),
+        ("no_such_module_xyz:X", "cannot import module 'no_such_module_xyz'"),
+        (f"{EXAMPLE}:", "not of the form FILE.py:NAME or MODULE:NAME"),
+        ("json:dumps", "has no choose_pick(view) and no choose_drop(view, cargo) method"),
+    ],
+)
+def test_bad_strategy_names_are_clear_errors(name, message):
+    with pytest.raises(ShelfrelayError, match=message.replace("(", r"\(").replace(")", r"\)")):
+        shelfrelay.simulate("paper-1", name, 2, 1)
+    with pytest.raises(ShelfrelayError, match="strategies: "):
+        shelfrelay.sweep(["paper-1"], [name], robots=1, seeds=1)
+
+
+def test_a_file_that_raises_on_load_names_the_file(tmp_path):
+    bad = tmp_path / "broken.py"
+    bad.write_text("raise RuntimeError('no config')\n", encoding="utf-8")
+    with pytest.raises(ShelfrelayError, match=r"running .*broken.py raised RuntimeError: no config"):
+        shelfrelay.simulate("paper-1", f"{bad}:X", 1, 1)
+
+
+def test_a_sweep_with_a_named_python_strategy_equals_the_builtin(tmp_path):
+    rows = shelfrelay.sweep(["paper-1"], ["individual", SPEC], robots="1-3", seeds=2, jobs=2, out=tmp_path / "s")
+    builtin = [r for r in rows if r["strategy"] == "individual"]
+    named = [r for r in rows if r["strategy"] == SPEC]
+    assert len(builtin) == len(named) == 6
+    for a, b in zip(builtin, named):
+        assert {k: v for k, v in a.items() if k not in ("run", "strategy")} == {
+            k: v for k, v in b.items() if k not in ("run", "strategy")
+        }
+    assert SPEC in (tmp_path / "s" / "results.csv").read_text(encoding="utf-8")
+
+
+def test_a_strategy_error_in_a_sweep_names_the_run(tmp_path):
+    f = tmp_path / "rules.py"
+    f.write_text(
+        "class Bad:\n"
+        "    def choose_pick(self, view):\n"
+        "        raise ValueError('oops')\n"
+        "    def choose_drop(self, view, cargo):\n"
+        "        return view.destination_of(cargo)\n",
+        encoding="utf-8",
+    )
+    with pytest.raises(StrategyError, match=r"with seed 1: .*oops") as e:
+        shelfrelay.sweep(["paper-1"], [f"{f}:Bad"], robots=1, seeds=1, jobs=1)
+    assert isinstance(e.value.__cause__, ValueError)
+
+
+def test_the_command_line_takes_a_strategy_by_name(tmp_path):
+    import subprocess
+    import sys
+
+    out = subprocess.run(
+        [sys.executable, "-m", "shelfrelay", "run", "--strategy", SPEC, "--robots", "2", "--seed", "3", "--json"],
+        capture_output=True, text=True, check=False,
+    )
+    assert out.returncode == 0, out.stderr
+    import json
+
+    r = json.loads(out.stdout)
+    assert r["strategies"] == [SPEC, SPEC]
+    assert r["metrics"]["t_total"] == shelfrelay.simulate("paper-1", "individual", 2, 3).t_total
+    bad = subprocess.run(
+        [sys.executable, "-m", "shelfrelay", "run", "--strategy", "nope.py:X"],
+        capture_output=True, text=True, check=False,
+    )
+    assert bad.returncode == 2
+    assert bad.stderr.startswith("shelfrelay: error: unknown strategy 'nope.py:X'")
+    assert "Traceback" not in bad.stderr
+
+
+def test_to_dict_is_a_copy():
+    r = shelfrelay.simulate("paper-1", "individual", 2, 1)
+    d = r.to_dict()
+    d["robot_stats"][0].pop("strategy")
+    d["metrics"]["t_total"] = -1
+    assert r.robot_stats[0]["strategy"] == "individual"
+    assert r.metrics["t_total"] == r.t_total > 0
+
+
+def test_a_sweep_file_reads_a_relative_strategy_file_from_its_folder(tmp_path, monkeypatch):
+    from shelfrelay.experiments.grid import load_sweep_file
+
+    d = tmp_path / "study"
+    d.mkdir()
+    (d / "rules.py").write_text(EXAMPLE.read_text(encoding="utf-8"), encoding="utf-8")
+    (d / "sweep.toml").write_text(
+        'layouts = ["paper-1"]\nstrategies = ["individual", "rules.py:Individual"]\nrobots = 2\nseeds = 1\n',
+        encoding="utf-8",
+    )
+    monkeypatch.chdir(tmp_path)  # not the sweep file's folder
+    grid = load_sweep_file(d / "sweep.toml")
+    assert grid.strategies == ["individual", f"{d / 'rules.py'}:Individual"]
+    (d / "bad.toml").write_text('strategies = ["nothere.py:X"]\n', encoding="utf-8")
+    with pytest.raises(ShelfrelayError, match=r"bad.toml: strategies: unknown strategy .*nothere.py:X"):
+        load_sweep_file(d / "bad.toml")

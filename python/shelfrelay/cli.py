@@ -150,7 +150,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument(
         "--strategy",
         default="cooperative",
-        help="individual | cooperative | adaptive, or one per robot separated by commas (default cooperative)",
+        help="individual | cooperative | adaptive, or a strategy written in Python as FILE.py:NAME or "
+        "MODULE:NAME; or one per robot separated by commas (default cooperative)",
     )
     run.add_argument("--robots", type=whole_number, default=4, help="number of robots (default 4)")
     run.add_argument("--seed", type=whole_number, default=1, help="seed of the run (default 1)")

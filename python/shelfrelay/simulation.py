@@ -137,6 +137,11 @@ def resolve_fleet(strategy: Any, robots: int) -> tuple[list[Any], list[str]]:
         else:
             items = [objects.get(i, t) for i, t in enumerate(tags)]
     labels = [strategy_label(s) for s in items]
+    # A Python strategy named by text (FILE.py:NAME, MODULE:NAME) is labelled by that text.
+    from shelfrelay.plugins import is_spec, load_strategy
+
+    loaded = {t: check_strategy_object(load_strategy(t)) for t in set(items) if is_spec(t)}
+    items = [loaded.get(s, s) if isinstance(s, str) else s for s in items]
     items = [s() if isinstance(s, type) else s for s in items]
     for s in items:
         if is_strategy_object(s):
@@ -307,12 +312,13 @@ class RunResult:
         return None if self.trace_json is None else json.loads(self.trace_json)
 
     def to_dict(self) -> dict[str, Any]:
-        """The result as plain data (without the trace)."""
-        return {
-            k: getattr(self, k)
-            for k in self.__dataclass_fields__
-            if k not in ("trace_json", "series_json")
-        }
+        """The result as plain data (without the trace): a copy, so changing it leaves the result
+        as it was."""
+        import copy
+
+        return copy.deepcopy(
+            {k: getattr(self, k) for k in self.__dataclass_fields__ if k not in ("trace_json", "series_json")}
+        )
 
     def to_frame(self) -> Any:
         """The per-robot counters (``robot_stats``) as a pandas ``DataFrame``, one row per robot
@@ -374,7 +380,9 @@ def simulate(
         strategy: ``"individual"``, ``"cooperative"`` or ``"adaptive"`` for every robot, or one tag
             per robot (a mixed fleet: a list, or tags separated by commas). A strategy written in
             Python (an object with ``choose_pick(view)`` and ``choose_drop(view, cargo)``, see
-            ``docs/stepping.md``) goes wherever a tag goes: ``[MyRule(), "cooperative"]``.
+            ``docs/stepping.md``) goes wherever a tag goes: ``[MyRule(), "cooperative"]``, or by
+            name, ``"my_rules.py:MyRule"`` or ``"my_package.rules:MyRule"``
+            (:mod:`shelfrelay.plugins`).
         robots: number of robots (at least 1, at most the layout's parking places).
         seed: the seed of the run's random numbers (cargo destinations, waits), 0 to 2**64-1.
         trace: also record the event trace (``result.trace``) for the viewer.
@@ -388,8 +396,11 @@ def simulate(
     """
     lay = resolve_layout(layout)
     robots = check_robots(robots, lay)
-    if not isinstance(strategy, str) and (
-        not isinstance(strategy, Sequence) or any(is_strategy_object(s) for s in strategy)
+    from shelfrelay.plugins import is_spec
+
+    if (isinstance(strategy, str) and is_spec(strategy)) or (
+        not isinstance(strategy, str)
+        and (not isinstance(strategy, Sequence) or any(is_strategy_object(s) or is_spec(s) for s in strategy))
     ):
         if trace:
             raise ParameterError("invalid parameter trace: a run with Python strategies records no trace yet")

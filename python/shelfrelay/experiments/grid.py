@@ -38,7 +38,8 @@ from shelfrelay.exceptions import (
     ShelfrelayError,
     UnknownNameError,
 )
-from shelfrelay.simulation import MAX_SEED, param_pairs, shown
+from shelfrelay.plugins import SPEC_FORMS, is_spec, load_strategy, rebase
+from shelfrelay.simulation import MAX_SEED, check_strategy_object, param_pairs, shown
 
 __all__ = [
     "DEFAULT_LAYOUTS",
@@ -425,11 +426,13 @@ def make_grid(
 
     Args:
         layouts: shipped layout names or map/TOML files (``"paper-1,my.txt"`` or a list).
-        strategies: strategy tags (``"individual,cooperative"`` or a list).
+        strategies: strategy tags (``"individual,cooperative"`` or a list); a Python strategy by
+            name, ``FILE.py:NAME`` or ``MODULE:NAME`` (:mod:`shelfrelay.plugins`).
         robots: robot counts (``3``, ``"1-5"``, ``"1,2,5"`` or a list).
         seeds: ``N`` for seeds 1..N, or a list/range of seeds.
         params: model parameters, each a value or a list of values (cartesian product).
-        base_dir: folder that relative layout paths are resolved against.
+        base_dir: folder that relative layout paths (and ``FILE.py`` of Python strategies) are
+            resolved against.
         title: a title for the report.
         where: prefix of every error message (e.g. the sweep file's name).
 
@@ -458,11 +461,20 @@ def make_grid(
             raise ParameterError(f"{pre}invalid layouts: {spec.label!r} is given twice")
         specs.append(spec)
     tags = _as_list(strategies, f"{pre}invalid strategies")
+    if base_dir is not None:
+        tags = [rebase(t, base_dir) if isinstance(t, str) else t for t in tags]
     valid = _core.strategy_names()
     for t in tags:
-        if t not in valid:
+        if is_spec(t):
+            # A Python strategy by name: loaded here, so a bad name fails before any run.
+            try:
+                check_strategy_object(load_strategy(t))
+            except ShelfrelayError as e:
+                raise type(e)(f"{pre}strategies: {e}") from None
+        elif t not in valid:
             raise UnknownNameError(
-                f'{pre}strategies: unknown strategy "{t}"; valid strategies are: {", ".join(valid)}'
+                f'{pre}strategies: unknown strategy "{t}"; valid strategies are: {", ".join(valid)}, '
+                f"or a Python strategy as {SPEC_FORMS}"
             )
     robot_counts = parse_robots(robots, f"{pre}invalid robots")
     for spec in specs:

@@ -29,9 +29,10 @@ from pathlib import Path
 from typing import Any
 
 from shelfrelay import _core
-from shelfrelay.exceptions import ParameterError, ShelfrelayError
+from shelfrelay.exceptions import ParameterError, ShelfrelayError, StrategyError
 from shelfrelay.experiments.grid import Grid, LayoutSpec, Run
-from shelfrelay.simulation import shown
+from shelfrelay.plugins import is_spec
+from shelfrelay.simulation import resolve_fleet, shown
 
 __all__ = [
     "BACKENDS",
@@ -467,12 +468,35 @@ def _jobs_of(runs: Sequence[Run]) -> list[tuple[list[str], int, list[tuple[str, 
     return [([r.strategy] * r.robots, r.seed, list(r.params)) for r in runs]
 
 
+def simulate_jobs(layout: _core.Layout, jobs: list[tuple[list[str], int, list[tuple[str, str]]]]) -> list[str]:
+    """Runs jobs (per-robot tags, seed, parameter pairs) on one layout; returns the core's result
+    JSON of each, in order. Tags only: one call into the core, the GIL released throughout. A job
+    whose fleet has a Python strategy by name (``FILE.py:NAME``) runs as a world that calls it at
+    each decision (holding the GIL then); a ``StrategyError`` names the run's seed.
+    """
+    if not any(is_spec(t) for tags, _, _ in jobs for t in tags):
+        return _core.simulate_many(layout, jobs)
+    out: list[str] = []
+    for tags, seed, params in jobs:
+        if not any(is_spec(t) for t in tags):
+            out.extend(_core.simulate_many(layout, [(tags, seed, params)]))
+            continue
+        items, labels = resolve_fleet(list(tags), len(tags))
+        w = _core.World(layout, items, seed, params, 0, labels)
+        try:
+            w.run()
+        except StrategyError as e:
+            raise StrategyError(f"the run of {', '.join(sorted(set(labels)))} with seed {seed}: {e}") from e.__cause__
+        out.append(w.result())
+    return out
+
+
 def run_chunk(spec: LayoutSpec, jobs: list[tuple[list[str], int, list[tuple[str, str]]]]) -> list[str]:
     """Runs a chunk of runs of one layout (the unit of work of every backend; a Dask task).
 
     Returns the core's result JSON of each job, in order.
     """
-    return _core.simulate_many(spec.load(), jobs)
+    return simulate_jobs(spec.load(), jobs)
 
 
 def _chunks(
@@ -501,7 +525,7 @@ def _run_local(
     pending: dict[Future[list[str]], list[Run]] = {}
     try:
         for spec, chunk in chunks:
-            fut = pool.submit(_core.simulate_many, layouts[spec.label], _jobs_of(chunk))
+            fut = pool.submit(simulate_jobs, layouts[spec.label], _jobs_of(chunk))
             pending[fut] = chunk
         while pending:
             done, _ = wait(pending, return_when=FIRST_COMPLETED)
