@@ -142,13 +142,12 @@ def test_episodes_abandoned_mid_way_and_resumed_from_another_thread():
         out = ep.act(0)
     box = []
 
-    def finish():
-        d = out
+    def finish(episode, d):
         while not isinstance(d, End):
-            d = ep.act(0)
+            d = episode.act(0)
         box.append(d)
 
-    th = threading.Thread(target=finish)
+    th = threading.Thread(target=finish, args=(ep, out))
     th.start()
     th.join()
     assert box and box[0].outcome == "finished"
