@@ -115,6 +115,10 @@ def test_bad_actions_and_arguments_are_clear_errors():
         DispatchEnv("paper-1", 0)
     with pytest.raises(shelfrelay.UnknownNameError):
         DispatchEnv("paper-1", 2, no_such_param=1)
+    fresh = aec_env("paper-1", 2)
+    for call in (lambda: fresh.step(0), fresh.last, lambda: fresh.observe("robot_0"), fresh.agent_iter):
+        with pytest.raises(ParameterError, match=r"before reset\(\): reset the environment first"):
+            call()
     g = DispatchEnv("paper-1", 2)
     with pytest.raises(ParameterError, match="no episode is running"):
         g.step(0)

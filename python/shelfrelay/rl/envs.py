@@ -100,6 +100,11 @@ class ShelfrelayAEC(AECEnv):
         self.action_spaces = dict.fromkeys(self.possible_agents, act)
         self._rng: np.random.Generator | None = None
         self.result: dict[str, Any] | None = None
+        self._has_reset = False
+
+    def _check_reset(self, what: str) -> None:
+        if not self._has_reset:
+            raise ParameterError(f"{what} before reset(): reset the environment first")
 
     def observation_space(self, agent: str) -> Any:
         """The observation space of ``agent`` (the same for every robot)."""
@@ -111,7 +116,18 @@ class ShelfrelayAEC(AECEnv):
 
     def observe(self, agent: str) -> dict[str, np.ndarray]:
         """The last observation of ``agent`` (at its last decision)."""
+        self._check_reset("observe()")
         return self._obs[agent]
+
+    def last(self, observe: bool = True) -> tuple[Any, float, bool, bool, dict[str, Any]]:
+        """``(observation, cumulative reward, terminated, truncated, info)`` of ``agent_selection``."""
+        self._check_reset("last()")
+        return super().last(observe)
+
+    def agent_iter(self, max_iter: int = 2**63) -> Any:
+        """The agents in the order they must decide (PettingZoo's iterator)."""
+        self._check_reset("agent_iter()")
+        return super().agent_iter(max_iter)
 
     def reset(self, seed: int | None = None, options: dict[str, Any] | None = None) -> None:
         """Starts an episode (see the class's doc for seeds) and runs to the first decision."""
@@ -122,6 +138,7 @@ class ShelfrelayAEC(AECEnv):
             if self._rng is None:
                 self._rng = np.random.default_rng()
             world_seed = int(self._rng.integers(0, 2**63))
+        self._has_reset = True
         self.agents = self.possible_agents[:]
         self.rewards = dict.fromkeys(self.agents, 0.0)
         self._cumulative_rewards = dict.fromkeys(self.agents, 0.0)
@@ -150,6 +167,7 @@ class ShelfrelayAEC(AECEnv):
     def step(self, action: int | None) -> None:
         """Answers the decision of ``agent_selection`` and runs to the next one (a finished agent
         takes ``None``)."""
+        self._check_reset("step()")
         agent = self.agent_selection
         if self.terminations[agent] or self.truncations[agent]:
             self._was_dead_step(action)
@@ -176,13 +194,12 @@ def aec_env(
     layout: str | os.PathLike[str] | Layout = "paper-1",
     robots: int = 4,
     **kwargs: Any,
-) -> Any:
-    """A :class:`ShelfrelayAEC` wrapped in PettingZoo's ``OrderEnforcingWrapper`` (it checks that
-    ``reset`` comes first), as PettingZoo's own ``env()`` functions return it. Keyword arguments
-    as :class:`ShelfrelayAEC`."""
-    from pettingzoo.utils import wrappers
-
-    return wrappers.OrderEnforcingWrapper(ShelfrelayAEC(layout, robots, **kwargs))
+) -> ShelfrelayAEC:
+    """A :class:`ShelfrelayAEC` (keyword arguments as its own). It checks the order of calls itself
+    (``step``, ``last``, ``observe`` or ``agent_iter`` before ``reset`` is a ``ParameterError``), so
+    it is not wrapped in PettingZoo's ``OrderEnforcingWrapper``, whose attribute forwarding cost a
+    fifth of a decision's time."""
+    return ShelfrelayAEC(layout, robots, **kwargs)
 
 
 class DispatchEnv(gymnasium.Env):
