@@ -577,54 +577,62 @@ mod tests {
         cands
     }
 
-    #[test]
-    fn bounded_drop_candidates_equal_the_whole_graph_sort() {
-        let mut compared = 0;
-        for (name, robots) in [("paper-1", 4), ("paper-2", 5), ("large-20x20", 20)] {
+    /// Runs `strategy` robots on each `(layout, robots)` with `seed` for `steps` steps and, every
+    /// `every` steps, calls `check(world, planner, node, what)` for every `stride`-th node (`what`
+    /// names the place for a failure's message). Returns how many nodes were checked.
+    fn at_sampled_nodes(
+        runs: &[(&str, usize)],
+        strategy: &str,
+        seed: u64,
+        (steps, every, stride): (u32, u32, usize),
+        mut check: impl FnMut(&core::world::World, &mut Planner, Node, &str),
+    ) -> usize {
+        let mut checked = 0;
+        for &(name, robots) in runs {
             let cfg = core::world::RunConfig {
                 layout: core::layout::named::get(name).unwrap(),
-                strategies: vec!["cooperative".to_string(); robots],
-                seed: 5,
+                strategies: vec![strategy.to_string(); robots],
+                seed,
                 params: core::config::Params::default(),
                 trace: false,
             };
             let mut w = core::world::World::new(&cfg).unwrap();
             let mut p = Planner::new(w.env.graph.node_slots());
             let slots = w.env.graph.node_slots();
-            let dests = w.env.layout.destinations().len() as u32;
-            for step in 0..600 {
-                if step % 60 == 0 {
-                    for i in (0..slots).step_by(37) {
+            for step in 0..steps {
+                if step % every == 0 {
+                    for i in (0..slots).step_by(stride) {
                         let at = Node(i as u32);
-                        if !w.env.graph.is_node(at) {
-                            continue;
-                        }
-                        let here = w.env.graph.cell_of(at);
-                        let beside = Pos::new(here.x + 1, here.y);
-                        for to in 0..dests {
-                            for avoid in [None, Some(beside)] {
-                                for k in [1, 2, 4, 9] {
-                                    let got =
-                                        drop_candidates(&mut p, &w.env, &w.state, at, to, avoid, k);
-                                    let got: Vec<(Pos, u32)> =
-                                        got.iter().map(|c| (c.cell, c.cost)).collect();
-                                    let want = drop_candidates_full(
-                                        &mut p, &w.env, &w.state, at, to, avoid, k,
-                                    );
-                                    assert_eq!(
-                                        got, want,
-                                        "{name} step {step} node {i} to {to} k {k}"
-                                    );
-                                    compared += 1;
-                                }
-                            }
+                        if w.env.graph.is_node(at) {
+                            check(&w, &mut p, at, &format!("{name} step {step} node {i}"));
+                            checked += 1;
                         }
                     }
                 }
                 w.step();
             }
         }
-        assert!(compared > 1000, "{compared}");
+        checked
+    }
+
+    #[test]
+    fn bounded_drop_candidates_equal_the_whole_graph_sort() {
+        let runs = [("paper-1", 4), ("paper-2", 5), ("large-20x20", 20)];
+        let checked = at_sampled_nodes(&runs, "cooperative", 5, (600, 60, 37), |w, p, at, what| {
+            let here = w.env.graph.cell_of(at);
+            let beside = Pos::new(here.x + 1, here.y);
+            for to in 0..w.env.layout.destinations().len() as u32 {
+                for avoid in [None, Some(beside)] {
+                    for k in [1, 2, 4, 9] {
+                        let got = drop_candidates(p, &w.env, &w.state, at, to, avoid, k);
+                        let got: Vec<(Pos, u32)> = got.iter().map(|c| (c.cell, c.cost)).collect();
+                        let want = drop_candidates_full(p, &w.env, &w.state, at, to, avoid, k);
+                        assert_eq!(got, want, "{what} to {to} k {k}");
+                    }
+                }
+            }
+        });
+        assert!(checked > 100, "{checked}");
     }
 
     /// The reference: every free cargo's cost from a whole-graph distance table, sorted.
@@ -653,45 +661,19 @@ mod tests {
 
     #[test]
     fn bounded_candidates_equal_the_whole_graph_sort() {
-        let mut compared = 0;
-        for (name, robots) in [("paper-1", 4), ("large-20x20", 20)] {
-            let cfg = core::world::RunConfig {
-                layout: core::layout::named::get(name).unwrap(),
-                strategies: vec!["individual".to_string(); robots],
-                seed: 3,
-                params: core::config::Params::default(),
-                trace: false,
-            };
-            let mut w = core::world::World::new(&cfg).unwrap();
-            let mut p = Planner::new(w.env.graph.node_slots());
-            let slots = w.env.graph.node_slots();
-            for step in 0..400 {
-                if step % 40 == 0 {
-                    for i in (0..slots).step_by(41) {
-                        let at = Node(i as u32);
-                        if !w.env.graph.is_node(at) {
-                            continue;
-                        }
-                        // `first`: as individual's choice could be any free cargo; take a far one
-                        // too, so the bound must reach past the k nearest.
-                        for first in [w.state.free_cargo().first(), w.state.free_cargo().last()]
-                            .into_iter()
-                            .flatten()
-                            .copied()
-                        {
-                            for k in [1, 2, 4, 9] {
-                                let got = nearest_free(&mut p, &w.env, &w.state, at, first, k);
-                                let want =
-                                    nearest_free_full(&mut p, &w.env, &w.state, at, first, k);
-                                assert_eq!(got, want, "{name} step {step} node {i} k {k}");
-                                compared += 1;
-                            }
-                        }
-                    }
+        let runs = [("paper-1", 4), ("large-20x20", 20)];
+        let checked = at_sampled_nodes(&runs, "individual", 3, (400, 40, 41), |w, p, at, what| {
+            // `first`: as individual's choice could be any free cargo; take a far one too, so
+            // the bound must reach past the k nearest.
+            let free = w.state.free_cargo();
+            for first in [free.first(), free.last()].into_iter().flatten().copied() {
+                for k in [1, 2, 4, 9] {
+                    let got = nearest_free(p, &w.env, &w.state, at, first, k);
+                    let want = nearest_free_full(p, &w.env, &w.state, at, first, k);
+                    assert_eq!(got, want, "{what} k {k}");
                 }
-                w.step();
             }
-        }
-        assert!(compared > 1000, "{compared}");
+        });
+        assert!(checked > 100, "{checked}");
     }
 }
