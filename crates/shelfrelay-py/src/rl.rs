@@ -218,6 +218,17 @@ fn nearest_free(
     chosen
 }
 
+/// The shelves a robot in column `x` may hand a cargo for `dest` over onto: empty, on an alley's
+/// right side strictly between `x` and the destination's column, not dropped onto from `avoid`.
+fn handover_shelves(env: &Env, state: &State, x: u32, dest: Pos, avoid: Option<Pos>) -> Vec<Pos> {
+    env.alleys
+        .iter()
+        .flat_map(|a| a.right.iter().copied())
+        .filter(|p| p.x > x && p.x < dest.x && state.on_shelf(env, *p).is_none())
+        .filter(|&p| env.layout.handling_cell(p, -1) != avoid)
+        .collect()
+}
+
 /// The drop candidates of a robot on node `at` carrying a cargo for destination `to`: the
 /// destination first, then up to `k - 1` empty shelves on alleys' right sides strictly between
 /// the robot's column and the destination's (not dropped onto from the avoided cell), nearest by
@@ -236,14 +247,7 @@ fn drop_candidates(
     k: usize,
 ) -> Vec<Candidate> {
     let dest = env.layout.destinations()[to as usize];
-    let x = env.graph.cell_of(at).x;
-    let shelves: Vec<Pos> = env
-        .alleys
-        .iter()
-        .flat_map(|a| a.right.iter().copied())
-        .filter(|p| p.x > x && p.x < dest.x && state.on_shelf(env, *p).is_none())
-        .filter(|&p| env.layout.handling_cell(p, -1) != avoid)
-        .collect();
+    let shelves = handover_shelves(env, state, env.graph.cell_of(at).x, dest, avoid);
     // Which targets each node drops onto: index 0 the destination, i + 1 shelf i.
     let mut targets: std::collections::HashMap<u32, Vec<usize>> = Default::default();
     for (i, p) in std::iter::once(dest)
@@ -563,12 +567,8 @@ mod tests {
         let x = env.graph.cell_of(at).x;
         let dist = planner.distances(&env.graph, at);
         let mut cands = vec![(dest, cheapest(&dist, &env.handling_nodes(dest, -1)))];
-        let mut shelves: Vec<(Pos, u32)> = env
-            .alleys
-            .iter()
-            .flat_map(|a| a.right.iter().copied())
-            .filter(|p| p.x > x && p.x < dest.x && state.on_shelf(env, *p).is_none())
-            .filter(|&p| env.layout.handling_cell(p, -1) != avoid)
+        let mut shelves: Vec<(Pos, u32)> = handover_shelves(env, state, x, dest, avoid)
+            .into_iter()
             .map(|p| (p, cheapest(&dist, &env.handling_nodes(p, -1))))
             .filter(|&(_, c)| c != u32::MAX)
             .collect();
