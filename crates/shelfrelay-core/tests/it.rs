@@ -479,6 +479,7 @@ fn random_family(rng: &mut rand_chacha::ChaCha8Rng) -> shelfrelay_core::layout::
         destinations: 1,
         parking: 1,
         corridor_every: every,
+        one_way: false,
     };
     let dest = rng.random_range(1..=p.yw());
     let parking = rng.random_range(1..=2 * tables + 1);

@@ -391,7 +391,7 @@ fn task_of(t: core::world::Task) -> (&'static str, Option<u32>) {
 fn heading(env: &core::env::Env, node: core::graph::Node) -> &'static str {
     use core::layout::{Axis, Cell};
     match env.layout.cell(env.graph.cell_of(node)) {
-        Cell::Track(Axis::Vertical) => "y",
+        Cell::Track(Axis::Vertical, _) => "y",
         Cell::Turntable
             if matches!(
                 env.graph.port_of(node),

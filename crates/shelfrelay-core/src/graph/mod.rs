@@ -130,13 +130,18 @@ pub struct Edge {
     pub kind: EdgeKind,
 }
 
-/// The weighted graph of a layout, in compressed adjacency form. Edges are symmetric.
+/// The weighted graph of a layout, in compressed adjacency form. Edges are symmetric unless the
+/// layout has one-way tracks: then a move against a track's direction has no edge.
 #[derive(Debug, Clone)]
 pub struct Graph {
     width: u32,
     /// Edges of node `n` are `edges[offsets[n]..offsets[n + 1]]`.
     offsets: Vec<u32>,
     edges: Vec<Edge>,
+    /// The edges into each node, in the same form (`to` is the node an edge comes from); empty
+    /// when the graph is symmetric (then a node's edges in are its edges out).
+    in_offsets: Vec<u32>,
+    in_edges: Vec<Edge>,
     /// Whether node `n` exists (a plain cell has only its side-0 node).
     valid: Vec<bool>,
     weights: Weights,
@@ -153,7 +158,7 @@ impl Graph {
         for i in 0..layout.len() {
             let p = layout.pos(i);
             match layout.cell(p) {
-                Cell::Track(axis) => {
+                Cell::Track(axis, _) => {
                     let from = Graph::node_at(layout.width(), p, Port::N);
                     valid[from.0 as usize] = true;
                     let sides: [Port; 2] = match axis {
@@ -201,27 +206,48 @@ impl Graph {
                 _ => {}
             }
         }
-        let mut offsets = Vec::with_capacity(n_nodes + 1);
+        let (mut in_offsets, mut in_edges) = (Vec::new(), Vec::new());
+        if layout.is_one_way() {
+            let mut rev: Vec<Vec<Edge>> = vec![Vec::new(); n_nodes];
+            for (from, list) in adj.iter().enumerate() {
+                for e in list {
+                    rev[e.to.0 as usize].push(Edge {
+                        to: Node(from as u32),
+                        ..*e
+                    });
+                }
+            }
+            (in_offsets, in_edges) = Graph::compress(rev);
+        }
+        let (offsets, edges) = Graph::compress(adj);
+        Graph {
+            width: layout.width(),
+            offsets,
+            edges,
+            in_offsets,
+            in_edges,
+            valid,
+            weights,
+        }
+    }
+
+    /// Adjacency lists in compressed form: offsets (one more than lists) and the edges.
+    fn compress(adj: Vec<Vec<Edge>>) -> (Vec<u32>, Vec<Edge>) {
+        let mut offsets = Vec::with_capacity(adj.len() + 1);
         let mut edges = Vec::new();
         offsets.push(0);
         for list in adj {
             edges.extend(list);
             offsets.push(edges.len() as u32);
         }
-        Graph {
-            width: layout.width(),
-            offsets,
-            edges,
-            valid,
-            weights,
-        }
+        (offsets, edges)
     }
 
     /// The node a robot reaches when it leaves cell `p` by `side`, if a track continues there.
     fn entry(layout: &Layout, p: Pos, side: Port) -> Option<Node> {
         let (dx, dy) = side.delta();
         let q = layout.neighbour(p, dx, dy)?;
-        if !layout.connects(p, q) {
+        if !layout.allows(p, q) {
             return None;
         }
         Some(match layout.cell(q) {
@@ -258,6 +284,16 @@ impl Graph {
     pub fn edges(&self, n: Node) -> &[Edge] {
         let i = n.0 as usize;
         &self.edges[self.offsets[i] as usize..self.offsets[i + 1] as usize]
+    }
+
+    /// The edges into `n`, each with `to` naming the node it comes from (its cost and kind are
+    /// the edge's). On a layout without one-way tracks these are [`Graph::edges`]`(n)`.
+    pub fn edges_in(&self, n: Node) -> &[Edge] {
+        if self.in_offsets.is_empty() {
+            return self.edges(n);
+        }
+        let i = n.0 as usize;
+        &self.in_edges[self.in_offsets[i] as usize..self.in_offsets[i + 1] as usize]
     }
 
     /// Number of node slots (4 per cell; see [`Graph::is_node`]).
@@ -306,7 +342,7 @@ impl Graph {
         let p = self.cell_of(n);
         match layout.cell(p) {
             Cell::Turntable => self.port_of(n).is_vertical(),
-            Cell::Track(Axis::Vertical) => true,
+            Cell::Track(Axis::Vertical, _) => true,
             _ => false,
         }
     }

@@ -14,8 +14,8 @@
 //! id. Its goal is the smallest `(d(g), g)`. A* with a consistent heuristic knows the exact distance
 //! of every node it closes; it keeps going until the smallest estimate left exceeds the goal's
 //! distance, which closes every node on every shortest path, and then walks back from the goal
-//! choosing predecessors by that same rule (edges are symmetric, so a node's edges out are its
-//! edges in).
+//! choosing predecessors by that same rule among its edges in ([`Graph::edges_in`]; on a layout
+//! without one-way tracks, its edges out).
 
 mod astar;
 
@@ -389,10 +389,11 @@ impl Planner {
     }
 
     /// Whether the nodes `from` are cut off from the cell `target`: a flood fill from `from` over
-    /// the cells `blocked` leaves open (and into `target`), stopped after `budget` nodes. Returns
+    /// the cells `blocked` leaves open (and into `target`), following edges backwards
+    /// ([`Graph::edges_in`]), stopped after `budget` nodes. Returns
     /// `Some(true)` when the fill ends without reaching `target` (no path from `target` to `from`
     /// avoiding `blocked` cells), `Some(false)` when it reaches it, `None` when the budget runs
-    /// out first. The graph is symmetric, so this answers the search from `target` too: a cheap
+    /// out first. So it answers the search from `target`: a cheap
     /// proof that a goal in a small pocket (a parking place between parked robots) is
     /// unreachable, where a search from the robot would exhaust the whole warehouse.
     ///
@@ -433,7 +434,7 @@ impl Planner {
                 answer = None;
                 break;
             }
-            for e in graph.edges(Node(n)) {
+            for e in graph.edges_in(Node(n)) {
                 let ti = e.to.0 as usize;
                 if self.fill[ti] == gen {
                     continue;

@@ -2,18 +2,19 @@
 //!
 //! ```text
 //! -  horizontal track          |  vertical track          +  turntable
+//! ^ v < >  one-way track, driven only the way it points (up, down, left, right)
 //! S  shelf holding a cargo     s  empty shelf             D  destination
-//! P  parking place (a track; its kind is taken from the tracks beside it)
+//! P  parking place (a two-way track; its kind is taken from the tracks beside it)
 //! .  or space: nothing (wall)
 //! ```
 //! Lines starting with `#` are comments; short lines are padded with walls on the right. Lines may
 //! end in LF, CRLF or CR; a leading UTF-8 byte order mark is skipped.
 
-use super::{Axis, Cell, Layout, Pos};
+use super::{Axis, Cell, Flow, Layout, Pos};
 use crate::error::{Error, Result};
 
 /// The legend, as printed in error messages.
-pub const LEGEND: &str = "'-' horizontal track, '|' vertical track, '+' turntable, 'S' shelf with cargo, 's' empty shelf, 'D' destination, 'P' parking place, '.' or ' ' nothing";
+pub const LEGEND: &str = "'-' horizontal track, '|' vertical track, '^' 'v' '<' '>' one-way track (up, down, left, right), '+' turntable, 'S' shelf with cargo, 's' empty shelf, 'D' destination, 'P' parking place, '.' or ' ' nothing";
 
 /// Largest number of cells a map may have (guards memory against a runaway file).
 pub const MAX_CELLS: usize = 4_000_000;
@@ -22,8 +23,12 @@ pub const MAX_CELLS: usize = 4_000_000;
 pub fn cell_char(c: Cell) -> char {
     match c {
         Cell::Wall => '.',
-        Cell::Track(Axis::Horizontal) => '-',
-        Cell::Track(Axis::Vertical) => '|',
+        Cell::Track(Axis::Horizontal, Flow::TwoWay) => '-',
+        Cell::Track(Axis::Horizontal, Flow::Plus) => '>',
+        Cell::Track(Axis::Horizontal, Flow::Minus) => '<',
+        Cell::Track(Axis::Vertical, Flow::TwoWay) => '|',
+        Cell::Track(Axis::Vertical, Flow::Plus) => 'v',
+        Cell::Track(Axis::Vertical, Flow::Minus) => '^',
         Cell::Turntable => '+',
         Cell::Shelf { stocked: true } => 'S',
         Cell::Shelf { stocked: false } => 's',
@@ -93,8 +98,12 @@ pub fn parse_map(name: &str, source: &str, text: &str) -> Result<Layout> {
         for (x, ch) in row.chars().enumerate() {
             let cell = match ch {
                 '.' | ' ' => Cell::Wall,
-                '-' => Cell::Track(Axis::Horizontal),
-                '|' => Cell::Track(Axis::Vertical),
+                '-' => Cell::Track(Axis::Horizontal, Flow::TwoWay),
+                '>' => Cell::Track(Axis::Horizontal, Flow::Plus),
+                '<' => Cell::Track(Axis::Horizontal, Flow::Minus),
+                '|' => Cell::Track(Axis::Vertical, Flow::TwoWay),
+                'v' => Cell::Track(Axis::Vertical, Flow::Plus),
+                '^' => Cell::Track(Axis::Vertical, Flow::Minus),
                 '+' => Cell::Turntable,
                 'S' => Cell::Shelf { stocked: true },
                 's' => Cell::Shelf { stocked: false },
@@ -128,8 +137,8 @@ pub fn parse_map(name: &str, source: &str, text: &str) -> Result<Layout> {
         }
         match cells[i] {
             Cell::Turntable => true,
-            Cell::Track(Axis::Horizontal) => horizontal,
-            Cell::Track(Axis::Vertical) => !horizontal,
+            Cell::Track(Axis::Horizontal, _) => horizontal,
+            Cell::Track(Axis::Vertical, _) => !horizontal,
             _ => false,
         }
     };
@@ -141,8 +150,8 @@ pub fn parse_map(name: &str, source: &str, text: &str) -> Result<Layout> {
             let v = track_at(x, y - 1, false) || track_at(x, y + 1, false);
             match (h, v) {
                 (true, true) => Cell::Turntable,
-                (false, true) => Cell::Track(Axis::Vertical),
-                _ => Cell::Track(Axis::Horizontal),
+                (false, true) => Cell::Track(Axis::Vertical, Flow::TwoWay),
+                _ => Cell::Track(Axis::Horizontal, Flow::TwoWay),
             }
         })
         .collect();
@@ -262,6 +271,62 @@ mod tests {
             msg.contains("(x=0, y=3): no track reaches this empty shelf"),
             "{msg}"
         );
+    }
+
+    /// A one-way ring: up the left alley, right along the top, down the right alley (which
+    /// serves the shelves and destinations), left along the bottom between two parking places.
+    const RING: &str = "+>+D\n^SvD\n^SvD\nP<P.\n";
+
+    #[test]
+    fn one_way_tracks_parse_and_round_trip() {
+        let l = parse_map("ring", "<s>", RING).unwrap();
+        assert!(l.is_one_way());
+        assert_eq!(
+            l.cell(Pos::new(1, 0)),
+            Cell::Track(Axis::Horizontal, Flow::Plus)
+        );
+        assert_eq!(
+            l.cell(Pos::new(1, 3)),
+            Cell::Track(Axis::Horizontal, Flow::Minus)
+        );
+        assert_eq!(l.cell(Pos::new(0, 1)), Cell::Track(Axis::Vertical, Flow::Minus));
+        assert_eq!(l.cell(Pos::new(2, 1)), Cell::Track(Axis::Vertical, Flow::Plus));
+        assert_eq!(l.to_map(), RING);
+        // Moves go with the arrows only; turntables and the tracks beside them follow the track.
+        assert!(l.allows(Pos::new(0, 2), Pos::new(0, 1)));
+        assert!(!l.allows(Pos::new(0, 1), Pos::new(0, 2)));
+        assert!(l.allows(Pos::new(0, 1), Pos::new(0, 0)), "up onto the turntable");
+        assert!(!l.allows(Pos::new(0, 0), Pos::new(0, 1)), "down off it, against '^'");
+        assert!(l.allows(Pos::new(1, 3), Pos::new(0, 3)));
+        assert!(!l.allows(Pos::new(0, 3), Pos::new(1, 3)));
+        // Two-way maps stay two-way.
+        assert!(!parse_map("m", "<s>", "+-+D\n|S|.\nP-+.\n").unwrap().is_one_way());
+    }
+
+    #[test]
+    fn a_one_way_network_that_cuts_a_cell_off_is_refused_with_its_cell() {
+        let err = |text: &str| parse_map("m", "<s>", text).unwrap_err().to_string();
+        // The alley cell (2, 1) points up, but nothing below it can drive up into it and nothing
+        // above can drive down: the shelf it serves is cut off.
+        let msg = err("+>+>+D\n^S^Sv.\n^SvSv.\nP<+<+.\n");
+        assert!(
+            msg.starts_with("invalid layout at cell (x=2, y=1): one-way flow: the track serving the shelf at (x=1, y=1) cannot be reached from parking place 1"),
+            "{msg}"
+        );
+        assert!(msg.contains("turn a one-way track ('^', 'v', '<', '>') around or make it two-way ('|', '-')"), "{msg}");
+        // The bottom corridor points right: a robot reaching parking place 2 can never leave it.
+        let msg = err("+>+D\n^SvD\n^SvD\nP>P.\n");
+        assert!(
+            msg.starts_with("invalid layout at cell (x=2, y=3): one-way flow: parking place 2 cannot get back to parking place 1"),
+            "{msg}"
+        );
+        // A destination served from a one-way dead end.
+        let msg = err("+>+>+\n^SvS^D\n^SvS^.\nP<+<+.\n");
+        assert!(msg.contains("the track serving the destination at (x=5, y=1)"), "{msg}");
+        // The same maps with two-way tracks are fine.
+        for text in ["+-+D\n|S|.\n|S|.\nP-+.\n", "+-+D\n|S|D\n|S|D\nP-P.\n"] {
+            parse_map("m", "<s>", text).unwrap();
+        }
     }
 
     #[test]

@@ -48,13 +48,38 @@ pub enum Axis {
     Vertical,
 }
 
+/// Which way robots may drive along a plain track (one-way flow is beyond the paper: see
+/// `docs/model.md`, "One-way flow").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum Flow {
+    /// Both ways along the axis, as in the paper (`-`, `|`).
+    TwoWay,
+    /// Only towards the growing coordinate: right on a horizontal track (`>`), down on a
+    /// vertical one (`v`).
+    Plus,
+    /// Only towards the shrinking coordinate: left (`<`) or up (`^`).
+    Minus,
+}
+
+impl Flow {
+    /// Whether a move by `step` (-1 or +1) along the track's axis goes with this flow.
+    pub fn allows(self, step: i64) -> bool {
+        match self {
+            Flow::TwoWay => true,
+            Flow::Plus => step > 0,
+            Flow::Minus => step < 0,
+        }
+    }
+}
+
 /// What one cell of the grid holds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Cell {
     /// Nothing: no robot can be there, no cargo either.
     Wall,
-    /// A plain rail track `T`; a robot on it moves forward or backward along its axis only.
-    Track(Axis),
+    /// A plain rail track `T`; a robot on it moves forward or backward along its axis only, and
+    /// on a one-way track only in the direction of its [`Flow`].
+    Track(Axis, Flow),
     /// A turntable: a track cell where a robot can turn 90 degrees (cost `gt`).
     Turntable,
     /// A storage shelf `S`; `stocked` says whether it holds a cargo at the start.
@@ -66,13 +91,13 @@ pub enum Cell {
 impl Cell {
     /// Whether robots can stand on this cell.
     pub fn is_track(self) -> bool {
-        matches!(self, Cell::Track(_) | Cell::Turntable)
+        matches!(self, Cell::Track(..) | Cell::Turntable)
     }
 
     /// Whether a robot standing here can face along y, so that its side manipulator reaches the
     /// cells at x-1 and x+1 (a vertical track, or a turntable turned vertically).
     pub fn can_face_vertical(self) -> bool {
-        matches!(self, Cell::Track(Axis::Vertical) | Cell::Turntable)
+        matches!(self, Cell::Track(Axis::Vertical, _) | Cell::Turntable)
     }
 }
 
@@ -263,7 +288,7 @@ impl Layout {
                             ));
                         }
                     }
-                    Cell::Track(axis) => {
+                    Cell::Track(axis, _) => {
                         let (dx, dy) = match axis {
                             Axis::Horizontal => (1, 0),
                             Axis::Vertical => (0, 1),
@@ -312,7 +337,81 @@ impl Layout {
                 }
             }
         }
-        self.check_connected()
+        self.check_connected()?;
+        if self.is_one_way() {
+            self.check_flow()?;
+        }
+        Ok(())
+    }
+
+    /// The cells reachable from `root` driving with the flow (`reverse`: the cells from which
+    /// `root` is reachable). A turntable is one cell here: a robot on it can turn to any side.
+    fn flow_reach(&self, root: Pos, reverse: bool) -> Vec<bool> {
+        let mut seen = vec![false; self.cells.len()];
+        let mut stack = vec![root];
+        seen[self.index(root)] = true;
+        while let Some(p) = stack.pop() {
+            for (dx, dy) in [(0i64, -1i64), (1, 0), (0, 1), (-1, 0)] {
+                if let Some(q) = self.neighbour(p, dx, dy) {
+                    let qi = self.index(q);
+                    let ok = if reverse {
+                        self.allows(q, p)
+                    } else {
+                        self.allows(p, q)
+                    };
+                    if !seen[qi] && ok {
+                        seen[qi] = true;
+                        stack.push(q);
+                    }
+                }
+            }
+        }
+        seen
+    }
+
+    /// One-way flow: every track cell must be reachable from the first parking place along the
+    /// tracks' directions and able to get back to it (one strongly connected network), so that
+    /// no shelf, destination or parking place is cut off and no robot can be trapped. The cell
+    /// named is the first failing parking place, then the track serving a destination or a
+    /// shelf, then any other track.
+    fn check_flow(&self) -> Result<()> {
+        let root = self.parking[0];
+        let from_root = self.flow_reach(root, false);
+        let to_root = self.flow_reach(root, true);
+        let mut roles: Vec<(Pos, String)> = Vec::new();
+        for (i, &p) in self.parking.iter().enumerate() {
+            roles.push((p, format!("parking place {}", i + 1)));
+        }
+        for &d in &self.destinations {
+            if let Some(q) = self.handling_cell(d, -1) {
+                roles.push((q, format!("the track serving the destination at {d}")));
+            }
+        }
+        for &s in &self.shelves {
+            if let Some(q) = self.handling_cell(s, 1) {
+                roles.push((q, format!("the track serving the shelf at {s}")));
+            }
+        }
+        for i in 0..self.cells.len() {
+            if self.cells[i].is_track() {
+                roles.push((self.pos(i), "this track".to_string()));
+            }
+        }
+        for (p, role) in roles {
+            let i = self.index(p);
+            let problem = if !from_root[i] {
+                "cannot be reached from"
+            } else if !to_root[i] {
+                "cannot get back to"
+            } else {
+                continue;
+            };
+            return Err(Error::layout(
+                format!("one-way flow: {role} {problem} parking place 1 along the tracks' directions; every track must be reachable from the parking places and able to get back to them: turn a one-way track ('^', 'v', '<', '>') around or make it two-way ('|', '-')"),
+                Some((p.x as usize, p.y as usize)),
+            ));
+        }
+        Ok(())
     }
 
     /// Every track cell must be reachable from the first parking place.
@@ -351,11 +450,29 @@ impl Layout {
         let horizontal = p.y == q.y;
         let fits = |c: Cell| match c {
             Cell::Turntable => true,
-            Cell::Track(Axis::Horizontal) => horizontal,
-            Cell::Track(Axis::Vertical) => !horizontal,
+            Cell::Track(Axis::Horizontal, _) => horizontal,
+            Cell::Track(Axis::Vertical, _) => !horizontal,
             _ => false,
         };
         fits(self.cell(p)) && fits(self.cell(q))
+    }
+
+    /// Whether a robot may drive from `p` to its neighbour `q`: they [connect](Layout::connects)
+    /// and the move goes with the flow of both cells (turntables are two-way).
+    pub fn allows(&self, p: Pos, q: Pos) -> bool {
+        let step = (q.x as i64 - p.x as i64) + (q.y as i64 - p.y as i64);
+        let with_flow = |c: Cell| match c {
+            Cell::Track(_, flow) => flow.allows(step),
+            _ => true,
+        };
+        self.connects(p, q) && with_flow(self.cell(p)) && with_flow(self.cell(q))
+    }
+
+    /// Whether some track of the layout is one-way.
+    pub fn is_one_way(&self) -> bool {
+        self.cells
+            .iter()
+            .any(|c| matches!(c, Cell::Track(_, Flow::Plus | Flow::Minus)))
     }
 
     /// The track cell from which a robot handles the shelf or destination at `p` with its side

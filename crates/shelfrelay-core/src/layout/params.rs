@@ -10,6 +10,7 @@
 //! parking = 6         # optional: parking places along the bottom corridor from the left
 //!                     # (default: tables + 1, one per alley)
 //! corridor_every = 0  # optional: a cross-corridor after every k places (0: top and bottom only)
+//! flow = "two-way"    # optional: "one-way" gives every alley and corridor a direction
 //! ```
 
 use super::{map, Layout};
@@ -27,6 +28,7 @@ pub struct LayoutFile {
     pub destinations: Option<i64>,
     pub parking: Option<i64>,
     pub corridor_every: Option<i64>,
+    pub flow: Option<String>,
     pub map: Option<String>,
 }
 
@@ -34,6 +36,13 @@ pub struct LayoutFile {
 /// shelves, the first and last column an alley, a cross-corridor along the top and bottom row (and
 /// every `corridor_every` places), turntables where alleys meet corridors, destinations in a column
 /// beside the right-most alley, parking along the bottom corridor from the left.
+///
+/// With `one_way` (`flow = "one-way"`, beyond the paper) the tracks are one-way: alleys alternate
+/// up and down from the left (alley 1 up, alley 2 down, ...) and corridors right and left from
+/// the top, except that the last alley runs down and the bottom corridor left, so that the outer
+/// ring (left alley up, top corridor right, right alley down, bottom corridor left) is a cycle.
+/// Every alley and corridor runs from one side of that ring to the other, so every cell is
+/// reachable and can get back. Turntables and parking places stay two-way.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Params {
     pub tables: u32,
@@ -41,6 +50,7 @@ pub struct Params {
     pub destinations: u32,
     pub parking: u32,
     pub corridor_every: u32,
+    pub one_way: bool,
 }
 
 impl Params {
@@ -78,6 +88,24 @@ impl Params {
             }
         }
         let first_dest = (yw - self.destinations) / 2;
+        // One-way directions: of alley x (its index x / 2) and of corridor row y (its index among
+        // the corridors, from the top).
+        let alley_track = |x: u32| match (self.one_way, x == xw - 1 || (x / 2) % 2 == 1) {
+            (false, _) => '|',
+            (true, true) => 'v',
+            (true, false) => '^',
+        };
+        let mut corridor_track = vec!['-'; yw as usize];
+        if self.one_way {
+            let rows = (0..yw as usize).filter(|&y| corridor[y]);
+            for (j, y) in rows.enumerate() {
+                corridor_track[y] = if y == yw as usize - 1 || j % 2 == 1 {
+                    '<'
+                } else {
+                    '>'
+                };
+            }
+        }
         let mut out = String::new();
         for y in 0..yw {
             for x in 0..xw {
@@ -88,10 +116,10 @@ impl Params {
                     if alley {
                         '+'
                     } else {
-                        '-'
+                        corridor_track[y as usize]
                     }
                 } else if alley {
-                    '|'
+                    alley_track(x)
                 } else {
                     'S'
                 };
@@ -142,7 +170,7 @@ pub fn parse_toml(default_name: &str, source: &str, text: &str) -> Result<Layout
             line,
             column,
             message: e.message().to_string()
-                + "; allowed keys: name, description, tables, places, destinations, parking, corridor_every, map",
+                + "; allowed keys: name, description, tables, places, destinations, parking, corridor_every, flow, map",
         }
     })?;
     let name = file
@@ -159,6 +187,14 @@ pub fn parse_toml(default_name: &str, source: &str, text: &str) -> Result<Layout
                 column: 1,
                 message:
                     "give either `map` or the family keys (tables, places, destinations), not both"
+                        .into(),
+            }),
+            (Some(_), false) if file.flow.is_some() => return Err(Error::Parse {
+                file: source.to_string(),
+                line: 1,
+                column: 1,
+                message:
+                    "`flow` applies to the family keys (tables, places, destinations); in a `map`, draw one-way tracks with '^', 'v', '<', '>'"
                         .into(),
             }),
             (Some(m), false) => map::parse_map(&name, source, m)?,
@@ -178,12 +214,23 @@ pub fn family(file: &LayoutFile) -> Result<Params> {
     let tables = count("tables", file.tables, None, 1, BIG)?;
     let places = count("places", file.places, None, 1, BIG)?;
     let corridor_every = count("corridor_every", file.corridor_every, Some(0), 0, BIG)?;
+    let one_way = match file.flow.as_deref() {
+        None | Some("two-way") => false,
+        Some("one-way") => true,
+        Some(other) => {
+            return Err(Error::param(
+                "flow",
+                format!("{other:?} is not a flow; allowed: \"two-way\" (the default) or \"one-way\""),
+            ))
+        }
+    };
     let mut p = Params {
         tables,
         places,
         destinations: 1,
         parking: 1,
         corridor_every,
+        one_way,
     };
     p.destinations = count("destinations", file.destinations, None, 1, p.yw() as i64)?;
     // Default: one place per alley, from the bottom-left (the most robots the cooperative
@@ -257,6 +304,50 @@ mod tests {
     }
 
     #[test]
+    fn one_way_flow_alternates_alleys_and_corridors_and_every_size_checks() {
+        let text = "tables = 3\nplaces = 4\ndestinations = 2\nparking = 2\ncorridor_every = 2\nflow = \"one-way\"\n";
+        let l = parse_toml("x", "<s>", text).unwrap();
+        // Alleys: up, down, up, and the last one down; corridors from the top: right, left, and
+        // the bottom one left (two-way under the parking places).
+        assert_eq!(
+            l.to_map(),
+            "+>+>+>+.\n^SvS^Sv.\n^SvS^SvD\n+<+<+<+D\n^SvS^Sv.\n^SvS^Sv.\nPP+<+<+.\n"
+        );
+        // The family is one strongly connected network at every size (the checker proves it).
+        for tables in 1..=6 {
+            for places in 1..=7 {
+                for every in 0..=3 {
+                    for parking in [1, tables + 1, 2 * tables + 1] {
+                        let text = format!("tables = {tables}\nplaces = {places}\ndestinations = 1\nparking = {parking}\ncorridor_every = {every}\nflow = \"one-way\"\n");
+                        let l = parse_toml("x", "<s>", &text).unwrap_or_else(|e| panic!("{text}: {e}"));
+                        assert!(l.is_one_way(), "{text}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn flow_defaults_to_two_way_and_other_values_are_refused() {
+        let base = "tables = 2\nplaces = 3\ndestinations = 1\n";
+        let plain = parse_toml("x", "<s>", base).unwrap();
+        assert!(!plain.is_one_way());
+        let two = parse_toml("x", "<s>", &format!("{base}flow = \"two-way\"\n")).unwrap();
+        assert_eq!(two.to_map(), plain.to_map());
+        let e = parse_toml("x", "f.toml", &format!("{base}flow = \"sideways\"\n"))
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            e,
+            "invalid parameter flow: \"sideways\" is not a flow; allowed: \"two-way\" (the default) or \"one-way\""
+        );
+        let e = parse_toml("x", "f.toml", "map = \"+-+D\\n|S|.\\nP-+.\\n\"\nflow = \"one-way\"\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("`flow` applies to the family keys"), "{e}");
+    }
+
+    #[test]
     fn cross_corridors() {
         let p = Params {
             tables: 2,
@@ -264,6 +355,7 @@ mod tests {
             destinations: 2,
             parking: 2,
             corridor_every: 3,
+            one_way: false,
         };
         assert_eq!(p.yw(), 9);
         let l = map::parse_map("c", "<s>", &p.to_map()).unwrap();

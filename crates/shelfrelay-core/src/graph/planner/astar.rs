@@ -18,7 +18,8 @@ pub(super) struct Geo {
     pub(super) vertical: bool,
 }
 
-/// A* keys grow monotonically and, with a consistent heuristic on a symmetric graph, a key pushed
+/// A* keys grow monotonically and, with a consistent heuristic on a symmetric graph (or one with
+/// moves left out, as one-way tracks do: the grid heuristics are consistent on every move), a key pushed
 /// is at most `2 * max edge cost` above the key popped last: a ring of that many buckets gives
 /// O(1) pushes and pops (Dial's queue). Within a key, the order does not matter to A*'s result.
 /// Weights too large for a small ring fall back to a binary heap.
@@ -350,7 +351,7 @@ impl Planner {
             let cv = graph.cell_of(v);
             let enter_ok = !blocked(cv);
             let mut best: Option<(u32, u32)> = None;
-            for e in graph.edges(v) {
+            for e in graph.edges_in(v) {
                 let u = e.to;
                 let ui = u.0 as usize;
                 let su = self.astate[ui];
