@@ -118,6 +118,8 @@ pub struct Layout {
     parking: Vec<Pos>,
     /// Every shelf, in reading order.
     shelves: Vec<Pos>,
+    /// Whether some track is one-way.
+    one_way: bool,
 }
 
 impl Layout {
@@ -153,6 +155,7 @@ impl Layout {
             destinations: Vec::new(),
             parking,
             shelves: Vec::new(),
+            one_way: false,
         };
         // Number destinations and list shelves in reading order.
         let mut next_dest = 0u32;
@@ -170,6 +173,10 @@ impl Layout {
                 }
             }
         }
+        layout.one_way = layout
+            .cells
+            .iter()
+            .any(|c| matches!(c, Cell::Track(_, Flow::Plus | Flow::Minus)));
         layout.check()?;
         Ok(layout)
     }
@@ -470,9 +477,7 @@ impl Layout {
 
     /// Whether some track of the layout is one-way.
     pub fn is_one_way(&self) -> bool {
-        self.cells
-            .iter()
-            .any(|c| matches!(c, Cell::Track(_, Flow::Plus | Flow::Minus)))
+        self.one_way
     }
 
     /// The track cell from which a robot handles the shelf or destination at `p` with its side

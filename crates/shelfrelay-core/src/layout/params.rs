@@ -42,7 +42,9 @@ pub struct LayoutFile {
 /// the top, except that the last alley runs down and the bottom corridor left, so that the outer
 /// ring (left alley up, top corridor right, right alley down, bottom corridor left) is a cycle.
 /// Every alley and corridor runs from one side of that ring to the other, so every cell is
-/// reachable and can get back. Turntables and parking places stay two-way.
+/// reachable and can get back. Turntables, parking places and the alleys' last block (below the
+/// last cross-corridor, or all of them without one) stay two-way: a one-way alley ending on the
+/// parking corridor would trap every robot in it behind a parked robot.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Params {
     pub tables: u32,
@@ -106,6 +108,7 @@ impl Params {
                 };
             }
         }
+        let last_cross = (1..yw - 1).rev().find(|&y| corridor[y as usize]).unwrap_or(0);
         let mut out = String::new();
         for y in 0..yw {
             for x in 0..xw {
@@ -119,7 +122,7 @@ impl Params {
                         corridor_track[y as usize]
                     }
                 } else if alley {
-                    alley_track(x)
+                    if y > last_cross { '|' } else { alley_track(x) }
                 } else {
                     'S'
                 };
@@ -307,11 +310,12 @@ mod tests {
     fn one_way_flow_alternates_alleys_and_corridors_and_every_size_checks() {
         let text = "tables = 3\nplaces = 4\ndestinations = 2\nparking = 2\ncorridor_every = 2\nflow = \"one-way\"\n";
         let l = parse_toml("x", "<s>", text).unwrap();
-        // Alleys: up, down, up, and the last one down; corridors from the top: right, left, and
-        // the bottom one left (two-way under the parking places).
+        // Alleys: up, down, up, and the last one down, but two-way below the last
+        // cross-corridor; corridors from the top: right, left, and the bottom one left (two-way
+        // under the parking places).
         assert_eq!(
             l.to_map(),
-            "+>+>+>+.\n^SvS^Sv.\n^SvS^SvD\n+<+<+<+D\n^SvS^Sv.\n^SvS^Sv.\nPP+<+<+.\n"
+            "+>+>+>+.\n^SvS^Sv.\n^SvS^SvD\n+<+<+<+D\n|S|S|S|.\n|S|S|S|.\nPP+<+<+.\n"
         );
         // The family is one strongly connected network at every size (the checker proves it).
         for tables in 1..=6 {
