@@ -8,6 +8,8 @@ use shelfrelay_core::layout::{map, named, params, Pos};
 use shelfrelay_core::world::{Place, RunConfig, World};
 use shelfrelay_core::{simulate, Error};
 
+mod flow;
+
 fn config(layout: &str, strategy: &str, robots: usize, seed: u64) -> RunConfig {
     RunConfig {
         layout: named::get(layout).unwrap(),
