@@ -97,3 +97,26 @@ def test_a_sweep_reads_layout_files_through_the_cap_and_in_any_case(tmp_path):
     f.write_text('name = "fam"\ntables = 3\nplaces = 4\ndestinations = 2\n')
     grid = make_grid([str(f)], ["individual"], [1], [1])
     assert grid.layouts[0].fmt == "toml"
+
+
+def test_one_way_maps_and_the_one_way_family_from_python_and_the_command_line(tmp_path, capsys):
+    ring = "+>+D\n^SvD\n^SvD\nP<P.\n"
+    assert Layout.from_text(ring).to_map() == ring
+    # A one-way network that cuts a shelf off is refused, naming the cell; so is a bad `flow`.
+    cut = "+>+>+D\n^S^Sv.\n^SvSv.\nP<+<+.\n"
+    with pytest.raises(LayoutError, match=r"^invalid layout at cell \(x=2, y=1\): one-way flow: the track serving"):
+        Layout.from_text(cut)
+    family = tmp_path / "oneway.toml"
+    family.write_text('tables = 2\nplaces = 3\ndestinations = 1\nflow = "one-way"\n')
+    assert Layout.from_file(family).to_map().splitlines()[0] == "+>+>+."
+    family.write_text('tables = 2\nplaces = 3\ndestinations = 1\nflow = "both"\n')
+    assert main(["run", "--layout", str(family)]) == 2
+    err = capsys.readouterr().err
+    assert err == (
+        f'shelfrelay: error: {family}: invalid parameter flow: "both" is not a flow; '
+        'allowed: "two-way" (the default) or "one-way"\n'
+    )
+    # One-way runs travel through pickling (sweeps) unchanged.
+    import pickle
+
+    assert pickle.loads(pickle.dumps(Layout.from_text(ring))).to_map() == ring

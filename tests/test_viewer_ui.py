@@ -479,3 +479,28 @@ def test_the_panel_counts_robots_by_state_as_the_series_does(tmp_path, chromium)
         assert "moving" in page.text_content("#stat-states")
     finally:
         page.close()
+
+
+def test_one_way_tracks_are_drawn_as_track_with_an_arrow_the_way_they_run(serve: Any, viewer_page: Any) -> None:
+    lay = shelfrelay.Layout.from_text("+>+D\n^SvD\n^SvD\nP<P.\n", name="ring")
+    trace = shelfrelay.simulate(layout=lay, strategy="individual", robots=1, seed=1, trace=True).trace
+    assert trace["layout"]["map"][0] == "+>+D"
+    page, console = viewer_page
+    open_page(page, serve(trace))
+    page.evaluate("window.shelfrelay.state(0)")
+    assert page.evaluate("window.shelfrelay.describeCell(1, 0)")[0] == "one-way track (1,0), driven right only"
+    assert page.evaluate("window.shelfrelay.describeCell(0, 1)")[0] == "one-way track (0,1), driven up only"
+    s = page.evaluate("window.shelfrelay.state()")["scale"]
+    track, bg = (0x11, 0x11, 0x11), (0xF6, 0xF6, 0xF2)
+    page.wait_for_timeout(100)
+    # '>' at (1, 0): the arrowhead's wide end is behind the centre, its tip ahead; off the track's
+    # centre line, the arrow is there behind the centre and not ahead of it.
+    cx, cy = page.evaluate("window.shelfrelay.cellCenter(1, 0)")
+    assert close(canvas_pixel(page, cx - 0.12 * s, cy + 0.1 * s), track)
+    assert close(canvas_pixel(page, cx + 0.15 * s, cy + 0.1 * s), bg)
+    assert close(canvas_pixel(page, cx + 0.45 * s, cy), track)  # the track itself
+    # '^' at (0, 1): the same, turned to point up.
+    cx, cy = page.evaluate("window.shelfrelay.cellCenter(0, 1)")
+    assert close(canvas_pixel(page, cx + 0.1 * s, cy + 0.12 * s), track)
+    assert close(canvas_pixel(page, cx + 0.1 * s, cy - 0.15 * s), bg)
+    assert console.errors == []

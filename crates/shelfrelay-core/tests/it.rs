@@ -868,7 +868,7 @@ fn layout_file_errors_name_the_file_and_extensions_ignore_case() {
     let msg = Layout::from_file(&scratch("x.txt", b"+-+D\n|X|.\n"))
         .unwrap_err()
         .to_string();
-    assert!(msg.ends_with("x.txt:2:2: unknown map character 'X'; allowed: '-' horizontal track, '|' vertical track, '+' turntable, 'S' shelf with cargo, 's' empty shelf, 'D' destination, 'P' parking place, '.' or ' ' nothing"), "{msg}");
+    assert!(msg.ends_with("x.txt:2:2: unknown map character 'X'; allowed: '-' horizontal track, '|' vertical track, '^' 'v' '<' '>' one-way track (up, down, left, right), '+' turntable, 'S' shelf with cargo, 's' empty shelf, 'D' destination, 'P' parking place, '.' or ' ' nothing"), "{msg}");
     assert_eq!(msg.matches("x.txt").count(), 1, "{msg}");
     let msg = Layout::from_file(&scratch("latin1.txt", b"+-+D\n|S|\xe9\nP-+.\n"))
         .unwrap_err()

@@ -55,7 +55,7 @@ MAX_CELLS = 4_000_000
 STRATEGIES = tuple(_core.strategy_names())
 
 _LONG_DIGITS = re.compile(r"[0-9]{4001}")
-_MAP_ROW = re.compile(r"[-|+SsDP. ]*")
+_MAP_ROW = re.compile(r"[-|+<>^vSsDP. ]*")
 _TASK = re.compile(r"[A-Z][A-Z0-9_]{0,39}")
 _PORTS = ("N", "E", "S", "W")
 _SEED_MAX = float(2**64 - 1)
@@ -209,7 +209,7 @@ def check_trace(data: Any, source: str = "the trace") -> dict[str, Any]:
     for y, row in enumerate(rows):
         if not isinstance(row, str) or len(row) != w or not _MAP_ROW.fullmatch(row):
             raise bad(
-                f"layout.map row {y} must be {w} characters of the map legend (- | + S s D P . space), "
+                f"layout.map row {y} must be {w} characters of the map legend (- | < > ^ v + S s D P . space), "
                 f"found {_show(row)}"
             )
 

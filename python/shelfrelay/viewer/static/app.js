@@ -387,6 +387,9 @@
     const ch = r.trace.layout.map[y][x], at = "(" + x + "," + y + ")";
     switch (ch) {
       case "-": case "|": lines.push("track " + at); break;
+      case ">": case "<": case "v": case "^":
+        lines.push("one-way track " + at + ", driven " + { ">": "right", "<": "left", v: "down", "^": "up" }[ch] + " only");
+        break;
       case "+": lines.push("turntable " + at); break;
       case "P": lines.push("parking place " + at + (dc && x === r.entrance[0] && y === r.entrance[1] ? ", the depot's entrance" : "")); break;
       case "D": {

@@ -26,7 +26,7 @@
   const MAX_CELLS = 4000000;
   const SEED_MAX = 18446744073709551615;
   const STRATEGIES = ["individual", "cooperative", "adaptive"];
-  const MAP_ROW = /^[-|+SsDP. ]*$/;
+  const MAP_ROW = /^[-|+<>^vSsDP. ]*$/;
   const TASK_NAME = /^[A-Z][A-Z0-9_]{0,39}$/;
   const PORTS = new Map([["N", 0], ["E", 1], ["S", 2], ["W", 3]]);
   const PORT_NAMES = ["N", "E", "S", "W"];
@@ -104,7 +104,7 @@
     L.map.forEach((row, y) => {
       if (typeof row !== "string" || row.length !== w || !MAP_ROW.test(row)) {
         throw bad("layout.map row " + y + " must be " + w +
-          " characters of the map legend (- | + S s D P . space), found " + show(row));
+          " characters of the map legend (- | < > ^ v + S s D P . space), found " + show(row));
       }
     });
     const cell = (x, y) => whole(x, 0, w - 1) && whole(y, 0, h - 1);

@@ -172,6 +172,7 @@
       const rgb = (hex) => [parseInt(hex.slice(1, 3), 16), parseInt(hex.slice(3, 5), 16), parseInt(hex.slice(5, 7), 16)];
       const col = {
         "-": rgb(COLORS.track), "|": rgb(COLORS.track), "+": rgb(COLORS.track),
+        "<": rgb(COLORS.track), ">": rgb(COLORS.track), "^": rgb(COLORS.track), v: rgb(COLORS.track),
         S: rgb(COLORS.shelf), s: rgb(COLORS.shelf), D: rgb(COLORS.dest), P: rgb(COLORS.parking),
       };
       const bg = rgb(COLORS.bg);
@@ -204,8 +205,10 @@
       const [x0, y0, x1, y1] = this.visibleRange();
       const tw = Math.max(1, s * 0.16);
       const at = (x, y) => (x >= 0 && y >= 0 && x < r.width && y < r.height ? map[y][x] : ".");
-      const connH = (ch) => ch === "-" || ch === "+" || ch === "P";
-      const connV = (ch) => ch === "|" || ch === "+" || ch === "P";
+      const connH = (ch) => ch === "-" || ch === "<" || ch === ">" || ch === "+" || ch === "P";
+      const connV = (ch) => ch === "|" || ch === "^" || ch === "v" || ch === "+" || ch === "P";
+      // One-way tracks: the track, and an arrowhead the way robots may drive (dx, dy).
+      const ONE_WAY = { ">": [1, 0], "<": [-1, 0], v: [0, 1], "^": [0, -1] };
       g.textAlign = "center";
       g.textBaseline = "middle";
       for (let y = y0; y <= y1; y++) {
@@ -222,6 +225,22 @@
               g.fillStyle = COLORS.track;
               g.fillRect(cx - tw / 2, py - 0.5, tw, s + 1);
               break;
+            case ">": case "<": case "v": case "^": {
+              const [dx, dy] = ONE_WAY[ch];
+              g.fillStyle = COLORS.track;
+              if (dx) g.fillRect(px - 0.5, cy - tw / 2, s + 1, tw);
+              else g.fillRect(cx - tw / 2, py - 0.5, tw, s + 1);
+              if (s >= 6) {
+                const a = s * 0.22;
+                g.beginPath();
+                g.moveTo(cx + dx * a, cy + dy * a);
+                g.lineTo(cx - dx * a + dy * a, cy - dy * a + dx * a);
+                g.lineTo(cx - dx * a - dy * a, cy - dy * a - dx * a);
+                g.closePath();
+                g.fill();
+              }
+              break;
+            }
             case "+":
             case "P": {
               if (ch === "P") {
