@@ -8,6 +8,8 @@ use shelfrelay_core::layout::{map, named, params, Pos};
 use shelfrelay_core::world::{Place, RunConfig, World};
 use shelfrelay_core::{simulate, Error};
 
+mod flow;
+
 fn config(layout: &str, strategy: &str, robots: usize, seed: u64) -> RunConfig {
     RunConfig {
         layout: named::get(layout).unwrap(),
@@ -479,6 +481,7 @@ fn random_family(rng: &mut rand_chacha::ChaCha8Rng) -> shelfrelay_core::layout::
         destinations: 1,
         parking: 1,
         corridor_every: every,
+        one_way: false,
     };
     let dest = rng.random_range(1..=p.yw());
     let parking = rng.random_range(1..=2 * tables + 1);
@@ -865,7 +868,7 @@ fn layout_file_errors_name_the_file_and_extensions_ignore_case() {
     let msg = Layout::from_file(&scratch("x.txt", b"+-+D\n|X|.\n"))
         .unwrap_err()
         .to_string();
-    assert!(msg.ends_with("x.txt:2:2: unknown map character 'X'; allowed: '-' horizontal track, '|' vertical track, '+' turntable, 'S' shelf with cargo, 's' empty shelf, 'D' destination, 'P' parking place, '.' or ' ' nothing"), "{msg}");
+    assert!(msg.ends_with("x.txt:2:2: unknown map character 'X'; allowed: '-' horizontal track, '|' vertical track, '^' 'v' '<' '>' one-way track (up, down, left, right), '+' turntable, 'S' shelf with cargo, 's' empty shelf, 'D' destination, 'P' parking place, '.' or ' ' nothing"), "{msg}");
     assert_eq!(msg.matches("x.txt").count(), 1, "{msg}");
     let msg = Layout::from_file(&scratch("latin1.txt", b"+-+D\n|S|\xe9\nP-+.\n"))
         .unwrap_err()
