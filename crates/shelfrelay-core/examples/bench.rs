@@ -202,6 +202,7 @@ fn main() {
                 seed: *seed,
                 params,
                 trace: false,
+                orders: Default::default(),
             };
             let mut w = World::new(&cfg).unwrap();
             w.set_plan_timing(true);

@@ -23,6 +23,7 @@ fn run(layout: &Layout, strategies: Vec<String>, seed: u64, params: Params, trac
         seed,
         params,
         trace: false,
+        orders: Default::default(),
     };
     if traced {
         let (_, t) = simulate_traced(&cfg).unwrap();

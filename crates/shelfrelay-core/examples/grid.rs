@@ -14,6 +14,7 @@ fn main() {
                         seed,
                         params: Params::default(),
                         trace: false,
+                        orders: Default::default(),
                     };
                     let r = simulate(&cfg).unwrap();
                     steps += r.steps;

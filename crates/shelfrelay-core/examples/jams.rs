@@ -538,6 +538,7 @@ fn one(
         seed,
         params,
         trace: false,
+        orders: Default::default(),
     };
     let case = |class, detail: String, w: Option<&World>| Case {
         class,

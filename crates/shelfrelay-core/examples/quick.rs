@@ -9,6 +9,7 @@ fn main() {
                     seed: 1,
                     params: Params::default(),
                     trace: false,
+                    orders: Default::default(),
                 };
                 let r = simulate(&cfg).unwrap();
                 println!("{name} {s} {n}: fin={} T={:?} Tp={:?} TR={:.0} EU={:.1} waits={} repl={} wd={} ho={}", r.finished, r.metrics.t_total, r.metrics.t_parked, r.metrics.tr, r.metrics.eu, r.metrics.waits, r.metrics.replans, r.metrics.withdrawals, r.metrics.handovers);

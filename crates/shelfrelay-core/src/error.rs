@@ -32,6 +32,13 @@ pub enum Error {
     /// A file that cannot be read.
     #[error("cannot read {path}: {message}")]
     Io { path: String, message: String },
+    /// A bad line of an order file.
+    #[error("{file}:{line}: {message}")]
+    OrderFile {
+        file: String,
+        line: usize,
+        message: String,
+    },
     /// An error found in the file at `path` (a layout or parameter error, which does not name the
     /// file itself); its kind is the inner error's.
     #[error("{path}: {error}")]
@@ -57,6 +64,7 @@ impl Error {
             Error::UnknownName { .. } => "unknown_name",
             Error::Parameter { .. } => "parameter",
             Error::Io { .. } => "io",
+            Error::OrderFile { .. } => "order_file",
             Error::InFile { error, .. } => error.kind(),
         }
     }
@@ -65,7 +73,7 @@ impl Error {
     /// and are returned as they are, any other is wrapped in [`Error::InFile`].
     pub fn in_file(self, path: &str) -> Self {
         match self {
-            Error::Parse { .. } | Error::Io { .. } | Error::InFile { .. } => self,
+            Error::Parse { .. } | Error::Io { .. } | Error::OrderFile { .. } | Error::InFile { .. } => self,
             error => Error::InFile {
                 path: path.to_string(),
                 error: Box::new(error),

@@ -10,6 +10,7 @@
 //!     seed: 1,
 //!     params: Params::default(),
 //!     trace: false,
+//!     orders: Default::default(),
 //! };
 //! let result = simulate(&config).unwrap();
 //! assert!(result.finished);
@@ -22,6 +23,7 @@ pub mod error;
 pub mod graph;
 pub mod layout;
 pub mod metrics;
+pub mod orders;
 pub mod state;
 pub mod strategy;
 pub mod trace;
@@ -58,6 +60,9 @@ pub struct RunResult {
     /// Path searches the planner made, and nodes it settled.
     pub plans: u64,
     pub plan_nodes: u64,
+    /// The lifelong metrics of a run with arriving orders (`None`: the batch model).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub orders: Option<metrics::OrderStats>,
     /// The time series, when the world recorded one ([`world::World::record_series`]).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub series: Option<metrics::Series>,
@@ -89,6 +94,16 @@ pub fn result_of(w: &world::World, config: &world::RunConfig) -> RunResult {
             config.params.jam_window(),
             w.last_progress()
         ),
+        world::Outcome::Horizon => {
+            let o = w.order_stats().expect("a horizon is a lifelong run's");
+            format!(
+                "ran to its horizon of {} steps: {} orders arrived, {delivered} delivered, {} waiting{}",
+                o.horizon,
+                o.arrived,
+                o.backlog,
+                if o.saturated { "; saturated: the backlog grew, the fleet cannot keep up" } else { "" }
+            )
+        }
         world::Outcome::StepBudget => format!(
             "did not finish: step budget of {} steps ran out with {delivered} of {cargo} cargo delivered",
             config.params.max_steps
@@ -101,7 +116,7 @@ pub fn result_of(w: &world::World, config: &world::RunConfig) -> RunResult {
         robots: config.strategies.len(),
         seed: config.seed,
         params: config.params.to_map(),
-        finished: outcome == world::Outcome::Finished,
+        finished: matches!(outcome, world::Outcome::Finished | world::Outcome::Horizon),
         outcome,
         reason,
         steps: w.state.t,
@@ -112,6 +127,7 @@ pub fn result_of(w: &world::World, config: &world::RunConfig) -> RunResult {
         robot_stats: w.robots.iter().map(|r| r.stats.clone()).collect(),
         plans,
         plan_nodes,
+        orders: w.order_stats(),
         series: w.series(),
     }
 }
@@ -169,6 +185,12 @@ pub fn simulate_traced(config: &world::RunConfig) -> Result<(RunResult, String)>
         "cargo": initial,
         "result": result,
     });
+    if cfg.orders.is_lifelong() {
+        trace["orders"] = serde_json::json!({
+            "model": cfg.orders.get("orders"),
+            "horizon": cfg.orders.horizon,
+        });
+    }
     if let Some(step) = truncated_at {
         trace["truncated_at"] = step.into();
     }

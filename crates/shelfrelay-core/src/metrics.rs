@@ -159,6 +159,12 @@ pub struct Series {
     pub parked: Vec<u32>,
     /// Waits started so far (all robots).
     pub waits: Vec<u64>,
+    /// Runs with arriving orders only (empty otherwise): orders arrived so far, and the backlog
+    /// (arrived, not delivered yet).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub arrived: Vec<u64>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub backlog: Vec<u64>,
 }
 
 impl Series {
@@ -182,8 +188,65 @@ impl Series {
         self.waits.push(waits);
     }
 
+    /// Adds the order columns to the row just pushed (runs with arriving orders).
+    pub fn push_orders(&mut self, arrived: u64, backlog: u64) {
+        self.arrived.push(arrived);
+        self.backlog.push(backlog);
+    }
+
     /// The step of the last row.
     pub fn last_t(&self) -> Option<u64> {
         self.t.last().copied()
     }
+}
+
+/// The share of robot-steps after the warm-up spent in each activity (as the time series counts
+/// them): robot utilization by state. The five add up to 1.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Utilization {
+    pub moving: f64,
+    pub handling: f64,
+    pub waiting: f64,
+    pub idle: f64,
+    pub parked: f64,
+}
+
+/// The metrics of a run whose orders arrive over time (beyond the paper: docs/model.md, "Orders
+/// over time"), measured over the steps after the warm-up (`warmup < t <= horizon`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct OrderStats {
+    /// `poisson` or the order file's name.
+    pub model: String,
+    /// `poisson`: the rate asked for (cargo per 1000 steps) and the fraction stocked at step 0.
+    pub order_rate: Option<f64>,
+    pub initial_fill: Option<f64>,
+    pub horizon: u64,
+    pub warmup: u64,
+    /// Orders arrived in the whole run (those stocked at step 0 included) and delivered.
+    pub arrived: u64,
+    pub delivered: u64,
+    /// Orders arrived, and delivered, after the warm-up.
+    pub window_arrived: u64,
+    pub window_delivered: u64,
+    /// Arrivals per 1000 steps after the warm-up (the offered load as it came).
+    pub offered: f64,
+    /// Deliveries per 1000 steps after the warm-up.
+    pub throughput: f64,
+    /// Lead time (steps from an order's arrival to its delivery) of the orders delivered after the
+    /// warm-up: mean, median, 95th percentile (nearest rank), longest; `None` without deliveries.
+    pub lead_mean: Option<f64>,
+    pub lead_p50: Option<u32>,
+    pub lead_p95: Option<u32>,
+    pub lead_max: Option<u32>,
+    /// Orders arrived and not delivered at the end (waiting at the dock, on shelves, on robots).
+    pub backlog: u64,
+    /// Of those, orders still waiting for a free shelf.
+    pub at_dock: u64,
+    /// The largest and the mean backlog after the warm-up.
+    pub backlog_max: u64,
+    pub backlog_mean: f64,
+    /// The fleet cannot keep up: the backlog grew after the warm-up by more than 10 orders and
+    /// more than a tenth of the orders that arrived then.
+    pub saturated: bool,
+    pub utilization: Utilization,
 }

@@ -265,6 +265,22 @@ impl State {
         state
     }
 
+    /// A new order arrives (a run with arriving orders): a cargo for destination `to` on the empty
+    /// shelf at `p`, free, with the next id.
+    pub(crate) fn add_cargo(&mut self, env: &Env, p: Pos, to: u32) -> CargoId {
+        let c = CargoId(self.cargo.len() as u32);
+        self.cargo.push(Cargo {
+            id: c,
+            to,
+            place: Place::Shelf(p),
+            taken_by: None,
+        });
+        self.counts.free_at.push(u32::MAX);
+        self.set_shelf(env, p, Some(c));
+        self.set_free(env, c, p, true);
+        c
+    }
+
     /// Sets the robot on track cell `p` (`None`: `EMPTY(T)`).
     pub(crate) fn set_occupant(&mut self, env: &Env, p: Pos, r: Option<RobotId>) {
         self.occupant[env.layout.index(p)] = r;

@@ -80,6 +80,15 @@ pub enum Event {
         y: Option<u32>,
         replan: bool,
     },
+    /// A run with arriving orders: cargo `c` for destination `to` (0-based) appears on the
+    /// shelf at (x, y) at the start of step `t` (no robot: `r` is absent).
+    Arrive {
+        t: u64,
+        c: u32,
+        x: u32,
+        y: u32,
+        to: u32,
+    },
     /// Not an event: the marker [`record`] leaves where recording stopped at the event cap
     /// (written to the trace file as its `truncated_at` field, never in `events`).
     Truncated { t: u64 },
@@ -179,6 +188,7 @@ impl Event {
             | Event::Drop { t, .. }
             | Event::Wait { t, .. }
             | Event::Task { t, .. }
+            | Event::Arrive { t, .. }
             | Event::Truncated { t } => t,
         }
     }

@@ -20,10 +20,12 @@ use crate::error::{Error, Result};
 use crate::graph::planner::Planner;
 use crate::graph::Port;
 use crate::layout::Layout;
-use crate::metrics::{Metrics, RobotStats, Series};
+use crate::metrics::{Metrics, OrderStats, RobotStats, Series};
+use crate::orders::{Arrivals, OrderSpec};
 use crate::state::initial_orders;
 pub use crate::state::{Cargo, CargoId, Place, RobotId, State};
-use crate::strategy::{self, Strategy};
+use crate::layout::Pos;
+use crate::strategy::{self, DropTarget, Strategy};
 use crate::trace::Event;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -41,6 +43,8 @@ pub enum Outcome {
     StepBudget,
     /// No progress for `jam_steps` steps: the robots are jammed ("did not finish").
     Jam,
+    /// A run with arriving orders reached its `horizon` (its normal end).
+    Horizon,
 }
 
 /// The full description of a run: a run is a pure function of this.
@@ -53,6 +57,8 @@ pub struct RunConfig {
     pub params: Params,
     /// Whether to record the event trace.
     pub trace: bool,
+    /// Where the cargo come from (the order model; `batch` by default, the paper's).
+    pub orders: OrderSpec,
 }
 
 /// The world: the environment, the state, the robots and their strategies, one seeded RNG.
@@ -72,6 +78,8 @@ pub struct World {
     jammed: bool,
     /// The time series, when asked for ([`World::record_series`]).
     series: Option<Series>,
+    /// The arrival process of a run with arriving orders (`None`: the batch model).
+    arrivals: Option<Box<Arrivals>>,
 }
 
 /// Largest fleet a run accepts.
@@ -131,8 +139,15 @@ impl World {
             ));
         }
         let env = Env::new(config.layout.clone(), config.params);
+        config.orders.check(&env)?;
         let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
-        let mut state = State::new(&env, initial_orders(&env, &mut rng), n);
+        let (arrivals, cargo) = if config.orders.is_lifelong() {
+            let (a, cargo) = Arrivals::new(&config.orders, &env, config.seed);
+            (Some(Box::new(a)), cargo)
+        } else {
+            (None, initial_orders(&env, &mut rng))
+        };
+        let mut state = State::new(&env, cargo, n);
         let layout = &env.layout;
         let mut robots = Vec::new();
         let depot = env.params.parking == Parking::Depot;
@@ -161,9 +176,13 @@ impl World {
             last_progress: 0,
             jammed: false,
             series: None,
+            arrivals,
         };
         // A run with nothing to move and every robot parked is done before it starts.
-        if w.state.cargo_list().is_empty() && w.robots.iter().all(|r| r.is_parked(&w.env)) {
+        if w.arrivals.is_none()
+            && w.state.cargo_list().is_empty()
+            && w.robots.iter().all(|r| r.is_parked(&w.env))
+        {
             w.t_total = Some(0);
             w.t_parked = Some(0);
         }
@@ -179,10 +198,22 @@ impl World {
     /// `run()` of every cell): it continues its operation, waits, or starts its next operation.
     pub fn step(&mut self) {
         self.state.t += 1;
+        if self.arrivals.is_some() {
+            self.arrive();
+        }
         for i in 0..self.robots.len() {
             self.tick(i);
         }
-        if self.t_total.is_none() && self.state.delivered() == self.state.cargo_list().len() {
+        if let Some(mut a) = self.arrivals.take() {
+            a.end_step(self.state.t, || self.series_counts().0);
+            // Nothing to do is no jam: the jam clock runs only while orders wait.
+            if a.backlog() == 0 {
+                self.last_progress = self.state.t;
+            }
+            self.arrivals = Some(a);
+        } else if self.t_total.is_none()
+            && self.state.delivered() == self.state.cargo_list().len()
+        {
             self.t_total = Some(self.state.t);
         }
         if self.t_total.is_some()
@@ -211,7 +242,65 @@ impl World {
     /// of its step budget. [`World::run`] steps until this holds; a binding that steps the world
     /// itself stops here too.
     pub fn is_over(&self) -> bool {
+        if let Some(h) = self.horizon() {
+            return self.jammed || self.state.t >= h;
+        }
         self.is_done() || self.jammed || self.state.t >= self.env.params.max_steps
+    }
+
+    /// The horizon of a run with arriving orders (`None`: the batch model, which ends when all
+    /// is delivered).
+    pub fn horizon(&self) -> Option<u64> {
+        self.arrivals.as_ref().map(|a| a.horizon())
+    }
+
+    /// The orders that arrive at the start of this step, put on their shelves (or left at the
+    /// dock while no shelf is free for them). A shelf a robot is about to hand a cargo over onto
+    /// (its `DROP_RIGHT` target) is not free.
+    fn arrive(&mut self) {
+        let Some(mut a) = self.arrivals.take() else {
+            return;
+        };
+        let t = self.state.t;
+        let robots = &self.robots;
+        let reserved = |p: Pos| {
+            robots
+                .iter()
+                .any(|r| r.drop_target == Some(DropTarget::Shelf(p)))
+        };
+        let placed = a.arrive(t, &self.env, &mut self.state, &reserved);
+        for (c, p) in placed {
+            self.last_progress = t;
+            let to = self.state.cargo(c).to;
+            crate::trace::record(
+                &mut self.trace,
+                Event::Arrive {
+                    t,
+                    c: c.0,
+                    x: p.x,
+                    y: p.y,
+                    to,
+                },
+            );
+        }
+        self.arrivals = Some(a);
+    }
+
+    /// The lifelong metrics so far (`None` for the batch model).
+    pub fn order_stats(&self) -> Option<OrderStats> {
+        self.arrivals.as_ref().map(|a| a.stats(self.state.t))
+    }
+
+    /// The arrival process, for a run with arriving orders.
+    pub fn arrivals(&self) -> Option<&Arrivals> {
+        self.arrivals.as_deref()
+    }
+
+    /// Records that cargo `c` reached its destination now (the lifelong metrics' lead time).
+    pub(crate) fn note_delivery(&mut self, c: CargoId) {
+        if let Some(a) = self.arrivals.as_mut() {
+            a.delivered(c, self.state.t);
+        }
     }
 
     /// `T_total` once every cargo is delivered.
@@ -233,6 +322,9 @@ impl World {
         if s.last_t() != Some(self.state.t) {
             let (counts, waits) = self.series_counts();
             s.push(self.state.t, self.state.delivered(), counts, waits);
+            if let Some(a) = &self.arrivals {
+                s.push_orders(a.arrived(), a.backlog());
+            }
         }
         Some(s)
     }
@@ -252,6 +344,9 @@ impl World {
         let (t, delivered) = (self.state.t, self.state.delivered());
         if let Some(s) = self.series.as_mut() {
             s.push(t, delivered, counts, waits);
+            if let Some(a) = &self.arrivals {
+                s.push_orders(a.arrived(), a.backlog());
+            }
         }
     }
 
@@ -275,7 +370,9 @@ impl World {
 
     /// The outcome so far.
     pub fn outcome(&self) -> Outcome {
-        if self.is_done() {
+        if !self.jammed && self.horizon().is_some_and(|h| self.state.t >= h) {
+            Outcome::Horizon
+        } else if self.is_done() {
             Outcome::Finished
         } else if self.jammed {
             Outcome::Jam

@@ -133,6 +133,7 @@ fn simulate_checked(layout: &Layout, seed: u64) -> Result<(), String> {
         seed,
         params,
         trace: false,
+        orders: Default::default(),
     };
     run_checked(&cfg).map(|_| ())
 }
@@ -280,6 +281,7 @@ fn random_family_layouts_deliver_everything_or_end_honestly() {
             seed: rng.random(),
             params,
             trace: false,
+            orders: Default::default(),
         };
         let w = run_checked(&cfg).unwrap_or_else(|e| panic!("layout {i} ({text}), {e}"));
         if w.is_done() {
@@ -331,6 +333,7 @@ fn random_warehouse_maps_simulate_with_invariants_and_one_robot_always_finishes(
                 seed: rng.random(),
                 params,
                 trace: false,
+                orders: Default::default(),
             };
             let w = catch_unwind(AssertUnwindSafe(|| run_checked(&cfg)))
                 .unwrap_or_else(|_| Err("panic".into()))

@@ -15,6 +15,7 @@ fn config(layout: &str, strategy: &str, robots: usize, seed: u64) -> RunConfig {
         seed,
         params: Params::default(),
         trace: false,
+        orders: Default::default(),
     }
 }
 
@@ -48,6 +49,7 @@ fn one_run(map_text: &str, strategy: &str, params: Params) -> shelfrelay_core::R
         seed: 7,
         params,
         trace: false,
+        orders: Default::default(),
     };
     simulate(&cfg).unwrap()
 }
@@ -440,6 +442,7 @@ fn a_layout_built_to_jam_ends_as_jammed() {
         seed: 5,
         params,
         trace: false,
+        orders: Default::default(),
     };
     let r = simulate(&cfg).unwrap();
     assert!(!r.finished);
@@ -578,6 +581,7 @@ fn large_family_layouts_work_for_every_fleet() {
             seed: 1,
             params,
             trace: false,
+            orders: Default::default(),
         };
         let mut w = World::new(&cfg).unwrap();
         w.run();
@@ -786,6 +790,7 @@ fn an_idle_robot_on_the_only_drop_cell_gives_way() {
         seed: 1656493789210771186,
         params,
         trace: false,
+        orders: Default::default(),
     };
     let r = simulate(&cfg).unwrap();
     assert!(r.finished, "{}", r.reason);

@@ -288,6 +288,7 @@ fn config(
         seed,
         params: p,
         trace: false,
+        orders: Default::default(),
     })
 }
 

@@ -551,6 +551,7 @@ mod tests {
                 seed: 3,
                 params: core::config::Params::default(),
                 trace: false,
+                orders: Default::default(),
             };
             let mut w = core::world::World::new(&cfg).unwrap();
             let mut p = Planner::new(w.env.graph.node_slots());

@@ -252,6 +252,7 @@ impl World {
                     }
                     Some(DropTarget::Destination(k)) => {
                         self.state.deliver(c, k);
+                        self.note_delivery(c);
                         self.robots[i].stats.deliveries += 1;
                     }
                     None => unreachable!("a drop is planned with its target"),
