@@ -189,15 +189,26 @@ def resolve_strategies(strategy: str | Sequence[str], robots: int) -> list[str]:
     return tags
 
 
+#: The parameters that take a fraction, not only whole numbers.
+FLOAT_PARAMS = ("order_rate", "initial_fill")
+
+
 def param_pairs(params: Mapping[str, Any]) -> list[tuple[str, str]]:
     """Model parameters as ``(name, text)`` pairs for the core, rejecting values of a wrong type."""
     out = []
     for k, v in params.items():
         name = check_text(str(k), "parameter name")
+        if isinstance(v, os.PathLike):  # orders=Path("orders.csv")
+            v = os.fspath(v)
+        if isinstance(v, float) and name in FLOAT_PARAMS:
+            if v != v or v in (float("inf"), float("-inf")):
+                raise ParameterError(f"invalid parameter {name}: {shown(v)} is not a finite number")
+            v = repr(v)
         if isinstance(v, bool) or not isinstance(v, (int, str)):
             raise ParameterError(
                 f"invalid parameter {name}: {shown(v)} is a {type(v).__name__}; "
-                "allowed: a whole number, or a word for after_wait/coop_pick"
+                "allowed: a whole number (a number for order_rate/initial_fill), or a word for "
+                "after_wait/coop_pick/orders"
             )
         if isinstance(v, int) and v.bit_length() > 64:
             raise ParameterError(f"invalid parameter {name}: {shown(v)} is too large")
@@ -249,6 +260,10 @@ class RunResult:
     robot_stats: list[dict[str, Any]]
     plans: int
     plan_nodes: int
+    #: The lifelong metrics of a run with arriving orders (``None``: the batch model): throughput
+    #: and offered load (per 1000 steps after the warm-up), lead times (``lead_mean``,
+    #: ``lead_p50``, ``lead_p95``, ``lead_max``), backlog, ``saturated``, ``utilization`` by state.
+    orders: dict[str, Any] | None = None
     trace_json: str | None = field(default=None, repr=False, compare=False)
     series_json: str | None = field(default=None, repr=False, compare=False)
 
@@ -380,7 +395,11 @@ def simulate(
         trace: also record the event trace (``result.trace``) for the viewer.
         series: record the time series (``result.series()``) every this many steps; 0: none.
         **params: model parameters by name, e.g. ``gt=22``, ``max_steps=50000``
-            (``shelfrelay.params()`` lists them).
+            (``shelfrelay.params()`` lists them), and the order model: ``orders="poisson"``
+            (with ``order_rate=`` cargo per 1000 steps, ``initial_fill=``, ``horizon=``,
+            ``warmup=``, ``inbound=``) or ``orders="my_orders.csv"``; the default ``"batch"`` is the
+            paper's. A run with arriving orders ends at its horizon; ``result.orders`` holds its
+            throughput, lead times and backlog (docs/model.md, "Orders over time").
 
     Raises:
         UnknownNameError, ParameterError, LayoutError: bad input, with a message saying which.

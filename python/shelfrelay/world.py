@@ -42,16 +42,21 @@ __all__ = ["SERIES_COLUMNS", "TimeSeries", "World"]
 #: The columns of a time series, in order: the step, cargo delivered so far, robots by what they
 #: are doing at the end of the step (the five add up to the fleet), and waits started so far.
 SERIES_COLUMNS = ("t", "delivered", "moving", "handling", "waiting", "idle", "parked", "waits")
+#: The columns a run with arriving orders adds: orders arrived so far, and the backlog (arrived,
+#: not delivered yet).
+ORDER_SERIES_COLUMNS = ("arrived", "backlog")
 
 
 class TimeSeries(Mapping[str, list[int]]):
-    """A run's time series as columns: a read-only mapping from each of :data:`SERIES_COLUMNS` to
-    its list of values, one per row. Rows are every ``every`` steps from step 0, and the last step
+    """A run's time series as columns: a read-only mapping from each of :data:`SERIES_COLUMNS`
+    (and, for a run with arriving orders, :data:`ORDER_SERIES_COLUMNS`) to its list of values, one
+    per row. Rows are every ``every`` steps from step 0, and the last step
     of the run (or of the world so far). ``as_frame()`` gives a pandas ``DataFrame``.
     """
 
     def __init__(self, columns: Mapping[str, list[int]], every: int) -> None:
-        self._columns = {k: list(columns[k]) for k in SERIES_COLUMNS}
+        names = [*SERIES_COLUMNS, *(k for k in ORDER_SERIES_COLUMNS if k in columns)]
+        self._columns = {k: list(columns[k]) for k in names}
         #: Steps between rows (the last row may be closer: it is the last step).
         self.every = every
 
@@ -72,7 +77,8 @@ class TimeSeries(Mapping[str, list[int]]):
             )
         ts = d["t"]
         keep = [i for i, t in enumerate(ts) if t % every == 0 or i == len(ts) - 1]
-        return cls({k: [d[k][i] for i in keep] for k in SERIES_COLUMNS}, every)
+        names = [*SERIES_COLUMNS, *(k for k in ORDER_SERIES_COLUMNS if k in d)]
+        return cls({k: [d[k][i] for i in keep] for k in names}, every)
 
     def __getitem__(self, key: str) -> list[int]:
         return self._columns[key]

@@ -178,9 +178,13 @@ fn pick(on: bool, yes: &str, no: &str) -> String {
     if on { yes } else { no }.to_string()
 }
 
-/// The valid parameter names.
+/// The valid parameter names (the order parameters of [`crate::orders`] last).
 pub fn param_names() -> Vec<String> {
-    PARAMS.iter().map(|(n, _)| n.to_string()).collect()
+    PARAMS
+        .iter()
+        .chain(crate::orders::ORDER_PARAMS)
+        .map(|(n, _)| n.to_string())
+        .collect()
 }
 
 impl Params {

@@ -355,6 +355,8 @@ pub struct Arrivals {
     /// `file`: the next line to replay.
     cursor: usize,
     pending: VecDeque<Pending>,
+    /// Orders in `pending` for a given shelf.
+    specific: usize,
     /// Per cargo: the step its order arrived.
     arrived_at: Vec<u32>,
     /// Lead times (arrival to delivery) of the orders delivered after the warm-up.
@@ -381,6 +383,7 @@ impl Arrivals {
             next: 0.0,
             cursor: 0,
             pending: VecDeque::new(),
+            specific: 0,
             arrived_at: Vec::new(),
             leads: Vec::new(),
             arrived: 0,
@@ -436,6 +439,7 @@ impl Arrivals {
                         Some(p) => put(&mut a, &mut taken, env, p, o.to, &mut cargo),
                         None => {
                             a.arrived += 1;
+                            a.specific += o.shelf.is_some() as usize;
                             a.pending.push_back(Pending { arrived: 0, shelf: o.shelf, to: o.to });
                         }
                     }
@@ -498,6 +502,7 @@ impl Arrivals {
                 while let Some(o) = f.orders.get(self.cursor).filter(|o| o.step <= t) {
                     self.cursor += 1;
                     self.pending.push_back(Pending { arrived: t, shelf: o.shelf, to: o.to });
+                    self.specific += o.shelf.is_some() as usize;
                     self.arrived += 1;
                     self.window_arrived += measured as u64;
                 }
@@ -509,21 +514,32 @@ impl Arrivals {
         }
         let inbound = std::mem::take(&mut self.spec.inbound);
         let candidates = if inbound.is_empty() { env.layout.shelves() } else { &inbound[..] };
-        for _ in 0..self.pending.len() {
-            let o = self.pending.pop_front().expect("counted");
+        // In arrival order; once no shelf is free for an `any` order, none is for the later ones
+        // either (only orders for a given shelf are still tried): a saturated run's long queue
+        // costs no scan per order and step.
+        let (mut i, mut none_free) = (0, false);
+        while i < self.pending.len() && !(none_free && self.specific == 0) {
+            let o = self.pending[i];
             let at = {
                 let free = |p: Pos| state.on_shelf(env, p).is_none() && !reserved(p);
                 match o.shelf {
                     Some(p) => free(p).then_some(p),
-                    None => self.draw_free(candidates, &free),
+                    None if none_free => None,
+                    None => {
+                        let d = self.draw_free(candidates, &free);
+                        none_free = d.is_none();
+                        d
+                    }
                 }
             };
             match at {
                 Some(p) => {
+                    self.pending.remove(i);
+                    self.specific -= o.shelf.is_some() as usize;
                     self.arrived_at.push(o.arrived as u32);
                     placed.push((state.add_cargo(env, p, o.to), p));
                 }
-                None => self.pending.push_back(o),
+                None => i += 1,
             }
         }
         self.spec.inbound = inbound;

@@ -81,7 +81,8 @@ pub enum Event {
         replan: bool,
     },
     /// A run with arriving orders: cargo `c` for destination `to` (0-based) appears on the
-    /// shelf at (x, y) at the start of step `t` (no robot: `r` is absent).
+    /// shelf at (x, y) at the end of step `t`, as the cargo of the header are there before step 1
+    /// (robots see it from step `t + 1`; no robot: `r` is absent).
     Arrive {
         t: u64,
         c: u32,

@@ -198,11 +198,13 @@ impl World {
     /// `run()` of every cell): it continues its operation, waits, or starts its next operation.
     pub fn step(&mut self) {
         self.state.t += 1;
-        if self.arrivals.is_some() {
-            self.arrive();
-        }
         for i in 0..self.robots.len() {
             self.tick(i);
+        }
+        // The orders of step t appear at its end, as those of step 0 are there before step 1:
+        // robots see them from step t + 1 on.
+        if self.arrivals.is_some() {
+            self.arrive();
         }
         if let Some(mut a) = self.arrivals.take() {
             a.end_step(self.state.t, || self.series_counts().0);
@@ -254,7 +256,7 @@ impl World {
         self.arrivals.as_ref().map(|a| a.horizon())
     }
 
-    /// The orders that arrive at the start of this step, put on their shelves (or left at the
+    /// The orders that arrive in this step, put on their shelves at its end (or left at the
     /// dock while no shelf is free for them). A shelf a robot is about to hand a cargo over onto
     /// (its `DROP_RIGHT` target) is not free.
     fn arrive(&mut self) {

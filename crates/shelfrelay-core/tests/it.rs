@@ -976,3 +976,234 @@ fn the_time_series_counts_every_robot_and_ends_with_the_run() {
         serde_json::to_string(&whole).unwrap()
     );
 }
+
+// ---- Orders over time (issue 14) ----
+
+mod orders {
+    use super::*;
+    use shelfrelay_core::orders::{parse_order_file, OrderModel, OrderSpec};
+    use shelfrelay_core::trace::Event;
+    use shelfrelay_core::world::Outcome;
+    use std::sync::Arc;
+
+    fn spec(pairs: &[(&str, &str)]) -> OrderSpec {
+        let mut o = OrderSpec::default();
+        for (k, v) in pairs {
+            o.set(k, v).unwrap();
+        }
+        o
+    }
+
+    fn file_spec(text: &str, horizon: u64) -> OrderSpec {
+        let mut o = spec(&[("horizon", &horizon.to_string()), ("warmup", "0")]);
+        o.model = OrderModel::File(Arc::new(parse_order_file("test.csv", text).unwrap()));
+        o
+    }
+
+    fn lifelong(layout: &str, strategy: &str, robots: usize, seed: u64, orders: OrderSpec) -> RunConfig {
+        RunConfig {
+            orders,
+            ..config(layout, strategy, robots, seed)
+        }
+    }
+
+    #[test]
+    fn poisson_arrivals_match_the_rate_within_the_poisson_bound() {
+        // Rate 20 per 1000 steps over 100,000 steps: N ~ Poisson(2000), sd = sqrt(2000) = 45.
+        // Four standard deviations either side (a fair draw falls outside once in 16,000).
+        let (rate, horizon) = (20.0, 100_000u64);
+        let o = spec(&[("orders", "poisson"), ("order_rate", "20"), ("horizon", "100000")]);
+        for seed in [1, 2] {
+            let r = simulate(&lifelong("paper-1", "individual", 4, seed, o.clone())).unwrap();
+            let s = r.orders.unwrap();
+            let expected = rate * horizon as f64 / 1000.0;
+            let n = s.arrived as f64; // initial_fill = 0: every order arrived during the run
+            assert!(
+                (n - expected).abs() <= 4.0 * expected.sqrt(),
+                "seed {seed}: {n} arrivals, expected {expected} +- {}",
+                4.0 * expected.sqrt()
+            );
+            assert_eq!(r.outcome, Outcome::Horizon);
+            assert_eq!(r.steps, horizon);
+            assert!(r.finished);
+            // Four robots keep up with 20 orders per 1000 steps on paper-1.
+            assert!(!s.saturated, "{s:?}");
+            assert!((s.throughput - s.offered).abs() < 0.05 * s.offered, "{s:?}");
+        }
+    }
+
+    #[test]
+    fn the_same_seed_gives_the_same_arrivals_and_results_for_every_model() {
+        let file = "0,any,1\n10,any,2\n10,any,3\n500,any,1\n";
+        for o in [
+            spec(&[("orders", "poisson"), ("order_rate", "30"), ("initial_fill", "0.3"), ("horizon", "20000")]),
+            file_spec(file, 3000),
+        ] {
+            for strategy in ["individual", "cooperative", "adaptive"] {
+                let cfg = lifelong("paper-1", strategy, 3, 9, o.clone());
+                let a = shelfrelay_core::simulate_traced(&cfg).unwrap().1;
+                let b = shelfrelay_core::simulate_traced(&cfg).unwrap().1;
+                assert_eq!(a, b, "{strategy}");
+            }
+        }
+        // Another seed, other arrivals.
+        let o = spec(&[("orders", "poisson"), ("order_rate", "30"), ("horizon", "20000")]);
+        let a = simulate(&lifelong("paper-1", "individual", 3, 1, o.clone())).unwrap();
+        let b = simulate(&lifelong("paper-1", "individual", 3, 2, o)).unwrap();
+        assert_ne!(a.orders.unwrap().arrived, b.orders.unwrap().arrived);
+    }
+
+    #[test]
+    fn the_robots_waits_do_not_depend_on_the_arrival_stream_of_a_batch_run() {
+        // The batch model draws nothing from the arrival stream: a poisson run with rate 0 and
+        // every shelf stocked has the batch run's cargo places (destinations come from their own
+        // stream, so they differ), and a batch run is unchanged by the order settings' other values.
+        let mut o = OrderSpec::default();
+        o.set("order_rate", "55").unwrap();
+        o.set("horizon", "5").unwrap();
+        let a = simulate(&config("paper-1", "cooperative", 4, 3)).unwrap();
+        let b = simulate(&lifelong("paper-1", "cooperative", 4, 3, o)).unwrap();
+        assert_eq!(
+            serde_json::to_string(&a).unwrap(),
+            serde_json::to_string(&b).unwrap()
+        );
+        assert!(a.orders.is_none());
+    }
+
+    #[test]
+    fn an_order_file_replays_exactly() {
+        let layout = named::get("paper-1").unwrap();
+        let s = layout.shelves();
+        let (p, q) = (s[3], s[17]);
+        let text = format!(
+            "step,shelf,destination\n0,{}:{},D1\n7,{}:{},D12\n250,{}:{},3\n",
+            p.x, p.y, q.x, q.y, p.x, p.y
+        );
+        let cfg = lifelong("paper-1", "individual", 2, 1, file_spec(&text, 2000));
+        let (r, trace) = shelfrelay_core::simulate_traced(&cfg).unwrap();
+        let trace: serde_json::Value = serde_json::from_str(&trace).unwrap();
+        let head = &trace["cargo"];
+        assert_eq!(head.as_array().unwrap().len(), 1);
+        assert_eq!((head[0]["x"].as_u64(), head[0]["y"].as_u64(), head[0]["to"].as_u64()), (Some(p.x as u64), Some(p.y as u64), Some(0)));
+        let arrivals: Vec<(u64, u64, u64, u64)> = trace["events"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|e| e["e"] == "arrive")
+            .map(|e| (e["t"].as_u64().unwrap(), e["x"].as_u64().unwrap(), e["y"].as_u64().unwrap(), e["to"].as_u64().unwrap()))
+            .collect();
+        assert_eq!(
+            arrivals,
+            vec![(7, q.x as u64, q.y as u64, 11), (250, p.x as u64, p.y as u64, 2)]
+        );
+        let o = r.orders.unwrap();
+        assert_eq!((o.arrived, o.delivered, o.backlog), (3, 3, 0));
+        let _ = Event::Arrive { t: 0, c: 0, x: 0, y: 0, to: 0 };
+    }
+
+    #[test]
+    fn lead_times_by_hand_on_the_tiny_layout() {
+        // TINY has one shelf (1,1) and one destination. One robot takes 44 steps from its parking
+        // place to the delivery (see `one_robot_one_cargo_exact_steps`) and is parked again 26
+        // steps later. Orders at steps 0 and 100 find it parked: each is delivered 44 steps after
+        // it arrived (at 44 and 144). The third, at 110, finds the shelf taken until the second
+        // is picked at the end of step 134 (100 + 34), waits at the dock and lands on the shelf
+        // then; the robot, after its drop at 144, goes from the destination to the shelf and
+        // back: its delivery step is what the run measures, checked against the trace below.
+        let mut o = file_spec("0,1:1,D1\n100,any,1\n110,1:1,1\n", 400);
+        o.set("warmup", "0").unwrap();
+        let cfg = RunConfig {
+            layout: map::parse_map("tiny", "<test>", TINY).unwrap(),
+            strategies: vec!["individual".into()],
+            seed: 7,
+            params: corridor_params(),
+            trace: false,
+            orders: o,
+        };
+        let (r, trace) = shelfrelay_core::simulate_traced(&cfg).unwrap();
+        let trace: serde_json::Value = serde_json::from_str(&trace).unwrap();
+        let events = trace["events"].as_array().unwrap();
+        let arrive: Vec<u64> = events.iter().filter(|e| e["e"] == "arrive").map(|e| e["t"].as_u64().unwrap()).collect();
+        assert_eq!(arrive, vec![100, 134], "the third order lands when the shelf is free");
+        // A drop into a destination of d steps starting at t ends at step t + d - 1.
+        let delivered: Vec<u64> = events
+            .iter()
+            .filter(|e| e["e"] == "drop" && e["into"] == "destination")
+            .map(|e| e["t"].as_u64().unwrap() + e["d"].as_u64().unwrap() - 1)
+            .collect();
+        assert_eq!(delivered[..2], [44, 144]);
+        let third = delivered[2] - 110;
+        let o = r.orders.unwrap();
+        assert_eq!(o.lead_max, Some(third as u32));
+        assert!(third > 44);
+        assert_eq!(o.lead_p50, Some(44));
+        assert!((o.lead_mean.unwrap() - (44.0 + 44.0 + third as f64) / 3.0).abs() < 1e-9);
+        assert_eq!((o.arrived, o.delivered, o.backlog, o.at_dock), (3, 3, 0, 0));
+        assert_eq!(o.throughput, 1000.0 * 3.0 / 400.0);
+        assert!(r.finished);
+        assert_eq!(r.steps, 400);
+    }
+
+    #[test]
+    fn every_strategy_and_a_mixed_fleet_keep_working_as_orders_arrive() {
+        let o = spec(&[("orders", "poisson"), ("order_rate", "15"), ("initial_fill", "0.2"), ("horizon", "30000")]);
+        for fleet in [vec!["individual"; 4], vec!["cooperative"; 4], vec!["adaptive"; 4], vec!["cooperative", "individual", "cooperative", "individual"]] {
+            let mut cfg = lifelong("paper-1", "individual", 4, 5, o.clone());
+            cfg.strategies = fleet.iter().map(|s| s.to_string()).collect();
+            let mut w = World::new(&cfg).unwrap();
+            // Per robot: its picks when it was last seen parked; a pick after that is a parked
+            // robot that resumed.
+            let mut parked_at: Vec<Option<u64>> = vec![None; 4];
+            let mut resumed = 0;
+            while !w.is_over() {
+                w.step();
+                for (i, r) in w.robots.iter().enumerate() {
+                    if r.is_parked(&w.env) {
+                        parked_at[i] = Some(r.stats.picks);
+                    } else if parked_at[i].is_some_and(|p| r.stats.picks > p) {
+                        resumed += 1;
+                        parked_at[i] = None;
+                    }
+                }
+                if w.state.t % 97 == 0 {
+                    w.check_invariants().unwrap();
+                }
+            }
+            let s = w.order_stats().unwrap();
+            assert_eq!(w.outcome(), Outcome::Horizon, "{fleet:?}");
+            assert!(resumed >= 4, "{fleet:?}: parked robots resume when orders come ({resumed})");
+            assert!(s.window_delivered > 300, "{fleet:?}: {s:?}");
+            assert!(!s.saturated, "{fleet:?}: {s:?}");
+            let u = &s.utilization;
+            assert!((u.moving + u.handling + u.waiting + u.idle + u.parked - 1.0).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn a_rate_beyond_the_fleet_is_saturated_and_says_so() {
+        let o = spec(&[("orders", "poisson"), ("order_rate", "400"), ("horizon", "20000")]);
+        let r = simulate(&lifelong("paper-1", "individual", 1, 1, o)).unwrap();
+        let s = r.orders.unwrap();
+        assert!(s.saturated, "{s:?}");
+        assert!(s.at_dock > 0, "shelves full, orders wait at the dock");
+        assert!(r.reason.contains("saturated"), "{}", r.reason);
+        assert!(s.throughput < 0.5 * s.offered);
+    }
+
+    #[test]
+    fn bad_order_files_and_parameters_get_clear_errors() {
+        let err = |o: OrderSpec| World::new(&lifelong("paper-1", "individual", 2, 1, o)).err().unwrap().to_string();
+        // (0, 0) of paper-1 is a track, not a shelf.
+        let e = err(file_spec("5,1:1,D1\n6,0:0,D1\n", 100));
+        assert_eq!(e, "test.csv:2: cell 0:0 is not a shelf of layout \"paper-1\"");
+        let e = err(file_spec("5,1:1,D1\n6,1:1,D13\n", 100));
+        assert_eq!(e, "test.csv:2: destination 13 does not exist; layout \"paper-1\" has destinations 1 to 12");
+        let e = err(spec(&[("orders", "poisson"), ("horizon", "100"), ("warmup", "100")]));
+        assert!(e.contains("warmup: 100 is not below horizon = 100"), "{e}");
+        let e = err(spec(&[("orders", "poisson"), ("inbound", "0:0")]));
+        assert!(e.contains("inbound: cell 0:0 of layout \"paper-1\" is not a shelf"), "{e}");
+        let mut o = OrderSpec::default();
+        assert!(o.set("order_rate", "-0.5").unwrap_err().to_string().contains("out of range"));
+        assert!(o.set("horizon", "0").unwrap_err().to_string().contains("horizon: 0 is out of range"));
+    }
+}

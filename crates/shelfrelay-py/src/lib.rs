@@ -54,7 +54,7 @@ fn to_py(e: core::Error) -> PyErr {
     match e.kind() {
         "parse" | "layout" => LayoutError::new_err(msg),
         "unknown_name" => UnknownNameError::new_err(msg),
-        "parameter" => ParameterError::new_err(msg),
+        "parameter" | "order_file" => ParameterError::new_err(msg),
         _ => ShelfrelayError::new_err(msg),
     }
 }
@@ -277,19 +277,28 @@ fn config(
     seed: u64,
     params: Vec<(String, String)>,
 ) -> core::Result<core::world::RunConfig> {
-    let mut p = core::config::Params::default();
-    for (k, v) in &params {
-        p.set(k, v)?;
-    }
-    p.check()?;
+    let (p, orders) = params_of(&params)?;
     Ok(core::world::RunConfig {
         layout: layout.0.clone(),
         strategies,
         seed,
         params: p,
         trace: false,
-        orders: Default::default(),
+        orders,
     })
+}
+
+/// The model parameters and the order settings of `(name, text value)` pairs, checked.
+fn params_of(
+    params: &[(String, String)],
+) -> core::Result<(core::config::Params, core::orders::OrderSpec)> {
+    let mut p = core::config::Params::default();
+    let mut o = core::orders::OrderSpec::default();
+    for (k, v) in params {
+        core::orders::set_param(&mut p, &mut o, k, v)?;
+    }
+    p.check()?;
+    Ok((p, o))
 }
 
 /// Runs one simulation; returns `(result_json, trace_json_or_None)`.
@@ -478,6 +487,7 @@ impl WorldInner {
             core::world::Outcome::Finished => "finished",
             core::world::Outcome::Jam => "jam",
             core::world::Outcome::StepBudget => "step_budget",
+            core::world::Outcome::Horizon => "horizon",
         }
     }
 }
@@ -701,14 +711,15 @@ impl World {
 #[pyfunction]
 fn check_params(py: Python<'_>, params: Vec<(String, String)>) -> PyResult<Vec<(String, String)>> {
     enter(py, move || {
-        let mut p = core::config::Params::default();
-        for (k, v) in &params {
-            p.set(k, v)?;
-        }
-        p.check()?;
+        let (p, o) = params_of(&params)?;
         Ok(core::config::PARAMS
             .iter()
             .map(|(n, _)| (n.to_string(), p.get(n).unwrap_or_default()))
+            .chain(
+                core::orders::ORDER_PARAMS
+                    .iter()
+                    .map(|(n, _)| (n.to_string(), o.get(n).unwrap_or_default())),
+            )
             .collect())
     })
 }
@@ -732,9 +743,15 @@ fn strategy_names() -> Vec<String> {
 #[pyfunction]
 fn param_info() -> Vec<(String, String, String)> {
     let d = core::config::Params::default();
+    let o = core::orders::OrderSpec::default();
     core::config::PARAMS
         .iter()
         .map(|(n, h)| (n.to_string(), d.get(n).unwrap_or_default(), h.to_string()))
+        .chain(
+            core::orders::ORDER_PARAMS
+                .iter()
+                .map(|(n, h)| (n.to_string(), o.get(n).unwrap_or_default(), h.to_string())),
+        )
         .collect()
 }
 

@@ -322,6 +322,12 @@ class Grid:
         :attr:`all_params` every model parameter (in the core's order)."""
         return list(param_defaults()) if self.all_params else self.varied_columns
 
+    @property
+    def lifelong(self) -> bool:
+        """Whether some run of the grid has arriving orders (``orders`` other than ``batch``):
+        its ``results.csv`` has the order columns too."""
+        return any(v != "batch" for v in self.params.get("orders", []))
+
     def param_combos(self) -> list[tuple[tuple[str, str], ...]]:
         """Every combination of the grid's parameter values (one empty combination if none)."""
         names = list(self.params)

@@ -37,6 +37,7 @@ __all__ = [
     "BACKENDS",
     "LOCK_NAME",
     "METRIC_COLUMNS",
+    "ORDER_COLUMNS",
     "ResultsFile",
     "atomic_write",
     "check_backend",
@@ -79,6 +80,27 @@ METRIC_COLUMNS = [
     "reason",
 ]
 ID_COLUMNS = ["run", "layout", "strategy", "robots", "seed"]
+#: The columns a sweep with arriving orders adds after the metrics (see ``RunResult.orders``;
+#: empty in a batch run's row).
+ORDER_COLUMNS = [
+    "throughput",
+    "offered",
+    "lead_mean",
+    "lead_p50",
+    "lead_p95",
+    "lead_max",
+    "backlog",
+    "backlog_mean",
+    "backlog_max",
+    "saturated",
+    "util_moving",
+    "util_handling",
+    "util_waiting",
+    "util_idle",
+    "util_parked",
+]
+_ORDER_FLOAT = {"throughput", "offered", "lead_mean", "backlog_mean", "util_moving", "util_handling",
+                "util_waiting", "util_idle", "util_parked"}
 _METRIC_KEYS = {
     "T_total": "t_total",
     "T_parked": "t_parked",
@@ -113,11 +135,17 @@ def default_jobs() -> int:
 
 def columns_for(grid: Grid) -> list[str]:
     """The columns of ``results.csv`` for this grid."""
-    return [*ID_COLUMNS, *grid.param_columns, *METRIC_COLUMNS]
+    extra = ORDER_COLUMNS if grid.lifelong else []
+    return [*ID_COLUMNS, *grid.param_columns, *METRIC_COLUMNS, *extra]
 
 
-def _param_value(text: str) -> int | str:
-    return int(text) if text.lstrip("-").isdigit() else text
+def _param_value(text: str) -> int | float | str:
+    if text.lstrip("-").isdigit():
+        return int(text)
+    try:
+        return float(text) if "." in text else text
+    except ValueError:
+        return text
 
 
 def row_from_result(run: Run, result_json: str, param_columns: Sequence[str]) -> dict[str, Any]:
@@ -132,7 +160,9 @@ def row_from_result(run: Run, result_json: str, param_columns: Sequence[str]) ->
         "seed": run.seed,
     }
     for c in param_columns:
-        row[c] = _param_value(str(d["params"][c]))
+        # Order parameters are not among the model's: the run's own setting or the default.
+        value = d["params"].get(c, dict(run.params).get(c, _core_default(c)))
+        row[c] = _param_value(str(value))
     for col, key in _METRIC_KEYS.items():
         row[col] = m[key]
     for col in _FLOAT:
@@ -144,7 +174,19 @@ def row_from_result(run: Run, result_json: str, param_columns: Sequence[str]) ->
     row["finished"] = bool(d["finished"])
     row["outcome"] = d["outcome"]
     row["reason"] = d["reason"]
+    o = d.get("orders")
+    if o is not None:
+        for c in ORDER_COLUMNS:
+            if c.startswith("util_"):
+                row[c] = o["utilization"][c[len("util_"):]]
+            else:
+                row[c] = o[c]
     return row
+
+
+def _core_default(name: str) -> str:
+    """A parameter's default value as text."""
+    return next(d for n, d, _ in _core.param_info() if n == name)
 
 
 def _to_text(value: Any) -> str:
@@ -164,6 +206,12 @@ def _from_text(column: str, text: str) -> Any:
         return int(text) if text else None
     if column in _FLOAT:
         return float(text)
+    if column in ORDER_COLUMNS:
+        if text == "":
+            return None
+        if column == "saturated":
+            return text == "true"
+        return float(text) if column in _ORDER_FLOAT else int(text)
     if column == "finished":
         if text not in ("true", "false"):
             raise ValueError(f"finished is {text!r}")
@@ -406,7 +454,7 @@ class ResultsFile:
         return kept
 
     def _line(self, row: dict[str, Any]) -> dict[str, str]:
-        return {c: _to_text(row[c]) for c in self.columns}
+        return {c: _to_text(row.get(c)) for c in self.columns}
 
     def _open(self) -> None:
         """Gets the file ready for appending: created (or replaced) with the header unless resuming
