@@ -25,7 +25,17 @@ from shelfrelay import _core
 from shelfrelay.exceptions import ParameterError
 from shelfrelay.simulation import shown
 
-__all__ = ["add_jobs", "add_out", "add_param", "add_seeds", "params_help", "parse_params", "whole_number"]
+__all__ = [
+    "add_jobs",
+    "add_orders",
+    "add_out",
+    "add_param",
+    "add_seeds",
+    "order_params",
+    "params_help",
+    "parse_params",
+    "whole_number",
+]
 
 
 def whole_number(text: str) -> int:
@@ -55,6 +65,34 @@ def parse_params(items: Sequence[str] | None) -> dict[str, str]:
         if not sep or not name.strip():
             raise ParameterError(f"invalid --param {item!r}; write NAME=VALUE, for example gt=22")
         out[name.strip()] = value.strip()
+    _core.check_params(list(out.items()))
+    return out
+
+
+#: The order options of ``add_orders``: (option, parameter, help).
+ORDER_OPTIONS = (
+    ("--orders", "orders", "batch (default, the paper's: every shelf stocked at step 0) | poisson | "
+                           "an order file (CSV: step,shelf,destination); beyond the paper"),
+    ("--order-rate", "order_rate", "poisson: cargo arriving per 1000 steps (default 10)"),
+    ("--initial-fill", "initial_fill", "poisson: fraction of the shelves stocked at step 0 (default 0)"),
+    ("--horizon", "horizon", "steps a run with arriving orders lasts (default 100000)"),
+    ("--warmup", "warmup", "steps at the start left out of the lifelong metrics (default horizon/10)"),
+)
+
+
+def add_orders(p: argparse.ArgumentParser) -> None:
+    """The order model options (``--orders``, ``--order-rate``, ``--initial-fill``,
+    ``--horizon``, ``--warmup``): shortcuts for ``--param orders=...`` and so on; read them with
+    :func:`order_params`."""
+    for option, name, help in ORDER_OPTIONS:
+        p.add_argument(option, dest=f"order_{name}", metavar="VALUE" if name != "orders" else "MODEL",
+                       default=None, help=help)
+
+
+def order_params(args: argparse.Namespace) -> dict[str, str]:
+    """The order options given (see :func:`add_orders`) as parameters, checked by the core."""
+    out = {name: str(getattr(args, f"order_{name}")) for _, name, _ in ORDER_OPTIONS
+           if getattr(args, f"order_{name}", None) is not None}
     _core.check_params(list(out.items()))
     return out
 

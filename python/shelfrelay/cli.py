@@ -16,9 +16,10 @@ import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 from shelfrelay import _core
-from shelfrelay._options import add_param, params_help, parse_params, whole_number
+from shelfrelay._options import add_orders, add_param, order_params, params_help, parse_params, whole_number
 from shelfrelay.exceptions import ShelfrelayError
 from shelfrelay.simulation import RunResult, resolve_layout, simulate
 
@@ -54,6 +55,8 @@ def summary(r: RunResult) -> str:
         f"{'robot':<6}{'strategy':<13}{'moves':>7}{'busy':>7}{'empty%':>8}{'waits':>7}"
         f"{'picks':>7}{'handover':>9}{'deliver':>8}",
     ]
+    if r.orders is not None:
+        lines[-2:-2] = order_lines(r.orders)
     for s in r.robot_stats:
         empty = 100.0 * s["busy_empty"] / s["busy_steps"] if s["busy_steps"] else 0.0
         lines.append(
@@ -63,9 +66,29 @@ def summary(r: RunResult) -> str:
     return "\n".join(lines)
 
 
+def order_lines(o: dict[str, Any]) -> list[str]:
+    """The lifelong metrics of a run with arriving orders, as summary lines."""
+    def num(v: object, fmt: str = "") -> str:
+        return "-" if v is None else format(v, fmt)
+
+    u = o["utilization"]
+    return [
+        f"orders {o['model']}: after a warm-up of {o['warmup']} steps of {o['horizon']}",
+        f"throughput {num(o['throughput'], '.2f'):>8}  deliveries per 1000 steps "
+        f"(offered {num(o['offered'], '.2f')})",
+        f"lead time  mean {num(o['lead_mean'], '.0f')}, p50 {num(o['lead_p50'])}, "
+        f"p95 {num(o['lead_p95'])}, max {num(o['lead_max'])} steps (arrival to delivery)",
+        f"backlog    {o['backlog']} at the end ({o['at_dock']} waiting for a shelf), mean "
+        f"{num(o['backlog_mean'], '.1f')}, max {o['backlog_max']}"
+        + ("; SATURATED: the fleet cannot keep up" if o["saturated"] else ""),
+        "robots     " + ", ".join(f"{k} {100 * float(v):.0f}%" for k, v in u.items()),
+    ]
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     """``shelfrelay run``."""
     params = parse_params(args.param)
+    params.update(order_params(args))
     if args.max_steps is not None:
         params["max_steps"] = str(args.max_steps)
     if args.trace is not None:
@@ -156,6 +179,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--seed", type=whole_number, default=1, help="seed of the run (default 1)")
     run.add_argument("--max-steps", type=whole_number, default=None, help="step budget (default 1000000)")
     add_param(run)
+    add_orders(run)
     run.add_argument("--json", action="store_true", help="print the full result as JSON")
     run.add_argument("--trace", metavar="FILE", help="write the event trace (JSON) for the viewer")
     run.set_defaults(func=cmd_run)

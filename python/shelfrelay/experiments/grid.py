@@ -38,7 +38,7 @@ from shelfrelay.exceptions import (
     ShelfrelayError,
     UnknownNameError,
 )
-from shelfrelay.simulation import MAX_SEED, param_pairs, shown
+from shelfrelay.simulation import FLOAT_PARAMS, MAX_SEED, param_pairs, shown
 
 __all__ = [
     "DEFAULT_LAYOUTS",
@@ -388,10 +388,12 @@ def _normalize_params(params: Mapping[str, Any], what: str) -> dict[str, list[st
             raise ParameterError(f"{what}: parameter {name}: the list of values is empty")
         normalized: list[str] = []
         for v in values:
-            if isinstance(v, bool) or not isinstance(v, (int, str)):
+            if isinstance(v, bool) or not isinstance(v, (int, str, float)) or (
+                    isinstance(v, float) and name not in FLOAT_PARAMS):
                 raise ParameterError(
                     f"{what}: parameter {name}: {shown(v)} is a {type(v).__name__}; "
-                    "allowed: a whole number, or a word for after_wait/coop_pick"
+                    "allowed: a whole number (a number for order_rate/initial_fill), or a word "
+                    "for after_wait/coop_pick/orders"
                 )
             try:
                 checked = dict(_core.check_params(param_pairs({name: v})))
@@ -489,10 +491,22 @@ def make_grid(
     return grid
 
 
+def _order_files_beside(params: Any, folder: Path) -> Any:
+    """``params`` with relative order file paths (``orders = "my_orders.csv"``) resolved against
+    the sweep file's folder, as layout paths are."""
+    if not isinstance(params, Mapping) or "orders" not in params:
+        return params
+    spec = params["orders"]
+    values = spec if isinstance(spec, list) else [spec]
+    fixed = [str(folder / v) if isinstance(v, str) and v not in ("batch", "poisson")
+             and not Path(v).is_absolute() else v for v in values]
+    return {**params, "orders": fixed if isinstance(spec, list) else fixed[0]}
+
+
 def load_sweep_file(path: str | os.PathLike[str]) -> Grid:
     """Reads and validates a sweep file (TOML; format in ``docs/sweeps.md``).
 
-    Relative layout paths are resolved against the file's folder. Every error names the file and
+    Relative layout and order file paths are resolved against the file's folder. Every error names the file and
     the key.
     """
     p = Path(path)
@@ -517,7 +531,7 @@ def load_sweep_file(path: str | os.PathLike[str]) -> Grid:
         strategies=data.get("strategies", DEFAULT_STRATEGIES),
         robots=data.get("robots", DEFAULT_ROBOTS),
         seeds=data.get("seeds", DEFAULT_SEEDS),
-        params=data.get("params", {}),
+        params=_order_files_beside(data.get("params", {}), p.parent),
         base_dir=p.parent,
         title=title,
         where=str(p),
