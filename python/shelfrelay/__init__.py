@@ -24,12 +24,14 @@ from shelfrelay.exceptions import (
     UnknownNameError,
 )
 from shelfrelay.experiments import sweep
+from shelfrelay.experiments.capacity import capacity
 from shelfrelay.simulation import RunResult, simulate
 from shelfrelay.world import TimeSeries, World
 
 __version__: str = _core.__version__
 
 __all__ = [
+    "capacity",
     "InternalError",
     "Layout",
     "LayoutError",

@@ -79,7 +79,8 @@ def order_lines(o: dict[str, Any]) -> list[str]:
         f"lead time  mean {num(o['lead_mean'], '.0f')}, p50 {num(o['lead_p50'])}, "
         f"p95 {num(o['lead_p95'])}, max {num(o['lead_max'])} steps (arrival to delivery)",
         f"backlog    {o['backlog']} at the end ({o['at_dock']} waiting for a shelf), mean "
-        f"{num(o['backlog_mean'], '.1f')}, max {o['backlog_max']}"
+        f"{num(o['backlog_mean'], '.1f')}, max {o['backlog_max']}; oldest waiting "
+        f"{num(o['oldest_waiting'])} steps"
         + ("; SATURATED: the fleet cannot keep up" if o["saturated"] else ""),
         "robots     " + ", ".join(f"{k} {100 * float(v):.0f}%" for k, v in u.items()),
     ]

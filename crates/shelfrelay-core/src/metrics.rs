@@ -233,13 +233,17 @@ pub struct OrderStats {
     /// Deliveries per 1000 steps after the warm-up.
     pub throughput: f64,
     /// Lead time (steps from an order's arrival to its delivery) of the orders delivered after the
-    /// warm-up: mean, median, 95th percentile (nearest rank), longest; `None` without deliveries.
+    /// warm-up and of the orders still waiting at the end (counted with their age then, a lower
+    /// bound, so a starved order is not left out): mean, median, 95th percentile (nearest rank),
+    /// longest; `None` without any.
     pub lead_mean: Option<f64>,
     pub lead_p50: Option<u32>,
     pub lead_p95: Option<u32>,
     pub lead_max: Option<u32>,
     /// Orders arrived and not delivered at the end (waiting at the dock, on shelves, on robots).
     pub backlog: u64,
+    /// The age of the oldest order still waiting at the end (`None`: none waits).
+    pub oldest_waiting: Option<u32>,
     /// Of those, orders still waiting for a free shelf.
     pub at_dock: u64,
     /// The largest and the mean backlog after the warm-up.

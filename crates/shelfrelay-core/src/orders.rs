@@ -601,11 +601,25 @@ impl Arrivals {
     }
 
     /// The lifelong metrics after step `t` (the measured window is the steps after the warm-up).
-    pub fn stats(&self, t: u64) -> OrderStats {
+    /// Orders still waiting at the end count with their age then (a lower bound of their lead
+    /// time), so that an order a strategy leaves waiting is not left out of the lead times.
+    pub fn stats(&self, t: u64, state: &State) -> OrderStats {
         let warmup = self.spec.warmup_steps();
         let window = t.saturating_sub(warmup);
         let per_k = |n: u64| if window == 0 { 0.0 } else { 1000.0 * n as f64 / window as f64 };
         let mut leads = self.leads.clone();
+        let waiting = state
+            .cargo_list()
+            .iter()
+            .filter(|c| !matches!(c.place, Place::Delivered(_)))
+            .map(|c| self.arrived_at[c.id.0 as usize] as u64)
+            .chain(self.pending.iter().map(|o| o.arrived));
+        let mut oldest = None;
+        for arrived in waiting {
+            let age = (t - arrived) as u32;
+            oldest = oldest.max(Some(age));
+            leads.push(age);
+        }
         leads.sort_unstable();
         let pct = |q: f64| -> Option<u32> {
             // The nearest-rank percentile.
@@ -633,6 +647,7 @@ impl Arrivals {
             lead_p95: pct(0.95),
             lead_max: leads.last().copied(),
             backlog,
+            oldest_waiting: oldest,
             at_dock: self.pending.len() as u64,
             backlog_max: self.backlog_max,
             backlog_mean: if window == 0 { 0.0 } else { self.backlog_sum as f64 / window as f64 },

@@ -290,7 +290,7 @@ impl World {
 
     /// The lifelong metrics so far (`None` for the batch model).
     pub fn order_stats(&self) -> Option<OrderStats> {
-        self.arrivals.as_ref().map(|a| a.stats(self.state.t))
+        self.arrivals.as_ref().map(|a| a.stats(self.state.t, &self.state))
     }
 
     /// The arrival process, for a run with arriving orders.

@@ -1188,6 +1188,11 @@ mod orders {
         assert!(s.at_dock > 0, "shelves full, orders wait at the dock");
         assert!(r.reason.contains("saturated"), "{}", r.reason);
         assert!(s.throughput < 0.5 * s.offered);
+        // Waiting orders count in the lead times with their age at the end: the oldest one is the
+        // longest lead time, and it is older than the run after the warm-up's first orders.
+        let oldest = s.oldest_waiting.unwrap();
+        assert_eq!(s.lead_max, Some(oldest));
+        assert!(oldest as u64 > 20_000 - 2 * 2_000, "{oldest}");
     }
 
     #[test]

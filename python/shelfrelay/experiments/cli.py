@@ -1,4 +1,4 @@
-"""The ``reproduce`` and ``sweep`` subcommands (registered into ``shelfrelay`` by ``register``).
+"""The ``reproduce``, ``sweep`` and ``capacity`` subcommands (registered into ``shelfrelay`` by ``register``).
 
 Both validate everything before the first run, show a progress bar on a terminal, write
 ``results.csv`` as runs finish, then the table, figures and report, and print the table, the
@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from shelfrelay._options import (
+    whole_number,
     add_jobs,
     add_out,
     add_param,
@@ -33,7 +34,7 @@ from shelfrelay.experiments.grid import (
 from shelfrelay.experiments.runner import BACKENDS, default_jobs
 from shelfrelay.simulation import shown
 
-__all__ = ["LogProgress", "cmd_reproduce", "cmd_sweep", "progress_bar", "register", "runs_text"]
+__all__ = ["LogProgress", "cmd_capacity", "cmd_reproduce", "cmd_sweep", "progress_bar", "register", "runs_text"]
 
 
 def _add_common(p: argparse.ArgumentParser, default_out: str) -> None:
@@ -77,7 +78,7 @@ def output_formats(text: str) -> tuple[str, ...]:
 
 
 def register(subparsers: Any) -> None:
-    """Adds the ``reproduce`` and ``sweep`` subcommands to the ``shelfrelay`` parser."""
+    """Adds the ``reproduce``, ``sweep`` and ``capacity`` subcommands to the ``shelfrelay`` parser."""
     rep = subparsers.add_parser(
         "reproduce",
         help="run the paper's experiment and write results.csv, table.md, figures and report.html",
@@ -135,6 +136,44 @@ def register(subparsers: Any) -> None:
                          + ", ".join(example_names()))
     _add_common(sw, "out/sweep")
     sw.set_defaults(func=cmd_sweep)
+
+    cap = subparsers.add_parser(
+        "capacity",
+        help="how many robots keep up with a rate of arriving orders: capacity.csv and figures",
+        description=(
+            "For one layout, run Poisson order streams at each rate x robot count x strategy x seed "
+            "(beyond the paper: orders arrive over time, docs/model.md), and write DIR/results.csv "
+            "(one row per run), capacity.csv (means per strategy, rate and robots), capacity.png "
+            "(throughput against robots per rate; crosses: saturated, the backlog grows) and "
+            "lead_time.png (p95 lead time against rate). Prints the table and, for each strategy "
+            "and rate, the fewest robots that keep the p95 lead time under --lead-target steps."
+        ),
+        epilog=params_help(),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    cap.add_argument("--layout", default="paper-1", help="shipped layout name or map/TOML file (default paper-1)")
+    cap.add_argument("--strategies", default="individual,cooperative", metavar="A,B",
+                     help="strategies, comma-separated (default individual,cooperative)")
+    cap.add_argument("--robots", default="1-5", metavar="SPEC",
+                     help="robot counts: a range 1-8 or a list 1,2,5 (default 1-5)")
+    cap.add_argument("--rates", default="5,10,20", metavar="A,B",
+                     help="order rates, orders per 1000 steps, comma-separated (default 5,10,20)")
+    cap.add_argument("--seeds", default="3", metavar="N|A,B", help="N for seeds 1..N, or a list (default 3)")
+    cap.add_argument("--horizon", type=whole_number, default=100_000,
+                     help="steps of each run (default 100000)")
+    cap.add_argument("--warmup", type=whole_number, default=None,
+                     help="steps at the start left out of the metrics (default horizon/10)")
+    cap.add_argument("--lead-target", type=float, default=2000.0, metavar="T",
+                     help="the p95 lead time (steps) a fleet must stay under (default 2000)")
+    add_param(cap, help="set a model parameter for every run (repeatable)")
+    add_out(cap, "out/capacity")
+    add_jobs(cap)
+    cap.add_argument("--backend", choices=BACKENDS, default="local",
+                     help="local: threads on this machine (default); dask: tasks on a Dask scheduler")
+    cap.add_argument("--scheduler", metavar="ADDRESS",
+                     help="Dask scheduler address (with --backend dask; default: a LocalCluster)")
+    cap.add_argument("--force", action="store_true", help="replace an existing DIR/results.csv")
+    cap.set_defaults(func=cmd_capacity)
 
 
 def _spell(numbers: list[int]) -> str:
@@ -332,6 +371,39 @@ def sweep_file_of(args: argparse.Namespace) -> Path:
         raise UnknownNameError(f"unknown example {shown(args.example)}; the shipped examples are: "
                                f"{', '.join(example_names())}")
     return EXAMPLES_DIR / f"{args.example}.toml"
+
+
+def cmd_capacity(args: argparse.Namespace) -> int:
+    """``shelfrelay capacity``: order rate x robots on one layout, and the fewest robots per rate."""
+    from rich.console import Console
+    from rich.table import Table
+
+    from shelfrelay.experiments.capacity import capacity
+
+    seeds: Any = int(args.seeds) if args.seeds.strip().isdigit() else args.seeds
+    err = Console(stderr=True)
+    cap = capacity(
+        layout=args.layout, strategies=args.strategies, robots=args.robots,
+        rates=[r.strip() for r in args.rates.split(",") if r.strip()], seeds=seeds,
+        horizon=args.horizon, warmup=args.warmup, lead_target=args.lead_target,
+        params=parse_params(args.param), jobs=args.jobs, backend=args.backend,
+        scheduler=args.scheduler, out=args.out, force=args.force,
+    )
+    console = Console()
+    t = Table(title=f"capacity of {args.layout} (means over seeds; after the warm-up)")
+    for c in ("strategy", "rate", "robots", "throughput", "offered", "p95 lead", "backlog", "saturated"):
+        t.add_column(c, justify="left" if c == "strategy" else "right")
+    for r in cap.table:
+        t.add_row(r["strategy"], f"{r['order_rate']:g}", str(r["robots"]), f"{r['throughput']:.2f}",
+                  f"{r['offered']:.2f}", "-" if r["lead_p95"] is None else f"{r['lead_p95']:.0f}",
+                  f"{r['backlog_mean']:.1f}", f"{100 * r['saturated_share']:.0f}%")
+    console.print(t)
+    console.print(f"fewest robots with p95 lead time under {args.lead_target:g} steps:", highlight=False)
+    for a in cap.answers:
+        console.print(f"  {a.text()}", highlight=False)
+    for f in cap.files:
+        err.print(f"wrote {f}", highlight=False)
+    return 0
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:

@@ -92,6 +92,7 @@ ORDER_COLUMNS = [
     "backlog",
     "backlog_mean",
     "backlog_max",
+    "oldest_waiting",
     "saturated",
     "util_moving",
     "util_handling",
