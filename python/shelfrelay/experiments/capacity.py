@@ -237,7 +237,7 @@ def capacity(
     strategies: Sequence[str] | str = ("individual", "cooperative"),
     robots: Any = "1-5",
     rates: Any = (5, 10, 20),
-    seeds: Any = 3,
+    seeds: Any = 10,
     horizon: int = 100_000,
     warmup: int | None = None,
     lead_target: float = 2000,

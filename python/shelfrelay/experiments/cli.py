@@ -158,7 +158,7 @@ def register(subparsers: Any) -> None:
                      help="robot counts: a range 1-8 or a list 1,2,5 (default 1-5)")
     cap.add_argument("--rates", default="5,10,20", metavar="A,B",
                      help="order rates, orders per 1000 steps, comma-separated (default 5,10,20)")
-    cap.add_argument("--seeds", default="3", metavar="N|A,B", help="N for seeds 1..N, or a list (default 3)")
+    add_seeds(cap)
     cap.add_argument("--horizon", type=whole_number, default=100_000,
                      help="steps of each run (default 100000)")
     cap.add_argument("--warmup", type=whole_number, default=None,
@@ -380,11 +380,10 @@ def cmd_capacity(args: argparse.Namespace) -> int:
 
     from shelfrelay.experiments.capacity import capacity
 
-    seeds: Any = int(args.seeds) if args.seeds.strip().isdigit() else args.seeds
     err = Console(stderr=True)
     cap = capacity(
         layout=args.layout, strategies=args.strategies, robots=args.robots,
-        rates=[r.strip() for r in args.rates.split(",") if r.strip()], seeds=seeds,
+        rates=[r.strip() for r in args.rates.split(",") if r.strip()], seeds=args.seeds,
         horizon=args.horizon, warmup=args.warmup, lead_target=args.lead_target,
         params=parse_params(args.param), jobs=args.jobs, backend=args.backend,
         scheduler=args.scheduler, out=args.out, force=args.force,
