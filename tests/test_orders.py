@@ -135,3 +135,38 @@ def test_capacity_answers_and_writes_its_files(tmp_path, capsys):
             assert a.lead_p95 < 1500
     assert main(["capacity", "--robots", "1", "--rates", "0", "--seeds", "1", "--out", str(tmp_path / "c")]) == 2
     assert "invalid rates: '0'; allowed: numbers above 0" in capsys.readouterr().err
+
+
+def test_the_viewer_replays_arriving_cargo(viewer_url, viewer_page):
+    """The page shows cargo appearing: not there before its arrive event, on its shelf from its
+    step, and the side panel counts delivered of arrived with the backlog."""
+    from shelfrelay.viewer import check_trace
+
+    r = shelfrelay.simulate("paper-1", "individual", 2, 3, orders="poisson", order_rate=10,
+                            initial_fill=0.1, horizon=3000, trace=True)
+    t = check_trace(r.trace)
+    arrivals = [e for e in t["events"] if e["e"] == "arrive"]
+    assert len(t["cargo"]) == 5 and len(arrivals) == r.orders["arrived"] - 5
+    first = arrivals[0]
+    page, console = viewer_page
+    page.goto(viewer_url)
+    page.wait_for_selector("#layout option", state="attached")
+    page.set_input_files("#trace-file", files=[{"name": "lifelong.json", "mimeType": "application/json",
+                                                "buffer": r.trace_json.encode()}])
+    page.wait_for_function("window.shelfrelay && window.shelfrelay.loaded()", timeout=20_000)
+
+    def cargo_at(step):
+        page.evaluate(f"window.shelfrelay.seek({step})")
+        page.wait_for_function(f"document.getElementById('world').dataset.step === '{step}'")
+        return page.evaluate("window.shelfrelay.state()")
+
+    before = cargo_at(first["t"] - 1)
+    assert before["cargo"][first["c"]]["where"] == "pending" and before["arrived"] == 5
+    at = cargo_at(first["t"])
+    c = at["cargo"][first["c"]]
+    assert (c["where"], c["x"], c["y"]) == ("shelf", first["x"], first["y"]) and at["arrived"] == 6
+    end = cargo_at(r.steps)
+    assert end["arrived"] == r.orders["arrived"] and end["delivered"] == r.delivered
+    assert page.text_content("#delivered-value") == (
+        f"{r.delivered}/{r.orders['arrived']} arrived, backlog {r.orders['backlog']}")
+    assert console.errors == []

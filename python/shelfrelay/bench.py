@@ -9,6 +9,9 @@ robot-steps (steps x robots) per second, the plans made and their mean time, and
 * ``grow/<strategy>/...``: a base warehouse, then its cells, its robots and its cargo each doubled
   in turn (cargo grows by stocking more of the same shelves), and a table of the growth factors;
 * ``large-*``: the large presets with fleets of 20 to 100 robots;
+* ``large-20x20/lifelong/...``: a run whose orders arrive over time (Poisson, 20 per 1000 steps, 20
+  cooperative robots) over 1,000,000 steps (100,000 with ``--quick``): its time, and its peak memory,
+  which stays flat over the horizon;
 * ``python-strategy``: the paper grid's individual runs (2 layouts x 1-5 robots x 10 seeds) with the
   built-in ``individual`` and with its Python copy ``examples/strategies/individual.py`` (both
   through ``shelfrelay.World``), and the ratio of their times (found next to a source checkout);
@@ -156,6 +159,12 @@ def cases(quick: bool = False, jobs: int = 1) -> list[Case]:
             # (docs/model.md); the large cases measure the reading that lets them flow.
             crowd = [("replan_avoid", "blocked")]
             out.append(Case(f"{name}/{s}/{robots}", "large", [(lay, [(fleet(s, robots), 1, crowd)])]))
+    # A lifelong run (issue 14): Poisson orders, 20 per 1000 steps, on large-20x20 with 20
+    # cooperative robots (a rate they keep up with), over 1,000,000 steps (100,000 quick).
+    horizon = 100_000 if quick else 1_000_000
+    lifelong = [("orders", "poisson"), ("order_rate", "20"), ("horizon", str(horizon))]
+    out.append(Case(f"large-20x20/lifelong/cooperative/20/{horizon}", "lifelong",
+                    [(_core.Layout.named("large-20x20"), [(fleet("cooperative", 20), 1, lifelong)])]))
     return out
 
 

@@ -68,6 +68,8 @@ _EVENT_FIELDS = {
     "drop": ("c", "x", "y", "d", "into"),
     "wait": ("x", "y", "d"),
     "task": ("task",),
+    # A run with arriving orders: cargo c appears on shelf (x, y) for destination "to"; no robot.
+    "arrive": ("c", "x", "y", "to"),
 }
 
 
@@ -261,7 +263,9 @@ def check_trace(data: Any, source: str = "the trace") -> dict[str, Any]:
             raise bad(
                 f"robots[{i}].strategy must be one of {', '.join(STRATEGIES)}, found {_show(r['strategy'])}"
             )
-    nr, nc, nd = len(robots), len(cargo), len(dests)
+    nr, nd = len(robots), len(dests)
+    # Cargo that arrive during the run (an "arrive" event each) follow the initial ones.
+    nc = len(cargo) + sum(1 for ev in data["events"] if isinstance(ev, dict) and ev.get("e") == "arrive")
     for i, c in enumerate(cargo):
         if not isinstance(c, dict) or not cell(c.get("x"), c.get("y")) or not _whole(c.get("to"), 0, nd - 1):
             raise bad(
@@ -274,7 +278,7 @@ def check_trace(data: Any, source: str = "the trace") -> dict[str, Any]:
         t = ev.get("t")
         if not _whole(t, 1, MAX_STEP):
             raise bad(f'event {i} {_show(ev)}: "t" must be a step from 1 to {MAX_STEP}')
-        if not _whole(ev.get("r"), 0, nr - 1):
+        if ev.get("e") != "arrive" and not _whole(ev.get("r"), 0, nr - 1):
             raise bad(f'event {i} {_show(ev)}: "r" must be a robot from 0 to {nr - 1}')
         if t < last:
             raise bad(f"event {i} {_show(ev)} is out of order: step {_show(t)} after step {_show(last)}")
@@ -294,6 +298,8 @@ def check_trace(data: Any, source: str = "the trace") -> dict[str, Any]:
             raise bad(f"event {i} {_show(ev)}: cell is outside the layout")
         if "c" in need and not _whole(ev["c"], 0, nc - 1):
             raise bad(f'event {i} {_show(ev)}: "c" must be a cargo from 0 to {nc - 1}')
+        if kind == "arrive" and not _whole(ev["to"], 0, nd - 1):
+            raise bad(f'event {i} {_show(ev)}: "to" must be a destination from 0 to {nd - 1}')
         if kind == "drop" and ev["into"] not in ("shelf", "destination"):
             raise bad(f'event {i} {_show(ev)}: "into" must be "shelf" or "destination"')
         if kind in ("move", "straight", "turn") and ev.get("port") is not None and ev["port"] not in _PORTS:

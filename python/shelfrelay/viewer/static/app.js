@@ -271,13 +271,16 @@
   }
 
   function loadText(r, st, i) {
-    return st.rload[i] >= 0 ? "C" + (st.rload[i] + 1) + "\u2192D" + (r.trace.cargo[st.rload[i]].to + 1) : "\u2013";
+    return st.rload[i] >= 0 ? "C" + (st.rload[i] + 1) + "\u2192D" + (r.cto[st.rload[i]] + 1) : "\u2013";
   }
 
   function updatePanel() {
     const r = app.replay, st = app.state, m = r.metrics(st);
     $("stat-step").textContent = st.step + " / " + r.maxStep;
-    $("delivered-value").textContent = st.delivered + "/" + r.nc;
+    // Orders over time: delivered of those arrived so far, and the backlog (arrived, not delivered).
+    $("delivered-value").textContent = r.lifelong
+      ? st.delivered + "/" + st.arrived + " arrived, backlog " + (st.arrived - st.delivered)
+      : st.delivered + "/" + r.nc;
     const o = outcomeTexts(r, st, m);
     $("stat-ttotal").textContent = o.tTotal;
     $("stat-outcome").textContent = o.outcome;
@@ -398,7 +401,7 @@
         const here = [];
         for (let c = 0; c < r.nc; c++) {
           if (st.cstate[c] === C_SHELF && st.cx[c] === x && st.cy[c] === y) {
-            here.push("cargo C" + (c + 1) + " \u2192 destination D" + (r.trace.cargo[c].to + 1) + (st.chand[c] ? " (handed over)" : ""));
+            here.push("cargo C" + (c + 1) + " \u2192 destination D" + (r.cto[c] + 1) + (st.chand[c] ? " (handed over)" : ""));
           }
         }
         lines.push("shelf " + at + (here.length ? " with " + here.join(", ") : ", empty"));
@@ -409,7 +412,7 @@
     for (let i = 0; i < r.nr; i++) {
       if (st.rdepot[i] || st.rx[i] !== x || st.ry[i] !== y) continue;
       let t = "R" + (i + 1) + ": " + taskText(r, st, i);
-      if (st.rload[i] >= 0) t += ", carrying C" + (st.rload[i] + 1) + " \u2192 D" + (r.trace.cargo[st.rload[i]].to + 1);
+      if (st.rload[i] >= 0) t += ", carrying C" + (st.rload[i] + 1) + " \u2192 D" + (r.cto[st.rload[i]] + 1);
       lines.push(t);
     }
     return lines;
@@ -942,6 +945,7 @@
       maxStep: r.maxStep,
       delivered: st.delivered,
       total: r.nc,
+      arrived: st.arrived,
       handovers: st.handovers,
       tTotal: m.tTotal,
       tr: m.tr,
@@ -965,7 +969,7 @@
         };
       }),
       cargo: Array.from({ length: r.nc }, (_, c) => ({
-        id: c, where: ["shelf", "robot", "delivered"][st.cstate[c]], x: st.cx[c], y: st.cy[c],
+        id: c, where: ["shelf", "robot", "delivered", "pending"][st.cstate[c]], x: st.cx[c], y: st.cy[c],
         robot: st.crobot[c] >= 0 ? st.crobot[c] : null, handovers: st.chand[c],
       })),
     };

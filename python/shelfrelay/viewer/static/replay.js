@@ -22,9 +22,10 @@
   }
 
   // Effect kinds: what happens to the state at one step.
-  const FX_MOVE = 0, FX_ROTATE = 1, FX_OP = 2, FX_WAIT = 3, FX_TASK = 4, FX_PICKED = 5, FX_DROPPED = 6;
+  const FX_MOVE = 0, FX_ROTATE = 1, FX_OP = 2, FX_WAIT = 3, FX_TASK = 4, FX_PICKED = 5, FX_DROPPED = 6, FX_ARRIVE = 7;
   // Where a cargo is.
-  const C_SHELF = 0, C_ROBOT = 1, C_DELIVERED = 2;
+  // C_PENDING: a cargo of a run with arriving orders before its `arrive` event.
+  const C_SHELF = 0, C_ROBOT = 1, C_DELIVERED = 2, C_PENDING = 3;
   // The kind of a robot's current operation (what pose() interpolates).
   const OP_NONE = 0, OP_MOVE = 1, OP_TURN = 2, OP_STRAIGHT = 3, OP_HANDLE = 4;
   // The heading marker's angle for each side of a turntable (N, E, S, W; y grows downwards).
@@ -44,7 +45,15 @@
       this.width = L.width;
       this.height = L.height;
       this.nr = trace.robots.length;
-      this.nc = trace.cargo.length;
+      // Cargo: those on the shelves at step 0, then those that arrive during the run (orders over
+      // time; each `arrive` event names its cargo id and destination).
+      this.n0 = trace.cargo.length;
+      this.nc = this.n0;
+      for (const ev of trace.events) if (ev.e === "arrive") this.nc = Math.max(this.nc, ev.c + 1);
+      this.lifelong = this.nc > this.n0 || !!trace.orders;
+      this.cto = new Int32Array(this.nc);
+      trace.cargo.forEach((c, i) => { this.cto[i] = c.to; });
+      for (const ev of trace.events) if (ev.e === "arrive") this.cto[ev.c] = ev.to;
       this.nd = L.destinations.length;
       this.destIndex = new Map();
       L.destinations.forEach((d, k) => this.destIndex.set(d[1] * L.width + d[0], k));
@@ -146,6 +155,7 @@
           case "pick": case "drop": kind = FX_OP; break;
           case "wait": kind = FX_WAIT; break;
           case "task": kind = FX_TASK; this.taskCode(ev.task); break;
+          case "arrive": kind = FX_ARRIVE; break;
           default: continue;
         }
         mainT.push(ev.t); mainI.push(i); mainK.push(kind);
@@ -203,8 +213,9 @@
         cstate: new Uint8Array(nc), cx: new Int32Array(nc), cy: new Int32Array(nc),
         crobot: new Int32Array(nc).fill(-1), chand: new Int32Array(nc),
         ddelivered: new Int32Array(this.nd),
-        delivered: 0, lastDelivery: 0, handovers: 0,
+        delivered: 0, lastDelivery: 0, handovers: 0, arrived: this.n0,
       };
+      st.cstate.fill(C_PENDING, this.n0);
       this.trace.robots.forEach((r, i) => {
         st.rx[i] = st.rfx[i] = r.x; st.ry[i] = st.rfy[i] = r.y;
         st.rport[i] = st.rfport[i] = portCode(r.port);
@@ -265,6 +276,11 @@
             st.rreplan[r] = ev.replan ? 1 : 0;
             if (ev.task === "PARKED" && this.depotRun) st.rdepot[r] = 1;
             break;
+          case FX_ARRIVE:
+            st.cstate[ev.c] = C_SHELF;
+            st.cx[ev.c] = ev.x; st.cy[ev.c] = ev.y;
+            st.arrived++;
+            break;
           case FX_PICKED:
             st.cstate[ev.c] = C_ROBOT; st.crobot[ev.c] = r;
             st.rload[r] = ev.c;
@@ -279,7 +295,7 @@
               st.delivered++;
               st.lastDelivery = this.fxTime[k];
               const di = this.destIndex.get(ev.y * this.width + ev.x);
-              st.ddelivered[di !== undefined ? di : this.trace.cargo[c].to]++;
+              st.ddelivered[di !== undefined ? di : this.cto[c]]++;
             } else {
               st.cstate[c] = C_SHELF;
               st.chand[c]++;
@@ -439,5 +455,5 @@
     }
   }
 
-  sr.replay = { Replay, C_SHELF, C_ROBOT, C_DELIVERED, PORT_ANGLE };
+  sr.replay = { Replay, C_SHELF, C_ROBOT, C_DELIVERED, C_PENDING, PORT_ANGLE };
 })(window.shelfrelay = window.shelfrelay || {});

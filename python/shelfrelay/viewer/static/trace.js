@@ -39,6 +39,8 @@
     ["drop", ["c", "x", "y", "d", "into"]],
     ["wait", ["x", "y", "d"]],
     ["task", ["task"]],
+    // A run with arriving orders: cargo c appears on shelf (x, y) for destination `to`; no robot.
+    ["arrive", ["c", "x", "y", "to"]],
   ]);
 
   const isObj = (v) => v !== null && typeof v === "object" && !Array.isArray(v);
@@ -150,7 +152,10 @@
         throw bad("robots[" + i + "].strategy must be one of " + STRATEGIES.join(", ") + ", found " + show(r.strategy));
       }
     });
-    const nr = t.robots.length, nc = t.cargo.length, nd = L.destinations.length;
+    const nr = t.robots.length, nd = L.destinations.length;
+    // Cargo that arrive during the run (an `arrive` event each) follow the initial ones.
+    let nc = t.cargo.length;
+    for (const ev of t.events) if (isObj(ev) && ev.e === "arrive") nc++;
     t.cargo.forEach((c, i) => {
       if (!isObj(c) || !cell(c.x, c.y) || !whole(c.to, 0, nd - 1)) {
         throw bad("cargo[" + i + "] needs a shelf cell x, y and a destination 'to' from 0 to " + (nd - 1) + ": " + show(c));
@@ -163,7 +168,7 @@
       const where = () => "event " + i + " " + show(ev);
       if (!isObj(ev)) throw bad(where() + " is not an object");
       if (!whole(ev.t, 1, MAX_STEP)) throw bad(where() + ': "t" must be a step from 1 to ' + MAX_STEP);
-      if (!whole(ev.r, 0, nr - 1)) throw bad(where() + ': "r" must be a robot from 0 to ' + (nr - 1));
+      if (ev.e !== "arrive" && !whole(ev.r, 0, nr - 1)) throw bad(where() + ': "r" must be a robot from 0 to ' + (nr - 1));
       if (ev.t < last) throw bad(where() + " is out of order: step " + ev.t + " after step " + last);
       last = ev.t;
       if (typeof ev.e !== "string") throw bad(where() + ': "e" (the event kind) must be a string');
@@ -178,6 +183,7 @@
       if (need.includes("d") && !whole(ev.d, 0, MAX_STEP)) throw bad(where() + ': "d" must be a whole number of steps');
       if (need.includes("x") && !cell(ev.x, ev.y)) throw bad(where() + ": cell is outside the layout");
       if (need.includes("c") && !whole(ev.c, 0, nc - 1)) throw bad(where() + ': "c" must be a cargo from 0 to ' + (nc - 1));
+      if (ev.e === "arrive" && !whole(ev.to, 0, nd - 1)) throw bad(where() + ': "to" must be a destination from 0 to ' + (nd - 1));
       if (ev.e === "drop" && ev.into !== "shelf" && ev.into !== "destination") {
         throw bad(where() + ': "into" must be "shelf" or "destination"');
       }

@@ -293,7 +293,6 @@
       g.setTransform(this.dpr, 0, 0, this.dpr, 0, 0);
       const r = this.replay, s = this.scale;
       const [x0, y0, x1, y1] = this.visibleRange();
-      const cargo = r.trace.cargo;
       g.textAlign = "center";
       g.textBaseline = "middle";
       // Cargo on shelves: red with its destination number; a hand-over gets a white frame and corner.
@@ -326,7 +325,7 @@
         }
         if (s >= 12) {
           g.fillStyle = "#fff";
-          g.fillText(String(cargo[c].to + 1), px + s / 2, py + s / 2 + 0.5);
+          g.fillText(String(r.cto[c] + 1), px + s / 2, py + s / 2 + 0.5);
         }
       }
       // Delivered cargo counted on each destination.
@@ -361,7 +360,7 @@
 
     /** One robot at canvas point (cx, cy), disc radius `rad`, pose `p` (Replay.pose). */
     drawRobot(st, i, cx, cy, rad, p, selected) {
-      const g = this.ctx, s = this.scale, r = this.replay, cargo = r.trace.cargo;
+      const g = this.ctx, s = this.scale, r = this.replay;
       const loaded = st.rload[i] >= 0;
       if (selected) {
         // A ring that stands out however far the view is zoomed out.
@@ -402,7 +401,7 @@
         g.fillRect(bx, by, b, b);
         g.fillStyle = "#fff";
         g.font = "bold " + Math.round(b * 0.8) + "px sans-serif";
-        g.fillText(String(cargo[st.rload[i]].to + 1), bx + b / 2, by + b / 2 + 0.5);
+        g.fillText(String(r.cto[st.rload[i]] + 1), bx + b / 2, by + b / 2 + 0.5);
       }
     }
 
