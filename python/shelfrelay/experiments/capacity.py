@@ -43,7 +43,7 @@ __all__ = ["Answer", "Capacity", "CAPACITY_COLUMNS", "answers", "capacity", "sum
 #: The columns of ``capacity.csv``: one row per strategy, rate and robot count, means over seeds.
 CAPACITY_COLUMNS = [
     "strategy", "order_rate", "robots", "seeds", "throughput", "offered", "lead_mean", "lead_p95",
-    "backlog_mean", "saturated_share", "util_moving", "util_waiting", "util_idle_parked",
+    "oldest_waiting", "backlog_mean", "saturated_share", "util_moving", "util_waiting", "util_idle_parked",
 ]
 
 
@@ -100,6 +100,7 @@ def summarize(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
             "offered": _mean([r["offered"] for r in rs]),
             "lead_mean": _mean([r["lead_mean"] for r in rs]),
             "lead_p95": _mean([r["lead_p95"] for r in rs]),
+            "oldest_waiting": _mean([r["oldest_waiting"] for r in rs]),
             "backlog_mean": _mean([r["backlog_mean"] for r in rs]),
             "saturated_share": sum(sat) / len(sat),
             "util_moving": _mean([r["util_moving"] for r in rs]),

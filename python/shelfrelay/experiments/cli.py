@@ -390,11 +390,13 @@ def cmd_capacity(args: argparse.Namespace) -> int:
     )
     console = Console()
     t = Table(title=f"capacity of {args.layout} (means over seeds; after the warm-up)")
-    for c in ("strategy", "rate", "robots", "throughput", "offered", "p95 lead", "backlog", "saturated"):
+    for c in ("strategy", "rate", "robots", "throughput", "offered", "p95 lead", "oldest", "backlog",
+              "saturated"):
         t.add_column(c, justify="left" if c == "strategy" else "right")
     for r in cap.table:
         t.add_row(r["strategy"], f"{r['order_rate']:g}", str(r["robots"]), f"{r['throughput']:.2f}",
                   f"{r['offered']:.2f}", "-" if r["lead_p95"] is None else f"{r['lead_p95']:.0f}",
+                  "-" if r["oldest_waiting"] is None else f"{r['oldest_waiting']:.0f}",
                   f"{r['backlog_mean']:.1f}", f"{100 * r['saturated_share']:.0f}%")
     console.print(t)
     console.print(f"fewest robots with p95 lead time under {args.lead_target:g} steps:", highlight=False)
