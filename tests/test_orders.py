@@ -170,3 +170,20 @@ def test_the_viewer_replays_arriving_cargo(viewer_url, viewer_page):
     assert page.text_content("#delivered-value") == (
         f"{r.delivered}/{r.orders['arrived']} arrived, backlog {r.orders['backlog']}")
     assert console.errors == []
+
+
+def test_sweep_command_with_orders_writes_capacity_files_and_reproduce_refuses_them(tmp_path, capsys):
+    f = tmp_path / "s.toml"
+    (tmp_path / "o.csv").write_text("0,any,1\n100,any,2\n")
+    f.write_text('layouts = ["paper-1"]\nstrategies = ["individual"]\nrobots = [2]\nseeds = 1\n'
+                 '[params]\norders = ["poisson", "o.csv"]\norder_rate = 6\nhorizon = 5000\n')
+    assert main(["sweep", str(f), "--out", str(tmp_path / "out"), "--jobs", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "capacity.csv" in out and "throughput" in out
+    with open(tmp_path / "out" / "results.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    # The order file is read beside the sweep file.
+    assert [r["orders"] for r in rows] == ["poisson", str(tmp_path / "o.csv")]
+    assert rows[1]["outcome"] == "horizon" and int(rows[1]["delivered"]) == 2
+    assert main(["reproduce", "--param", "orders=poisson", "--out", str(tmp_path / "rep")]) == 2
+    assert "orders other than batch end at a horizon" in capsys.readouterr().err

@@ -37,6 +37,7 @@ from shelfrelay.experiments.runner import (
     read_results,
     run_grid,
 )
+from shelfrelay.exceptions import ParameterError
 from shelfrelay.simulation import require_pandas
 
 __all__ = [
@@ -207,6 +208,14 @@ def run_experiment(
 
     from shelfrelay import __version__
     from shelfrelay.report import write_report
+
+    if grid.lifelong:
+        raise ParameterError(
+            "invalid params: orders other than batch end at a horizon, and this report is of batch "
+            "runs (T_total, TR against robots); run the grid with shelfrelay sweep FILE.toml (it "
+            "writes capacity.csv and the capacity figures), shelfrelay capacity, or "
+            "shelfrelay.sweep(..., out=DIR)"
+        )
     from shelfrelay.report.plots import require_plotting
 
     require_plotting()  # before the first run, not after the last

@@ -29,6 +29,7 @@ from shelfrelay.exceptions import ParameterError
 from shelfrelay.experiments.grid import Grid, make_grid, short_strategy
 from shelfrelay.experiments.runner import (
     ResultsFile,
+    core_default,
     atomic_write,
     check_backend,
     check_output_dir,
@@ -38,11 +39,11 @@ from shelfrelay.experiments.runner import (
 )
 from shelfrelay.simulation import require_extra, shown
 
-__all__ = ["Answer", "Capacity", "CAPACITY_COLUMNS", "answers", "capacity", "summarize"]
+__all__ = ["Answer", "Capacity", "CAPACITY_COLUMNS", "answers", "capacity", "summarize", "write_outputs"]
 
 #: The columns of ``capacity.csv``: one row per strategy, rate and robot count, means over seeds.
 CAPACITY_COLUMNS = [
-    "strategy", "order_rate", "robots", "seeds", "throughput", "offered", "lead_mean", "lead_p95",
+    "strategy", "orders", "order_rate", "robots", "seeds", "throughput", "offered", "lead_mean", "lead_p95",
     "oldest_waiting", "backlog_mean", "saturated_share", "util_moving", "util_waiting", "util_idle_parked",
 ]
 
@@ -83,16 +84,19 @@ def _mean(values: Sequence[float | None]) -> float | None:
 
 
 def summarize(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
-    """The rows of ``capacity.csv``: the runs' means per (strategy, rate, robots), sorted. A
-    jammed run counts as saturated (it stopped delivering)."""
-    groups: dict[tuple[str, float, int], list[Mapping[str, Any]]] = {}
+    """The rows of ``capacity.csv``: the runs' means per (strategy, order model, rate, robots),
+    sorted. A jammed run counts as saturated (it stopped delivering)."""
+    groups: dict[tuple[str, str, float, int], list[Mapping[str, Any]]] = {}
     for r in rows:
-        groups.setdefault((r["strategy"], float(r["order_rate"]), int(r["robots"])), []).append(r)
+        orders = str(r.get("orders", "poisson"))
+        rate = float(r.get("order_rate", core_default("order_rate")))
+        groups.setdefault((r["strategy"], orders, rate, int(r["robots"])), []).append(r)
     out = []
-    for (strategy, rate, robots), rs in sorted(groups.items()):
+    for (strategy, orders, rate, robots), rs in sorted(groups.items()):
         sat = [bool(r["saturated"]) or r["outcome"] == "jam" for r in rs]
         out.append({
             "strategy": strategy,
+            "orders": orders,
             "order_rate": rate,
             "robots": robots,
             "seeds": len(rs),
@@ -117,6 +121,7 @@ def answers(table: Sequence[Mapping[str, Any]], target: float) -> list[Answer]:
     keys = sorted({(t["strategy"], t["order_rate"]) for t in table})
     for strategy, rate in keys:
         ok = [t for t in table if (t["strategy"], t["order_rate"]) == (strategy, rate)
+              and t["orders"] == "poisson"
               and t["saturated_share"] == 0 and t["lead_p95"] is not None and t["lead_p95"] < target]
         best = min(ok, key=lambda t: t["robots"], default=None)
         out.append(Answer(strategy, rate, target, best and best["robots"], best and best["lead_p95"]))
@@ -134,10 +139,14 @@ def _write_csv(path: Path, table: Sequence[Mapping[str, Any]]) -> None:
     atomic_write(path, write)
 
 
-def draw(table: Sequence[Mapping[str, Any]], layout: str, out: Path) -> list[Path]:
+def draw(table: Sequence[Mapping[str, Any]], layout: str, out: Path, prefix: str = "") -> list[Path]:
     """``capacity.png`` (throughput against robots, a line per rate, the offered rate dashed,
     saturated points as crosses) and ``lead_time.png`` (p95 lead time against rate, a line per robot
-    count, log scale), one panel per strategy. Needs the ``report`` extra (matplotlib)."""
+    count, log scale), one panel per strategy, of the Poisson runs (an order file has no rate; none:
+    no figures). Needs the ``report`` extra (matplotlib)."""
+    table = [t for t in table if t.get("orders", "poisson") == "poisson"]
+    if not table:
+        return []
     mpl = require_extra("matplotlib", "report", "shelfrelay capacity's figures need")
     mpl.use("Agg")
     plt = require_extra("matplotlib.pyplot", "report", "shelfrelay capacity's figures need")
@@ -166,7 +175,7 @@ def draw(table: Sequence[Mapping[str, Any]], layout: str, out: Path) -> list[Pat
     axes[0][0].plot([], [], "k:", linewidth=0.8, label="offered rate")
     axes[0][0].legend(fontsize=8)
     fig.tight_layout()
-    files.append(out / "capacity.png")
+    files.append(out / f"{prefix}capacity.png")
     fig.savefig(files[-1], dpi=100)
     plt.close(fig)
 
@@ -190,10 +199,32 @@ def draw(table: Sequence[Mapping[str, Any]], layout: str, out: Path) -> list[Pat
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
     fig.tight_layout()
-    files.append(out / "lead_time.png")
+    files.append(out / f"{prefix}lead_time.png")
     fig.savefig(files[-1], dpi=100)
     plt.close(fig)
     return files
+
+
+def write_outputs(rows: Sequence[Mapping[str, Any]], grid: Grid, out: Path, figures: bool = True) -> tuple[
+        list[dict[str, Any]], list[Path]]:
+    """``capacity.csv`` and the figures of a grid's lifelong rows, per layout (files prefixed by the
+    layout's label when the grid has several); returns the table (with a ``layout`` key when
+    several) and the files written."""
+    labels = [spec.label for spec in grid.layouts]
+    table: list[dict[str, Any]] = []
+    files: list[Path] = []
+    for label in labels:
+        mine = [r for r in rows if r["layout"] == label and r.get("throughput") is not None]
+        if not mine:
+            continue
+        prefix = "" if len(labels) == 1 else f"{Path(label).stem}-"
+        part = summarize(mine)
+        _write_csv(out / f"{prefix}capacity.csv", part)
+        files.append(out / f"{prefix}capacity.csv")
+        if figures:
+            files += draw(part, label, out, prefix)
+        table += [{**t, "layout": label} if len(labels) > 1 else t for t in part]
+    return table, files
 
 
 def _rates(rates: Any) -> list[float]:
@@ -285,10 +316,6 @@ def capacity(
                 results.close()
     table = summarize(rows)
     if out is not None:
-        d = Path(out)
-        files.append(d / "results.csv")
-        _write_csv(d / "capacity.csv", table)
-        files.append(d / "capacity.csv")
-        if figures:
-            files += draw(table, grid.layouts[0].label, d)
+        files.append(Path(out) / "results.csv")
+        files += write_outputs(rows, grid, Path(out), figures)[1]
     return Capacity(rows, table, answers(table, float(lead_target)), files)

@@ -281,6 +281,52 @@ def runs_text(grid_runs: int, extra: int) -> str:
             "runs of paper-1 for the 'one robot per alley' finding)")
 
 
+def _execute_lifelong(args: argparse.Namespace, grid: Grid) -> int:
+    """``shelfrelay sweep`` of a grid with arriving orders: ``results.csv`` (with the order
+    columns), ``capacity.csv`` and the capacity figures per layout, the table printed. The batch
+    report (T_total, TR against robots) does not apply to runs that end at a horizon."""
+    from rich.console import Console
+
+    from shelfrelay.experiments.capacity import write_outputs
+    from shelfrelay.experiments.runner import (
+        ResultsFile,
+        check_backend,
+        check_output_dir,
+        columns_for,
+        output_lock,
+        run_grid,
+    )
+    from shelfrelay.report.plots import require_plotting
+
+    if args.resume and args.force:
+        raise ParameterError("--resume keeps the rows of results.csv and --force replaces them; give one")
+    require_plotting()
+    grid.all_params = args.all_params
+    jobs = check_backend(args.backend, args.jobs, args.scheduler)
+    err = Console(stderr=True)
+    with output_lock(check_output_dir(args.out)) as d:
+        results = ResultsFile(d / "results.csv", columns_for(grid), resume=args.resume, force=args.force)
+        try:
+            with progress_bar(err) as (bar, task):
+                bar.update(task, total=len(grid))
+                rows = run_grid(grid, jobs=jobs, backend=args.backend, scheduler=args.scheduler,
+                                results=results, progress=lambda n: bar.advance(task, n))
+        finally:
+            results.close()
+        table, files = write_outputs(rows, grid, d)
+    console = Console()
+    for t in table:
+        console.print(
+            f"{t.get('layout', grid.layouts[0].label)} {t['strategy']} rate {t['order_rate']:g} "
+            f"robots {t['robots']}: throughput {t['throughput']:.2f} (offered {t['offered']:.2f}), "
+            f"p95 lead {'-' if t['lead_p95'] is None else format(t['lead_p95'], '.0f')}, "
+            f"saturated in {100 * t['saturated_share']:.0f}% of seeds", highlight=False)
+    console.print(f"results: {d / 'results.csv'}", highlight=False)
+    for f in files:
+        console.print(f"wrote {f}", highlight=False)
+    return 0
+
+
 def _execute(args: argparse.Namespace, grid: Grid, paper: bool) -> int:
     from rich.console import Console
 
@@ -410,5 +456,7 @@ def cmd_capacity(args: argparse.Namespace) -> int:
 def cmd_sweep(args: argparse.Namespace) -> int:
     """``shelfrelay sweep FILE.toml`` or ``--example NAME``: a grid of runs from a sweep file."""
     grid = load_sweep_file(sweep_file_of(args))
+    if grid.lifelong:
+        return _execute_lifelong(args, grid)
     return _execute(args, grid, paper=False)
 

@@ -162,7 +162,7 @@ def row_from_result(run: Run, result_json: str, param_columns: Sequence[str]) ->
     }
     for c in param_columns:
         # Order parameters are not among the model's: the run's own setting or the default.
-        value = d["params"].get(c, dict(run.params).get(c, _core_default(c)))
+        value = d["params"].get(c, dict(run.params).get(c, core_default(c)))
         row[c] = _param_value(str(value))
     for col, key in _METRIC_KEYS.items():
         row[col] = m[key]
@@ -185,7 +185,7 @@ def row_from_result(run: Run, result_json: str, param_columns: Sequence[str]) ->
     return row
 
 
-def _core_default(name: str) -> str:
+def core_default(name: str) -> str:
     """A parameter's default value as text."""
     return next(d for n, d, _ in _core.param_info() if n == name)
 
