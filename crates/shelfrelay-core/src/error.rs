@@ -73,7 +73,10 @@ impl Error {
     /// and are returned as they are, any other is wrapped in [`Error::InFile`].
     pub fn in_file(self, path: &str) -> Self {
         match self {
-            Error::Parse { .. } | Error::Io { .. } | Error::OrderFile { .. } | Error::InFile { .. } => self,
+            Error::Parse { .. }
+            | Error::Io { .. }
+            | Error::OrderFile { .. }
+            | Error::InFile { .. } => self,
             error => Error::InFile {
                 path: path.to_string(),
                 error: Box::new(error),

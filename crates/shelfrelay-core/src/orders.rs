@@ -102,7 +102,12 @@ pub const MAX_HORIZON: u64 = 1_000_000_000;
 ///
 /// Errors: [`Error::UnknownName`] listing every name, [`Error::Parameter`] for a bad value,
 /// an order file's errors.
-pub fn set_param(params: &mut Params, orders: &mut OrderSpec, name: &str, value: &str) -> Result<()> {
+pub fn set_param(
+    params: &mut Params,
+    orders: &mut OrderSpec,
+    name: &str,
+    value: &str,
+) -> Result<()> {
     if is_order_param(name) {
         orders.set(name, value)
     } else {
@@ -112,20 +117,32 @@ pub fn set_param(params: &mut Params, orders: &mut OrderSpec, name: &str, value:
 
 fn number(name: &str, value: &str, lo: f64, hi: f64) -> Result<f64> {
     let v: f64 = value.parse().map_err(|_| {
-        Error::param(name, format!("{value:?} is not a number; allowed: {lo} to {hi}"))
+        Error::param(
+            name,
+            format!("{value:?} is not a number; allowed: {lo} to {hi}"),
+        )
     })?;
     if !(lo..=hi).contains(&v) {
-        return Err(Error::param(name, format!("{v} is out of range; allowed: {lo} to {hi}")));
+        return Err(Error::param(
+            name,
+            format!("{v} is out of range; allowed: {lo} to {hi}"),
+        ));
     }
     Ok(v)
 }
 
 fn whole(name: &str, value: &str, lo: u64, hi: u64) -> Result<u64> {
     let v: i128 = value.parse().map_err(|_| {
-        Error::param(name, format!("{value:?} is not a whole number; allowed: {lo} to {hi}"))
+        Error::param(
+            name,
+            format!("{value:?} is not a whole number; allowed: {lo} to {hi}"),
+        )
     })?;
     if v < lo as i128 || v > hi as i128 {
-        return Err(Error::param(name, format!("{v} is out of range; allowed: {lo} to {hi}")));
+        return Err(Error::param(
+            name,
+            format!("{v} is out of range; allowed: {lo} to {hi}"),
+        ));
     }
     Ok(v as u64)
 }
@@ -239,30 +256,52 @@ impl OrderSpec {
         if self.warmup_steps() >= self.horizon {
             return Err(Error::param(
                 "warmup",
-                format!("{} is not below horizon = {}; nothing would be measured", self.warmup_steps(), self.horizon),
+                format!(
+                    "{} is not below horizon = {}; nothing would be measured",
+                    self.warmup_steps(),
+                    self.horizon
+                ),
             ));
         }
         let is_shelf = |p: Pos| {
-            p.x < layout.width() && p.y < layout.height() && matches!(layout.cell(p), Cell::Shelf { .. })
+            p.x < layout.width()
+                && p.y < layout.height()
+                && matches!(layout.cell(p), Cell::Shelf { .. })
         };
         for &p in &self.inbound {
             if !is_shelf(p) {
                 return Err(Error::param(
                     "inbound",
-                    format!("cell {}:{} of layout {:?} is not a shelf", p.x, p.y, layout.name),
+                    format!(
+                        "cell {}:{} of layout {:?} is not a shelf",
+                        p.x, p.y, layout.name
+                    ),
                 ));
             }
         }
         if layout.shelves().is_empty() {
-            return Err(Error::param("orders", format!("layout {:?} has no shelves for cargo to arrive on", layout.name)));
+            return Err(Error::param(
+                "orders",
+                format!(
+                    "layout {:?} has no shelves for cargo to arrive on",
+                    layout.name
+                ),
+            ));
         }
         if let OrderModel::File(f) = &self.model {
             let n_dest = layout.destinations().len() as u32;
             for o in &f.orders {
-                let bad = |message: String| Error::OrderFile { file: f.name.clone(), line: o.line, message };
+                let bad = |message: String| Error::OrderFile {
+                    file: f.name.clone(),
+                    line: o.line,
+                    message,
+                };
                 if let Some(p) = o.shelf {
                     if !is_shelf(p) {
-                        return Err(bad(format!("cell {}:{} is not a shelf of layout {:?}", p.x, p.y, layout.name)));
+                        return Err(bad(format!(
+                            "cell {}:{} is not a shelf of layout {:?}",
+                            p.x, p.y, layout.name
+                        )));
                     }
                 }
                 if o.to >= n_dest {
@@ -283,12 +322,20 @@ const MAX_ORDER_FILE: u64 = 64 << 20;
 
 /// Reads and parses an order file (see [`parse_order_file`]).
 pub fn read_order_file(path: &str) -> Result<OrderFile> {
-    let io = |message: String| Error::Io { path: path.to_string(), message };
+    let io = |message: String| Error::Io {
+        path: path.to_string(),
+        message,
+    };
     let meta = std::fs::metadata(path).map_err(|e| {
-        io(format!("{e}; orders takes batch, poisson or the path of an order file (CSV)"))
+        io(format!(
+            "{e}; orders takes batch, poisson or the path of an order file (CSV)"
+        ))
     })?;
     if meta.len() > MAX_ORDER_FILE {
-        return Err(io(format!("{} bytes; an order file may have at most {MAX_ORDER_FILE}", meta.len())));
+        return Err(io(format!(
+            "{} bytes; an order file may have at most {MAX_ORDER_FILE}",
+            meta.len()
+        )));
     }
     let text = std::fs::read_to_string(path).map_err(|e| io(e.to_string()))?;
     parse_order_file(path, &text)
@@ -304,9 +351,16 @@ pub fn parse_order_file(name: &str, text: &str) -> Result<OrderFile> {
     let mut orders = Vec::new();
     for (i, raw) in text.lines().enumerate() {
         let line = i + 1;
-        let bad = |message: String| Error::OrderFile { file: name.to_string(), line, message };
+        let bad = |message: String| Error::OrderFile {
+            file: name.to_string(),
+            line,
+            message,
+        };
         let s = raw.trim();
-        if s.is_empty() || s.starts_with('#') || (orders.is_empty() && s.to_ascii_lowercase().starts_with("step")) {
+        if s.is_empty()
+            || s.starts_with('#')
+            || (orders.is_empty() && s.to_ascii_lowercase().starts_with("step"))
+        {
             continue;
         }
         let fields: Vec<&str> = s.split(',').map(str::trim).collect();
@@ -320,21 +374,38 @@ pub fn parse_order_file(name: &str, text: &str) -> Result<OrderFile> {
             .parse()
             .ok()
             .filter(|&v| v <= MAX_HORIZON)
-            .ok_or_else(|| bad(format!("step {:?} is not a whole number from 0 to {MAX_HORIZON}", fields[0])))?;
+            .ok_or_else(|| {
+                bad(format!(
+                    "step {:?} is not a whole number from 0 to {MAX_HORIZON}",
+                    fields[0]
+                ))
+            })?;
         let shelf = match fields[1] {
             "any" => None,
-            c => Some(parse_cell(c).ok_or_else(|| bad(format!("shelf {c:?} is not a cell x:y or any")))?),
+            c => Some(
+                parse_cell(c)
+                    .ok_or_else(|| bad(format!("shelf {c:?} is not a cell x:y or any")))?,
+            ),
         };
         let d = fields[2].strip_prefix(['D', 'd']).unwrap_or(fields[2]);
-        let to: u32 = d
-            .parse()
-            .ok()
-            .filter(|&v: &u32| v >= 1)
-            .ok_or_else(|| bad(format!("destination {:?} is not a destination number (1, 2, ... or D1, D2, ...)", fields[2])))?;
-        orders.push(OrderLine { line, step, shelf, to: to - 1 });
+        let to: u32 = d.parse().ok().filter(|&v: &u32| v >= 1).ok_or_else(|| {
+            bad(format!(
+                "destination {:?} is not a destination number (1, 2, ... or D1, D2, ...)",
+                fields[2]
+            ))
+        })?;
+        orders.push(OrderLine {
+            line,
+            step,
+            shelf,
+            to: to - 1,
+        });
     }
     orders.sort_by_key(|o| o.step);
-    Ok(OrderFile { name: name.to_string(), orders })
+    Ok(OrderFile {
+        name: name.to_string(),
+        orders,
+    })
 }
 
 /// An order that has arrived but found no shelf free for it yet: it waits at the inbound dock.
@@ -398,11 +469,23 @@ impl Arrivals {
         let mut cargo = Vec::new();
         let n_dest = env.layout.destinations().len() as u32;
         let mut taken = vec![false; env.layout.len()];
-        fn put(a: &mut Arrivals, taken: &mut [bool], env: &Env, p: Pos, to: u32, cargo: &mut Vec<Cargo>) {
+        fn put(
+            a: &mut Arrivals,
+            taken: &mut [bool],
+            env: &Env,
+            p: Pos,
+            to: u32,
+            cargo: &mut Vec<Cargo>,
+        ) {
             taken[env.layout.index(p)] = true;
             a.arrived_at.push(0);
             a.arrived += 1;
-            cargo.push(Cargo { id: CargoId(cargo.len() as u32), to, place: Place::Shelf(p), taken_by: None });
+            cargo.push(Cargo {
+                id: CargoId(cargo.len() as u32),
+                to,
+                place: Place::Shelf(p),
+                taken_by: None,
+            });
         }
         match &spec.model {
             OrderModel::Batch => {}
@@ -430,8 +513,11 @@ impl Arrivals {
                         Some(p) if !taken[env.layout.index(p)] => Some(p),
                         Some(_) => None,
                         None => {
-                            let free: Vec<Pos> =
-                                a.candidates(env).into_iter().filter(|&p| !taken[env.layout.index(p)]).collect();
+                            let free: Vec<Pos> = a
+                                .candidates(env)
+                                .into_iter()
+                                .filter(|&p| !taken[env.layout.index(p)])
+                                .collect();
                             (!free.is_empty()).then(|| free[a.rng.random_range(0..free.len())])
                         }
                     };
@@ -440,7 +526,11 @@ impl Arrivals {
                         None => {
                             a.arrived += 1;
                             a.specific += o.shelf.is_some() as usize;
-                            a.pending.push_back(Pending { arrived: 0, shelf: o.shelf, to: o.to });
+                            a.pending.push_back(Pending {
+                                arrived: 0,
+                                shelf: o.shelf,
+                                to: o.to,
+                            });
                         }
                     }
                 }
@@ -492,7 +582,11 @@ impl Arrivals {
                 while self.next <= t as f64 {
                     self.next += self.gap();
                     let to = self.rng.random_range(0..n_dest);
-                    self.pending.push_back(Pending { arrived: t, shelf: None, to });
+                    self.pending.push_back(Pending {
+                        arrived: t,
+                        shelf: None,
+                        to,
+                    });
                     self.arrived += 1;
                     self.window_arrived += measured as u64;
                 }
@@ -501,7 +595,11 @@ impl Arrivals {
                 let f = Arc::clone(f);
                 while let Some(o) = f.orders.get(self.cursor).filter(|o| o.step <= t) {
                     self.cursor += 1;
-                    self.pending.push_back(Pending { arrived: t, shelf: o.shelf, to: o.to });
+                    self.pending.push_back(Pending {
+                        arrived: t,
+                        shelf: o.shelf,
+                        to: o.to,
+                    });
                     self.specific += o.shelf.is_some() as usize;
                     self.arrived += 1;
                     self.window_arrived += measured as u64;
@@ -513,7 +611,11 @@ impl Arrivals {
             return placed;
         }
         let inbound = std::mem::take(&mut self.spec.inbound);
-        let candidates = if inbound.is_empty() { env.layout.shelves() } else { &inbound[..] };
+        let candidates = if inbound.is_empty() {
+            env.layout.shelves()
+        } else {
+            &inbound[..]
+        };
         // In arrival order; once no shelf is free for an `any` order, none is for the later ones
         // either (only orders for a given shelf are still tried): a saturated run's long queue
         // costs no scan per order and step.
@@ -564,7 +666,8 @@ impl Arrivals {
         self.delivered += 1;
         if t > self.spec.warmup_steps() {
             self.window_delivered += 1;
-            self.leads.push((t - self.arrived_at[c.0 as usize] as u64) as u32);
+            self.leads
+                .push((t - self.arrived_at[c.0 as usize] as u64) as u32);
         }
     }
 
@@ -606,7 +709,13 @@ impl Arrivals {
     pub fn stats(&self, t: u64, state: &State) -> OrderStats {
         let warmup = self.spec.warmup_steps();
         let window = t.saturating_sub(warmup);
-        let per_k = |n: u64| if window == 0 { 0.0 } else { 1000.0 * n as f64 / window as f64 };
+        let per_k = |n: u64| {
+            if window == 0 {
+                0.0
+            } else {
+                1000.0 * n as f64 / window as f64
+            }
+        };
         let mut leads = self.leads.clone();
         let waiting = state
             .cargo_list()
@@ -623,16 +732,29 @@ impl Arrivals {
         leads.sort_unstable();
         let pct = |q: f64| -> Option<u32> {
             // The nearest-rank percentile.
-            (!leads.is_empty()).then(|| leads[((q * leads.len() as f64).ceil() as usize).clamp(1, leads.len()) - 1])
+            (!leads.is_empty()).then(|| {
+                leads[((q * leads.len() as f64).ceil() as usize).clamp(1, leads.len()) - 1]
+            })
         };
         let backlog = self.backlog();
-        let growth = backlog.saturating_sub(if t >= warmup { self.backlog_at_warmup } else { 0 });
+        let growth = backlog.saturating_sub(if t >= warmup {
+            self.backlog_at_warmup
+        } else {
+            0
+        });
         let robot_steps: u64 = self.utilization.iter().sum();
-        let share = |k: usize| if robot_steps == 0 { 0.0 } else { self.utilization[k] as f64 / robot_steps as f64 };
+        let share = |k: usize| {
+            if robot_steps == 0 {
+                0.0
+            } else {
+                self.utilization[k] as f64 / robot_steps as f64
+            }
+        };
         OrderStats {
             model: self.spec.get("orders").unwrap_or_default(),
             order_rate: matches!(self.spec.model, OrderModel::Poisson).then_some(self.spec.rate),
-            initial_fill: matches!(self.spec.model, OrderModel::Poisson).then_some(self.spec.initial_fill),
+            initial_fill: matches!(self.spec.model, OrderModel::Poisson)
+                .then_some(self.spec.initial_fill),
             horizon: self.spec.horizon,
             warmup,
             arrived: self.arrived,
@@ -650,7 +772,11 @@ impl Arrivals {
             oldest_waiting: oldest,
             at_dock: self.pending.len() as u64,
             backlog_max: self.backlog_max,
-            backlog_mean: if window == 0 { 0.0 } else { self.backlog_sum as f64 / window as f64 },
+            backlog_mean: if window == 0 {
+                0.0
+            } else {
+                self.backlog_sum as f64 / window as f64
+            },
             saturated: growth > 10 && growth as f64 > 0.1 * self.window_arrived as f64,
             utilization: Utilization {
                 moving: share(0),
@@ -669,12 +795,26 @@ mod tests {
 
     #[test]
     fn an_order_file_parses_with_header_comments_and_both_destination_forms() {
-        let f = parse_order_file("o.csv", "step,shelf,destination\n# a comment\n\n5, 3:4, D2\n0,any,1\n").unwrap();
+        let f = parse_order_file(
+            "o.csv",
+            "step,shelf,destination\n# a comment\n\n5, 3:4, D2\n0,any,1\n",
+        )
+        .unwrap();
         assert_eq!(
             f.orders,
             vec![
-                OrderLine { line: 5, step: 0, shelf: None, to: 0 },
-                OrderLine { line: 4, step: 5, shelf: Some(Pos::new(3, 4)), to: 1 },
+                OrderLine {
+                    line: 5,
+                    step: 0,
+                    shelf: None,
+                    to: 0
+                },
+                OrderLine {
+                    line: 4,
+                    step: 5,
+                    shelf: Some(Pos::new(3, 4)),
+                    to: 1
+                },
             ]
         );
     }
@@ -696,14 +836,23 @@ mod tests {
     fn bad_order_parameters_are_refused_with_the_range() {
         let mut o = OrderSpec::default();
         let e = o.set("order_rate", "-1").unwrap_err().to_string();
-        assert!(e.contains("order_rate: -1 is out of range; allowed: 0 to"), "{e}");
+        assert!(
+            e.contains("order_rate: -1 is out of range; allowed: 0 to"),
+            "{e}"
+        );
         let e = o.set("horizon", "0").unwrap_err().to_string();
-        assert!(e.contains("horizon: 0 is out of range; allowed: 1 to"), "{e}");
+        assert!(
+            e.contains("horizon: 0 is out of range; allowed: 1 to"),
+            "{e}"
+        );
         let e = o.set("initial_fill", "1.5").unwrap_err().to_string();
         assert!(e.contains("initial_fill"), "{e}");
         let e = o.set("inbound", "3:4;x").unwrap_err().to_string();
         assert!(e.contains("\"x\" is not a cell"), "{e}");
-        let e = o.set("orders", "/nonexistent/orders.csv").unwrap_err().to_string();
+        let e = o
+            .set("orders", "/nonexistent/orders.csv")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("cannot read /nonexistent/orders.csv"), "{e}");
     }
 }

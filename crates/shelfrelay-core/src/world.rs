@@ -20,11 +20,11 @@ use crate::error::{Error, Result};
 use crate::graph::planner::Planner;
 use crate::graph::Port;
 use crate::layout::Layout;
+use crate::layout::Pos;
 use crate::metrics::{Metrics, OrderStats, RobotStats, Series};
 use crate::orders::{Arrivals, OrderSpec};
 use crate::state::initial_orders;
 pub use crate::state::{Cargo, CargoId, Place, RobotId, State};
-use crate::layout::Pos;
 use crate::strategy::{self, DropTarget, Strategy};
 use crate::trace::Event;
 use rand::SeedableRng;
@@ -213,8 +213,7 @@ impl World {
                 self.last_progress = self.state.t;
             }
             self.arrivals = Some(a);
-        } else if self.t_total.is_none()
-            && self.state.delivered() == self.state.cargo_list().len()
+        } else if self.t_total.is_none() && self.state.delivered() == self.state.cargo_list().len()
         {
             self.t_total = Some(self.state.t);
         }
@@ -290,7 +289,9 @@ impl World {
 
     /// The lifelong metrics so far (`None` for the batch model).
     pub fn order_stats(&self) -> Option<OrderStats> {
-        self.arrivals.as_ref().map(|a| a.stats(self.state.t, &self.state))
+        self.arrivals
+            .as_ref()
+            .map(|a| a.stats(self.state.t, &self.state))
     }
 
     /// The arrival process, for a run with arriving orders.

@@ -982,7 +982,6 @@ fn the_time_series_counts_every_robot_and_ends_with_the_run() {
 mod orders {
     use super::*;
     use shelfrelay_core::orders::{parse_order_file, OrderModel, OrderSpec};
-    use shelfrelay_core::trace::Event;
     use shelfrelay_core::world::Outcome;
     use std::sync::Arc;
 
@@ -1000,7 +999,13 @@ mod orders {
         o
     }
 
-    fn lifelong(layout: &str, strategy: &str, robots: usize, seed: u64, orders: OrderSpec) -> RunConfig {
+    fn lifelong(
+        layout: &str,
+        strategy: &str,
+        robots: usize,
+        seed: u64,
+        orders: OrderSpec,
+    ) -> RunConfig {
         RunConfig {
             orders,
             ..config(layout, strategy, robots, seed)
@@ -1012,7 +1017,11 @@ mod orders {
         // Rate 20 per 1000 steps over 100,000 steps: N ~ Poisson(2000), sd = sqrt(2000) = 45.
         // Four standard deviations either side (a fair draw falls outside once in 16,000).
         let (rate, horizon) = (20.0, 100_000u64);
-        let o = spec(&[("orders", "poisson"), ("order_rate", "20"), ("horizon", "100000")]);
+        let o = spec(&[
+            ("orders", "poisson"),
+            ("order_rate", "20"),
+            ("horizon", "100000"),
+        ]);
         for seed in [1, 2] {
             let r = simulate(&lifelong("paper-1", "individual", 4, seed, o.clone())).unwrap();
             let s = r.orders.unwrap();
@@ -1036,7 +1045,12 @@ mod orders {
     fn the_same_seed_gives_the_same_arrivals_and_results_for_every_model() {
         let file = "0,any,1\n10,any,2\n10,any,3\n500,any,1\n";
         for o in [
-            spec(&[("orders", "poisson"), ("order_rate", "30"), ("initial_fill", "0.3"), ("horizon", "20000")]),
+            spec(&[
+                ("orders", "poisson"),
+                ("order_rate", "30"),
+                ("initial_fill", "0.3"),
+                ("horizon", "20000"),
+            ]),
             file_spec(file, 3000),
         ] {
             for strategy in ["individual", "cooperative", "adaptive"] {
@@ -1047,7 +1061,11 @@ mod orders {
             }
         }
         // Another seed, other arrivals.
-        let o = spec(&[("orders", "poisson"), ("order_rate", "30"), ("horizon", "20000")]);
+        let o = spec(&[
+            ("orders", "poisson"),
+            ("order_rate", "30"),
+            ("horizon", "20000"),
+        ]);
         let a = simulate(&lifelong("paper-1", "individual", 3, 1, o.clone())).unwrap();
         let b = simulate(&lifelong("paper-1", "individual", 3, 2, o)).unwrap();
         assert_ne!(a.orders.unwrap().arrived, b.orders.unwrap().arrived);
@@ -1084,21 +1102,37 @@ mod orders {
         let trace: serde_json::Value = serde_json::from_str(&trace).unwrap();
         let head = &trace["cargo"];
         assert_eq!(head.as_array().unwrap().len(), 1);
-        assert_eq!((head[0]["x"].as_u64(), head[0]["y"].as_u64(), head[0]["to"].as_u64()), (Some(p.x as u64), Some(p.y as u64), Some(0)));
+        assert_eq!(
+            (
+                head[0]["x"].as_u64(),
+                head[0]["y"].as_u64(),
+                head[0]["to"].as_u64()
+            ),
+            (Some(p.x as u64), Some(p.y as u64), Some(0))
+        );
         let arrivals: Vec<(u64, u64, u64, u64)> = trace["events"]
             .as_array()
             .unwrap()
             .iter()
             .filter(|e| e["e"] == "arrive")
-            .map(|e| (e["t"].as_u64().unwrap(), e["x"].as_u64().unwrap(), e["y"].as_u64().unwrap(), e["to"].as_u64().unwrap()))
+            .map(|e| {
+                (
+                    e["t"].as_u64().unwrap(),
+                    e["x"].as_u64().unwrap(),
+                    e["y"].as_u64().unwrap(),
+                    e["to"].as_u64().unwrap(),
+                )
+            })
             .collect();
         assert_eq!(
             arrivals,
-            vec![(7, q.x as u64, q.y as u64, 11), (250, p.x as u64, p.y as u64, 2)]
+            vec![
+                (7, q.x as u64, q.y as u64, 11),
+                (250, p.x as u64, p.y as u64, 2)
+            ]
         );
         let o = r.orders.unwrap();
         assert_eq!((o.arrived, o.delivered, o.backlog), (3, 3, 0));
-        let _ = Event::Arrive { t: 0, c: 0, x: 0, y: 0, to: 0 };
     }
 
     #[test]
@@ -1123,8 +1157,16 @@ mod orders {
         let (r, trace) = shelfrelay_core::simulate_traced(&cfg).unwrap();
         let trace: serde_json::Value = serde_json::from_str(&trace).unwrap();
         let events = trace["events"].as_array().unwrap();
-        let arrive: Vec<u64> = events.iter().filter(|e| e["e"] == "arrive").map(|e| e["t"].as_u64().unwrap()).collect();
-        assert_eq!(arrive, vec![100, 134], "the third order lands when the shelf is free");
+        let arrive: Vec<u64> = events
+            .iter()
+            .filter(|e| e["e"] == "arrive")
+            .map(|e| e["t"].as_u64().unwrap())
+            .collect();
+        assert_eq!(
+            arrive,
+            vec![100, 134],
+            "the third order lands when the shelf is free"
+        );
         // A drop into a destination of d steps starting at t ends at step t + d - 1.
         let delivered: Vec<u64> = events
             .iter()
@@ -1146,8 +1188,18 @@ mod orders {
 
     #[test]
     fn every_strategy_and_a_mixed_fleet_keep_working_as_orders_arrive() {
-        let o = spec(&[("orders", "poisson"), ("order_rate", "15"), ("initial_fill", "0.2"), ("horizon", "30000")]);
-        for fleet in [vec!["individual"; 4], vec!["cooperative"; 4], vec!["adaptive"; 4], vec!["cooperative", "individual", "cooperative", "individual"]] {
+        let o = spec(&[
+            ("orders", "poisson"),
+            ("order_rate", "15"),
+            ("initial_fill", "0.2"),
+            ("horizon", "30000"),
+        ]);
+        for fleet in [
+            vec!["individual"; 4],
+            vec!["cooperative"; 4],
+            vec!["adaptive"; 4],
+            vec!["cooperative", "individual", "cooperative", "individual"],
+        ] {
             let mut cfg = lifelong("paper-1", "individual", 4, 5, o.clone());
             cfg.strategies = fleet.iter().map(|s| s.to_string()).collect();
             let mut w = World::new(&cfg).unwrap();
@@ -1165,13 +1217,16 @@ mod orders {
                         parked_at[i] = None;
                     }
                 }
-                if w.state.t % 97 == 0 {
+                if w.state.t.is_multiple_of(97) {
                     w.check_invariants().unwrap();
                 }
             }
             let s = w.order_stats().unwrap();
             assert_eq!(w.outcome(), Outcome::Horizon, "{fleet:?}");
-            assert!(resumed >= 4, "{fleet:?}: parked robots resume when orders come ({resumed})");
+            assert!(
+                resumed >= 4,
+                "{fleet:?}: parked robots resume when orders come ({resumed})"
+            );
             assert!(s.window_delivered > 300, "{fleet:?}: {s:?}");
             assert!(!s.saturated, "{fleet:?}: {s:?}");
             let u = &s.utilization;
@@ -1181,7 +1236,11 @@ mod orders {
 
     #[test]
     fn a_rate_beyond_the_fleet_is_saturated_and_says_so() {
-        let o = spec(&[("orders", "poisson"), ("order_rate", "400"), ("horizon", "20000")]);
+        let o = spec(&[
+            ("orders", "poisson"),
+            ("order_rate", "400"),
+            ("horizon", "20000"),
+        ]);
         let r = simulate(&lifelong("paper-1", "individual", 1, 1, o)).unwrap();
         let s = r.orders.unwrap();
         assert!(s.saturated, "{s:?}");
@@ -1197,18 +1256,41 @@ mod orders {
 
     #[test]
     fn bad_order_files_and_parameters_get_clear_errors() {
-        let err = |o: OrderSpec| World::new(&lifelong("paper-1", "individual", 2, 1, o)).err().unwrap().to_string();
+        let err = |o: OrderSpec| {
+            World::new(&lifelong("paper-1", "individual", 2, 1, o))
+                .err()
+                .unwrap()
+                .to_string()
+        };
         // (0, 0) of paper-1 is a track, not a shelf.
         let e = err(file_spec("5,1:1,D1\n6,0:0,D1\n", 100));
-        assert_eq!(e, "test.csv:2: cell 0:0 is not a shelf of layout \"paper-1\"");
+        assert_eq!(
+            e,
+            "test.csv:2: cell 0:0 is not a shelf of layout \"paper-1\""
+        );
         let e = err(file_spec("5,1:1,D1\n6,1:1,D13\n", 100));
         assert_eq!(e, "test.csv:2: destination 13 does not exist; layout \"paper-1\" has destinations 1 to 12");
-        let e = err(spec(&[("orders", "poisson"), ("horizon", "100"), ("warmup", "100")]));
+        let e = err(spec(&[
+            ("orders", "poisson"),
+            ("horizon", "100"),
+            ("warmup", "100"),
+        ]));
         assert!(e.contains("warmup: 100 is not below horizon = 100"), "{e}");
         let e = err(spec(&[("orders", "poisson"), ("inbound", "0:0")]));
-        assert!(e.contains("inbound: cell 0:0 of layout \"paper-1\" is not a shelf"), "{e}");
+        assert!(
+            e.contains("inbound: cell 0:0 of layout \"paper-1\" is not a shelf"),
+            "{e}"
+        );
         let mut o = OrderSpec::default();
-        assert!(o.set("order_rate", "-0.5").unwrap_err().to_string().contains("out of range"));
-        assert!(o.set("horizon", "0").unwrap_err().to_string().contains("horizon: 0 is out of range"));
+        assert!(o
+            .set("order_rate", "-0.5")
+            .unwrap_err()
+            .to_string()
+            .contains("out of range"));
+        assert!(o
+            .set("horizon", "0")
+            .unwrap_err()
+            .to_string()
+            .contains("horizon: 0 is out of range"));
     }
 }
