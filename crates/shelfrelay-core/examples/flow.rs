@@ -60,6 +60,7 @@ fn main() {
                         seed,
                         params,
                         trace: false,
+                        orders: Default::default(),
                     };
                     let t0 = std::time::Instant::now();
                     let r = simulate(&cfg).unwrap();

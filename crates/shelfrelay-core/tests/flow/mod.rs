@@ -242,6 +242,7 @@ fn robots_never_drive_against_a_track() {
             seed: i as u64,
             params: Params::default(),
             trace: false,
+            orders: Default::default(),
         };
         let mut w = World::new(&cfg).unwrap();
         let mut at: Vec<Pos> = w.robots.iter().map(|r| w.env.graph.cell_of(r.node)).collect();
@@ -287,6 +288,7 @@ fn one_way_flow_removes_the_head_on_deadlocks_of_two_way_tracks() {
                     seed,
                     params: Params::default(),
                     trace: false,
+                    orders: Default::default(),
                 })
                 .unwrap();
                 assert!(r.finished, "{flow} seed {seed}: {}", r.reason);
