@@ -32,6 +32,9 @@ pub enum Error {
     /// A file that cannot be read.
     #[error("cannot read {path}: {message}")]
     Io { path: String, message: String },
+    /// A file that cannot be written (a trace: a missing folder, a full disk).
+    #[error("cannot write {path}: {message}")]
+    Write { path: String, message: String },
     /// An error found in the file at `path` (a layout or parameter error, which does not name the
     /// file itself); its kind is the inner error's.
     #[error("{path}: {error}")]
@@ -56,7 +59,7 @@ impl Error {
             Error::Layout { .. } => "layout",
             Error::UnknownName { .. } => "unknown_name",
             Error::Parameter { .. } => "parameter",
-            Error::Io { .. } => "io",
+            Error::Io { .. } | Error::Write { .. } => "io",
             Error::InFile { error, .. } => error.kind(),
         }
     }
@@ -65,7 +68,9 @@ impl Error {
     /// and are returned as they are, any other is wrapped in [`Error::InFile`].
     pub fn in_file(self, path: &str) -> Self {
         match self {
-            Error::Parse { .. } | Error::Io { .. } | Error::InFile { .. } => self,
+            Error::Parse { .. } | Error::Io { .. } | Error::Write { .. } | Error::InFile { .. } => {
+                self
+            }
             error => Error::InFile {
                 path: path.to_string(),
                 error: Box::new(error),

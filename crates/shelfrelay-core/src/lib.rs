@@ -123,6 +123,64 @@ pub fn simulate_traced(config: &world::RunConfig) -> Result<(RunResult, String)>
     let mut cfg = config.clone();
     cfg.trace = true;
     let mut w = world::World::new(&cfg)?;
+    let mut head = trace_head(&w, &cfg);
+    w.run();
+    let result = result_of(&w, &cfg);
+    let (events, truncated_at) = trace::split_truncated(w.events());
+    head.insert("format".into(), trace::FORMAT.into());
+    head.insert("version".into(), trace::VERSION.into());
+    head.insert(
+        "result".into(),
+        serde_json::to_value(&result).expect("a result is plain data"),
+    );
+    if let Some(step) = truncated_at {
+        head.insert("truncated_at".into(), step.into());
+    }
+    Ok((result, trace::to_json(&head, events)))
+}
+
+/// Runs one simulation and writes its trace, version 2 ([`trace::StreamWriter`]), to the file
+/// at `path` as the run produces it: memory stays constant however long the run, and no event
+/// is left out. With `live`, the file is flushed that often, so it can be read while it grows.
+///
+/// Errors: the set-up errors of [`world::World::new`]; [`Error::Io`] when the file cannot be
+/// created or written (a missing folder, a full disk): [`Error::Write`], naming it.
+pub fn simulate_to_file(
+    config: &world::RunConfig,
+    path: &std::path::Path,
+    live: Option<std::time::Duration>,
+) -> Result<RunResult> {
+    let io_error = |e: std::io::Error| Error::Write {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    };
+    let mut cfg = config.clone();
+    cfg.trace = false;
+    let mut w = world::World::new(&cfg)?;
+    let head = trace_head(&w, &cfg);
+    let file = std::fs::File::create(path).map_err(io_error)?;
+    let mut writer =
+        trace::StreamWriter::new(std::io::BufWriter::with_capacity(1 << 16, file), &head)
+            .map_err(io_error)?;
+    if let Some(every) = live {
+        writer = writer.live(every);
+    }
+    w.stream_trace(Box::new(writer));
+    w.run();
+    let result = result_of(&w, &cfg);
+    if let Some(trace::Recorder::Stream(sink)) = w.take_trace() {
+        sink.end(&serde_json::to_value(&result).expect("a result is plain data"))
+            .map_err(io_error)?;
+    }
+    Ok(result)
+}
+
+/// The header of a trace (both versions): the layout, seed, parameters, the robots' start and
+/// the cargo at the start, of a world at step 0.
+fn trace_head(
+    w: &world::World,
+    cfg: &world::RunConfig,
+) -> serde_json::Map<String, serde_json::Value> {
     let initial: Vec<serde_json::Value> = w
         .state
         .cargo_list()
@@ -147,14 +205,9 @@ pub fn simulate_traced(config: &world::RunConfig) -> Result<(RunResult, String)>
             })
         })
         .collect();
-    w.run();
-    let result = result_of(&w, &cfg);
     let l = &cfg.layout;
     let map: Vec<String> = l.to_map().lines().map(str::to_string).collect();
-    let (events, truncated_at) = trace::split_truncated(w.events());
-    let mut trace = serde_json::json!({
-        "format": trace::FORMAT,
-        "version": trace::VERSION,
+    let head = serde_json::json!({
         "layout": {
             "name": l.name,
             "width": l.width(),
@@ -167,13 +220,9 @@ pub fn simulate_traced(config: &world::RunConfig) -> Result<(RunResult, String)>
         "params": cfg.params.to_map(),
         "robots": starts,
         "cargo": initial,
-        "result": result,
     });
-    if let Some(step) = truncated_at {
-        trace["truncated_at"] = step.into();
-    }
-    let serde_json::Value::Object(head) = trace else {
+    let serde_json::Value::Object(head) = head else {
         unreachable!("json! of an object is an object")
     };
-    Ok((result, trace::to_json(&head, events)))
+    head
 }

@@ -1,20 +1,42 @@
-//! The event trace of a run, in a versioned JSON form the web viewer replays step by step.
+//! The event trace of a run, in two versioned forms the web viewer replays step by step
+//! (both documented in `docs/trace.md`).
 //!
-//! Format `shelfrelay-trace`, version 1 (documented in `docs/trace.md`): a header with the layout,
-//! the robots' start, the initial cargo and the parameters, then a list of events. Each event has
-//! `t`, the step it begins on, and `r`, the robot (0-based). An operation that lasts `d` steps
-//! occupies steps `t ..= t + d - 1`; a pick takes the cargo off its shelf, and a drop puts it on
-//! its shelf or into its destination, at the end of that span (step `t + d - 1`).
+//! Version 1 (`shelfrelay run --trace FILE.json`, [`to_json`]): one JSON object with a header (the
+//! layout, the robots' start, the initial cargo, the parameters), the list of events and the
+//! result, built in memory. Each event has `t`, the step it begins on, and `r`, the robot
+//! (0-based). An operation that lasts `d` steps occupies steps `t ..= t + d - 1`; a pick takes the
+//! cargo off its shelf, and a drop puts it on its shelf or into its destination, at the end of
+//! that span (step `t + d - 1`). It records at most [`MAX_EVENTS`] events; a longer run's trace
+//! stops there and says so in its top-level `truncated_at` field.
 //!
-//! A trace records at most [`MAX_EVENTS`] events; a longer run's trace stops there and says so in
-//! its top-level `truncated_at` field (the step of the first event left out).
+//! Version 2 ([`StreamWriter`]): gzip-compressed lines of JSON written as the run produces them
+//! (memory stays constant, no cap): the header line (with the table of event [`KINDS`]), one line
+//! per event as a compact array `[kind, t, r, fields...]`, and a last line with the result.
 
 use serde::Serialize;
+use std::io::{self, Write};
+use std::time::{Duration, Instant};
 
 /// The name of the trace format.
 pub const FORMAT: &str = "shelfrelay-trace";
-/// The version of the trace format this build writes.
+/// The version of the in-memory JSON trace ([`to_json`]).
 pub const VERSION: u32 = 1;
+/// The version of the streamed, gzip-compressed trace ([`StreamWriter`]).
+pub const STREAM_VERSION: u32 = 2;
+
+/// The event kinds of version 2 and their fields after `t` and `r`, in the order an event line
+/// holds them: the line `[k, t, r, f1, f2, ...]` is an event of kind `KINDS[k]`. The header
+/// carries this table, so a reader decodes by it and skips a kind it does not know; a new kind
+/// is a new row at the end.
+pub const KINDS: &[(&str, &[&str])] = &[
+    ("move", &["x", "y", "port", "d"]),
+    ("straight", &["port", "d"]),
+    ("turn", &["port", "d"]),
+    ("pick", &["c", "x", "y", "d"]),
+    ("drop", &["c", "x", "y", "d", "into"]),
+    ("wait", &["x", "y", "d"]),
+    ("task", &["task", "x", "y", "replan"]),
+];
 
 /// One thing a robot did.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize)]
@@ -109,12 +131,33 @@ pub fn with_max_events<T>(cap: usize, f: impl FnOnce() -> T) -> T {
     f()
 }
 
-/// Records `event` in `trace` when a trace is being recorded, up to the event cap
-/// ([`MAX_EVENTS`]): the first event over it is replaced by an [`Event::Truncated`] marker and
-/// every later one is dropped. Every event the world records goes through here.
+/// Where a world's events go while it runs.
+pub enum Recorder {
+    /// Kept in memory (version 1), up to the event cap ([`MAX_EVENTS`]).
+    Memory(Vec<Event>),
+    /// Handed to a sink as they happen (version 2: [`StreamWriter`]); nothing is kept.
+    Stream(Box<dyn EventSink>),
+}
+
+/// What takes a world's events one by one as they happen (a [`StreamWriter`]).
+pub trait EventSink: Send {
+    /// Takes one event.
+    fn event(&mut self, e: &Event);
+    /// Ends the trace with the run's result (the last line); returns the first write error.
+    fn end(self: Box<Self>, result: &serde_json::Value) -> io::Result<()>;
+}
+
+/// Records `event` when a trace is being recorded: into the sink of a streamed trace, or into
+/// the list of an in-memory one up to the event cap ([`MAX_EVENTS`]), where the first event over
+/// it is replaced by an [`Event::Truncated`] marker and every later one is dropped. Every event
+/// the world records goes through here.
 #[inline]
-pub fn record(trace: &mut Option<Vec<Event>>, event: Event) {
-    let Some(events) = trace else { return };
+pub fn record(trace: &mut Option<Recorder>, event: Event) {
+    let events = match trace {
+        None => return,
+        Some(Recorder::Stream(sink)) => return sink.event(&event),
+        Some(Recorder::Memory(events)) => events,
+    };
     if matches!(events.last(), Some(Event::Truncated { .. })) {
         return;
     }
@@ -168,6 +211,143 @@ pub fn to_json(head: &serde_json::Map<String, serde_json::Value>, events: &[Even
     out
 }
 
+/// Writes a version-2 trace as the run produces it: gzip-compressed lines of JSON, the header
+/// first, then one line per event (`[k, t, r, fields...]` by [`KINDS`]), then
+/// `{"result": ..., "events": N}` ([`StreamWriter::finish`]). Memory stays that of one line and
+/// the compressor's window, however long the run. The first write error stops writing; `finish`
+/// returns it.
+pub struct StreamWriter<W: Write> {
+    out: flate2::write::GzEncoder<W>,
+    line: Vec<u8>,
+    events: u64,
+    error: Option<io::Error>,
+    /// With [`StreamWriter::live`]: flush the compressed stream this often, so a reader of the
+    /// growing file (the viewer's server) gets the events while the run goes on.
+    flush_every: Option<Duration>,
+    last_flush: Instant,
+}
+
+impl<W: Write> StreamWriter<W> {
+    /// Starts a trace on `out` with the fields of `head` (layout, seed, params, robots, cargo)
+    /// in its header line, `format`, `version` and `kinds` added.
+    ///
+    /// Errors: writing to `out` failed.
+    pub fn new(out: W, head: &serde_json::Map<String, serde_json::Value>) -> io::Result<Self> {
+        let mut head = head.clone();
+        head.insert("format".into(), FORMAT.into());
+        head.insert("version".into(), STREAM_VERSION.into());
+        let kinds: Vec<Vec<&str>> = KINDS
+            .iter()
+            .map(|(name, fields)| {
+                std::iter::once(*name)
+                    .chain(fields.iter().copied())
+                    .collect()
+            })
+            .collect();
+        head.insert("kinds".into(), serde_json::json!(kinds));
+        // Level 6 (zlib's default) costs about twice the time of level 1 and gives a third less.
+        let mut out = flate2::write::GzEncoder::new(out, flate2::Compression::new(6));
+        out.write_all(serde_json::Value::Object(head).to_string().as_bytes())?;
+        out.write_all(b"\n")?;
+        Ok(StreamWriter {
+            out,
+            line: Vec::with_capacity(64),
+            events: 0,
+            error: None,
+            flush_every: None,
+            last_flush: Instant::now(),
+        })
+    }
+
+    /// Flushes the compressed stream at least every `every` while events come (and now), so
+    /// what is written so far can be read before the run ends.
+    pub fn live(mut self, every: Duration) -> Self {
+        self.flush_every = Some(every);
+        if let Err(e) = self.out.flush() {
+            self.error.get_or_insert(e);
+        }
+        self
+    }
+
+    /// Events written so far.
+    pub fn events(&self) -> u64 {
+        self.events
+    }
+
+    /// Ends the trace with its last line, `{"result": result, "events": N}`, and the gzip
+    /// trailer; returns the writer.
+    ///
+    /// Errors: the first write error of the trace (a full disk, say).
+    pub fn finish(mut self, result: &serde_json::Value) -> io::Result<W> {
+        if let Some(e) = self.error.take() {
+            return Err(e);
+        }
+        let last = serde_json::json!({"result": result, "events": self.events});
+        self.out.write_all(last.to_string().as_bytes())?;
+        self.out.write_all(b"\n")?;
+        let mut w = self.out.finish()?;
+        w.flush()?;
+        Ok(w)
+    }
+}
+
+impl<W: Write + Send> EventSink for StreamWriter<W> {
+    fn event(&mut self, e: &Event) {
+        if self.error.is_some() || matches!(e, Event::Truncated { .. }) {
+            return;
+        }
+        self.line.clear();
+        e.write_line(&mut self.line);
+        self.events += 1;
+        let mut res = self.out.write_all(&self.line);
+        if let Some(every) = self.flush_every {
+            if self.events % 256 == 0 && self.last_flush.elapsed() >= every {
+                self.last_flush = Instant::now();
+                res = res.and_then(|_| self.out.flush());
+            }
+        }
+        if let Err(err) = res {
+            self.error = Some(err);
+        }
+    }
+
+    fn end(self: Box<Self>, result: &serde_json::Value) -> io::Result<()> {
+        self.finish(result).map(drop)
+    }
+}
+
+/// Appends `v` in decimal.
+fn push_num(out: &mut Vec<u8>, v: u64) {
+    let mut buf = [0u8; 20];
+    let mut i = buf.len();
+    let mut v = v;
+    loop {
+        i -= 1;
+        buf[i] = b'0' + (v % 10) as u8;
+        v /= 10;
+        if v == 0 {
+            break;
+        }
+    }
+    out.extend_from_slice(&buf[i..]);
+}
+
+/// Appends `,"name"` (the names written are the core's own: capitals, digits and `_`).
+fn push_name(out: &mut Vec<u8>, name: &str) {
+    debug_assert!(!name.contains(['"', '\\']));
+    out.extend_from_slice(b",\"");
+    out.extend_from_slice(name.as_bytes());
+    out.push(b'"');
+}
+
+fn push_opt(out: &mut Vec<u8>, v: Option<u32>) {
+    out.push(b',');
+    match v {
+        Some(v) => push_num(out, v.into()),
+        None => out.extend_from_slice(b"null"),
+    }
+}
+
 impl Event {
     /// The step the event begins on.
     pub fn t(&self) -> u64 {
@@ -181,6 +361,69 @@ impl Event {
             | Event::Task { t, .. }
             | Event::Truncated { t } => t,
         }
+    }
+
+    /// Appends the event's version-2 line, `[k,t,r,fields...]` and a newline ([`KINDS`]).
+    pub fn write_line(&self, out: &mut Vec<u8>) {
+        let (k, t, r) = match *self {
+            Event::Move { t, r, .. } => (0, t, r),
+            Event::Straight { t, r, .. } => (1, t, r),
+            Event::Turn { t, r, .. } => (2, t, r),
+            Event::Pick { t, r, .. } => (3, t, r),
+            Event::Drop { t, r, .. } => (4, t, r),
+            Event::Wait { t, r, .. } => (5, t, r),
+            Event::Task { t, r, .. } => (6, t, r),
+            Event::Truncated { .. } => return,
+        };
+        out.push(b'[');
+        push_num(out, k);
+        out.push(b',');
+        push_num(out, t);
+        out.push(b',');
+        push_num(out, r.into());
+        match *self {
+            Event::Move { x, y, port, d, .. } => {
+                push_opt(out, Some(x));
+                push_opt(out, Some(y));
+                match port {
+                    Some(p) => push_name(out, p),
+                    None => out.extend_from_slice(b",null"),
+                }
+                push_opt(out, Some(d));
+            }
+            Event::Straight { port, d, .. } | Event::Turn { port, d, .. } => {
+                push_name(out, port);
+                push_opt(out, Some(d));
+            }
+            Event::Pick { c, x, y, d, .. } => {
+                for v in [c, x, y, d] {
+                    push_opt(out, Some(v));
+                }
+            }
+            Event::Drop {
+                c, x, y, d, into, ..
+            } => {
+                for v in [c, x, y, d] {
+                    push_opt(out, Some(v));
+                }
+                push_name(out, into);
+            }
+            Event::Wait { x, y, d, .. } => {
+                for v in [x, y, d] {
+                    push_opt(out, Some(v));
+                }
+            }
+            Event::Task {
+                task, x, y, replan, ..
+            } => {
+                push_name(out, task);
+                push_opt(out, x);
+                push_opt(out, y);
+                out.extend_from_slice(if replan { b",true" } else { b",false" });
+            }
+            Event::Truncated { .. } => {}
+        }
+        out.extend_from_slice(b"]\n");
     }
 }
 
@@ -200,13 +443,15 @@ mod tests {
 
     #[test]
     fn recording_stops_at_the_cap_and_says_where() {
-        let mut trace = Some(Vec::new());
+        let mut trace = Some(Recorder::Memory(Vec::new()));
         with_max_events(3, || {
             for t in 1..=10 {
                 record(&mut trace, wait(t));
             }
         });
-        let events = trace.unwrap();
+        let Some(Recorder::Memory(events)) = trace else {
+            unreachable!()
+        };
         assert_eq!(
             events.len(),
             4,
@@ -233,16 +478,116 @@ mod tests {
 
     #[test]
     fn under_the_cap_nothing_is_marked_and_no_trace_records_nothing() {
-        let mut trace = Some(Vec::new());
+        let mut trace = Some(Recorder::Memory(Vec::new()));
         with_max_events(3, || {
             for t in 1..=3 {
                 record(&mut trace, wait(t));
             }
         });
-        let events = trace.unwrap();
+        let Some(Recorder::Memory(events)) = trace else {
+            unreachable!()
+        };
         assert_eq!(split_truncated(&events), (&events[..], None));
         let mut none = None;
         record(&mut none, wait(1));
         assert!(none.is_none());
+    }
+
+    #[test]
+    fn a_line_decoded_by_the_kind_table_is_the_event_as_version_1_writes_it() {
+        let events = [
+            Event::Move {
+                t: 1,
+                r: 2,
+                x: 3,
+                y: 4,
+                port: Some("E"),
+                d: 1,
+            },
+            Event::Move {
+                t: 12_345_678_901,
+                r: 0,
+                x: 0,
+                y: 0,
+                port: None,
+                d: 7,
+            },
+            Event::Straight {
+                t: 5,
+                r: 1,
+                port: "W",
+                d: 1,
+            },
+            Event::Turn {
+                t: 5,
+                r: 1,
+                port: "N",
+                d: 22,
+            },
+            Event::Pick {
+                t: 9,
+                r: 3,
+                c: 17,
+                x: 2,
+                y: 5,
+                d: 5,
+            },
+            Event::Drop {
+                t: 9,
+                r: 3,
+                c: 17,
+                x: 2,
+                y: 5,
+                d: 5,
+                into: "destination",
+            },
+            Event::Drop {
+                t: 9,
+                r: 3,
+                c: 0,
+                x: 2,
+                y: 5,
+                d: 0,
+                into: "shelf",
+            },
+            wait(10),
+            Event::Task {
+                t: 11,
+                r: 0,
+                task: "GOTO_PICK",
+                x: Some(4),
+                y: Some(1),
+                replan: true,
+            },
+            Event::Task {
+                t: 11,
+                r: 0,
+                task: "PARKED",
+                x: None,
+                y: None,
+                replan: false,
+            },
+        ];
+        let mut seen = std::collections::BTreeSet::new();
+        for e in &events {
+            let mut line = Vec::new();
+            e.write_line(&mut line);
+            assert_eq!(line.last(), Some(&b'\n'), "one line each");
+            let arr: Vec<serde_json::Value> = serde_json::from_slice(&line).unwrap();
+            let k = arr[0].as_u64().unwrap() as usize;
+            let (name, fields) = KINDS[k];
+            seen.insert(k);
+            assert_eq!(
+                arr.len(),
+                3 + fields.len(),
+                "{name}: a value for each field"
+            );
+            let mut obj = serde_json::json!({"e": name, "t": arr[1], "r": arr[2]});
+            for (f, v) in fields.iter().zip(&arr[3..]) {
+                obj[*f] = v.clone();
+            }
+            assert_eq!(obj, serde_json::to_value(e).unwrap());
+        }
+        assert_eq!(seen.len(), KINDS.len(), "every kind tried");
     }
 }

@@ -24,7 +24,7 @@ use crate::metrics::{Metrics, RobotStats, Series};
 use crate::state::initial_orders;
 pub use crate::state::{Cargo, CargoId, Place, RobotId, State};
 use crate::strategy::{self, Strategy};
-use crate::trace::Event;
+use crate::trace::{Event, EventSink, Recorder};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use robot::Op;
@@ -64,7 +64,7 @@ pub struct World {
     planner: Planner,
     rng: ChaCha8Rng,
     seed: u64,
-    trace: Option<Vec<Event>>,
+    trace: Option<Recorder>,
     t_total: Option<u64>,
     t_parked: Option<u64>,
     /// The last step a cargo was picked or dropped, or a robot parked.
@@ -155,7 +155,7 @@ impl World {
             planner,
             rng,
             seed: config.seed,
-            trace: config.trace.then(Vec::new),
+            trace: config.trace.then(|| Recorder::Memory(Vec::new())),
             t_total: None,
             t_parked: None,
             last_progress: 0,
@@ -397,9 +397,23 @@ impl World {
         )
     }
 
-    /// The recorded events (empty when the trace was not asked for).
+    /// The events recorded in memory (empty when the trace was not asked for or is streamed).
     pub fn events(&self) -> &[Event] {
-        self.trace.as_deref().unwrap_or(&[])
+        match &self.trace {
+            Some(Recorder::Memory(events)) => events,
+            _ => &[],
+        }
+    }
+
+    /// From now on, hands every event to `sink` as it happens instead of keeping it (a
+    /// streamed, version-2 trace: [`crate::trace::StreamWriter`]). Changes nothing in the run.
+    pub fn stream_trace(&mut self, sink: Box<dyn EventSink>) {
+        self.trace = Some(Recorder::Stream(sink));
+    }
+
+    /// Takes the trace's recorder out of the world (recording stops).
+    pub fn take_trace(&mut self) -> Option<Recorder> {
+        self.trace.take()
     }
 
     /// The planner's counters: searches made and nodes settled.

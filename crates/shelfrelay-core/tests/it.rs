@@ -971,3 +971,79 @@ fn the_time_series_counts_every_robot_and_ends_with_the_run() {
         serde_json::to_string(&whole).unwrap()
     );
 }
+
+/// The lines of a version-2 trace file: gunzipped, each parsed as JSON.
+fn stream_lines(path: &std::path::Path) -> Vec<serde_json::Value> {
+    use std::io::BufRead;
+    let file = std::fs::File::open(path).unwrap();
+    let lines = std::io::BufReader::new(flate2::read::GzDecoder::new(file)).lines();
+    lines
+        .map(|l| serde_json::from_str(&l.unwrap()).unwrap())
+        .collect()
+}
+
+#[test]
+fn a_streamed_trace_holds_what_the_in_memory_trace_holds() {
+    use shelfrelay_core::{simulate_to_file, simulate_traced, trace};
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("traces");
+    std::fs::create_dir_all(&dir).unwrap();
+    for (layout, strategy, robots, seed) in [
+        ("figure-4", "cooperative", 2, 3),
+        ("paper-1", "individual", 4, 1),
+    ] {
+        let cfg = config(layout, strategy, robots, seed);
+        let (result, v1) = simulate_traced(&cfg).unwrap();
+        let v1: serde_json::Value = serde_json::from_str(&v1).unwrap();
+        let path = dir.join(format!("{layout}.trace.gz"));
+        let streamed = simulate_to_file(&cfg, &path, None).unwrap();
+        assert_eq!(
+            serde_json::to_string(&streamed).unwrap(),
+            serde_json::to_string(&result).unwrap(),
+            "writing the trace changes nothing in the run"
+        );
+        let lines = stream_lines(&path);
+        let (head, rest) = lines.split_first().unwrap();
+        let (last, events) = rest.split_last().unwrap();
+        assert_eq!(
+            (head["format"].as_str(), head["version"].as_u64()),
+            (Some(trace::FORMAT), Some(2))
+        );
+        for key in ["layout", "seed", "params", "robots", "cargo"] {
+            assert_eq!(head[key], v1[key], "{layout}: header field {key}");
+        }
+        let kinds = head["kinds"].as_array().unwrap();
+        let decoded: Vec<serde_json::Value> = events
+            .iter()
+            .map(|line| {
+                let a = line.as_array().unwrap();
+                let kind = kinds[a[0].as_u64().unwrap() as usize].as_array().unwrap();
+                let mut e = serde_json::json!({"e": kind[0], "t": a[1], "r": a[2]});
+                for (f, v) in kind[1..].iter().zip(&a[3..]) {
+                    e[f.as_str().unwrap()] = v.clone();
+                }
+                e
+            })
+            .collect();
+        assert!(decoded.len() > 100, "{layout}: a real run's events");
+        assert_eq!(
+            &decoded,
+            v1["events"].as_array().unwrap(),
+            "{layout}: every event, in order"
+        );
+        assert_eq!(last["result"], v1["result"]);
+        assert_eq!(last["events"].as_u64(), Some(decoded.len() as u64));
+    }
+}
+
+#[test]
+fn a_trace_file_that_cannot_be_written_is_an_error_naming_it() {
+    let cfg = config("figure-4", "cooperative", 2, 3);
+    let path = std::path::Path::new("/nonexistent-dir/run.trace.gz");
+    let e = shelfrelay_core::simulate_to_file(&cfg, path, None).unwrap_err();
+    assert_eq!(e.kind(), "io");
+    let msg = e.to_string();
+    assert!(
+        msg.starts_with("cannot write /nonexistent-dir/run.trace.gz: "),
+        "{msg}"
+    );
+}

@@ -329,6 +329,30 @@ fn simulate(
     })
 }
 
+/// Runs one simulation and writes its trace, version 2 (gzip-compressed lines of JSON), to the
+/// file at `path` as it is produced; returns the result JSON. With `live_ms > 0` the file is
+/// flushed that often, so it can be read while the run goes on.
+#[pyfunction]
+#[pyo3(signature = (layout, strategies, seed, params, path, live_ms = 0))]
+fn simulate_to_file(
+    py: Python<'_>,
+    layout: &Layout,
+    strategies: Vec<String>,
+    seed: u64,
+    params: Vec<(String, String)>,
+    path: &Bound<'_, PyAny>,
+    live_ms: u64,
+) -> PyResult<String> {
+    let layout = layout.clone();
+    let path = path_arg(path)?;
+    enter(py, move || {
+        let cfg = config(&layout, strategies, seed, params)?;
+        let live = (live_ms > 0).then(|| std::time::Duration::from_millis(live_ms));
+        let r = core::simulate_to_file(&cfg, &path, live)?;
+        Ok(serde_json::to_string(&r).expect("result serializes"))
+    })
+}
+
 /// Runs many simulations of one layout in this thread with the GIL released; returns one result
 /// JSON per `(strategies, seed, params)` job, in order.
 #[pyfunction]
@@ -737,10 +761,23 @@ fn param_info() -> Vec<(String, String, String)> {
         .collect()
 }
 
-/// The trace format name and the version this build writes.
+/// The trace format name and the version of the in-memory JSON trace (`trace_json`).
 #[pyfunction]
 fn trace_format() -> (String, u32) {
     (core::trace::FORMAT.to_string(), core::trace::VERSION)
+}
+
+/// The version of the streamed trace (`simulate_to_file`) and its event kinds: `(name, fields
+/// after t and r)` in the order of their numbers.
+#[pyfunction]
+fn trace_stream_format() -> (u32, Vec<(String, Vec<String>)>) {
+    (
+        core::trace::STREAM_VERSION,
+        core::trace::KINDS
+            .iter()
+            .map(|(n, f)| (n.to_string(), f.iter().map(|x| x.to_string()).collect()))
+            .collect(),
+    )
 }
 
 /// Panics inside the core call wrapper, for the test that no panic crosses into Python as an
@@ -757,6 +794,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Layout>()?;
     m.add_class::<World>()?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate_to_file, m)?)?;
+    m.add_function(wrap_pyfunction!(trace_stream_format, m)?)?;
     m.add_function(wrap_pyfunction!(simulate_many, m)?)?;
     m.add_function(wrap_pyfunction!(simulate_many_timed, m)?)?;
     m.add_function(wrap_pyfunction!(check_params, m)?)?;
