@@ -68,6 +68,9 @@ def cmd_run(args: argparse.Namespace) -> int:
     params = parse_params(args.param)
     if args.max_steps is not None:
         params["max_steps"] = str(args.max_steps)
+    # FILE.json: the version-1 JSON trace, built in memory (at most 1,000,000 events); any other
+    # name: version 2, gzip-compressed lines of JSON written as the run goes (docs/trace.md).
+    json_trace = args.trace is not None and args.trace.lower().endswith(".json")
     if args.trace is not None:
         from shelfrelay.experiments.runner import check_output_file
 
@@ -77,10 +80,10 @@ def cmd_run(args: argparse.Namespace) -> int:
         strategy=args.strategy,
         robots=args.robots,
         seed=args.seed,
-        trace=args.trace is not None,
+        trace=json_trace or (args.trace if args.trace is not None else False),
         **params,
     )
-    if args.trace is not None:
+    if json_trace:
         try:
             Path(args.trace).write_text(r.trace_json or "", encoding="utf-8")
         except OSError as e:
@@ -91,10 +94,11 @@ def cmd_run(args: argparse.Namespace) -> int:
         echo(summary(r))
         if args.trace is not None:
             echo(f"\ntrace written to {args.trace} (view it with: shelfrelay view {args.trace})")
-            cut = (r.trace or {}).get("truncated_at")
+            cut = (r.trace or {}).get("truncated_at") if json_trace else None
             if cut is not None:
-                echo(f"the trace stops at step {cut} of {r.steps}: a trace holds at most 1,000,000 "
-                     "events (docs/trace.md)")
+                stem = args.trace[: -len(".json")]
+                echo(f"the trace stops at step {cut} of {r.steps}: a .json trace holds at most 1,000,000 "
+                     f"events; for the whole run write a compressed one: --trace {stem}.trace.gz (docs/trace.md)")
     return 0 if r.finished else 3
 
 
@@ -157,7 +161,12 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--max-steps", type=whole_number, default=None, help="step budget (default 1000000)")
     add_param(run)
     run.add_argument("--json", action="store_true", help="print the full result as JSON")
-    run.add_argument("--trace", metavar="FILE", help="write the event trace (JSON) for the viewer")
+    run.add_argument(
+        "--trace", metavar="FILE",
+        help="write the event trace for the viewer: FILE.trace.gz (any name not ending in .json) "
+             "is written as the run goes, gzip-compressed, whole however long the run; FILE.json "
+             "is one JSON object of at most 1,000,000 events (docs/trace.md)",
+    )
     run.set_defaults(func=cmd_run)
 
     lay = sub.add_parser("layouts", help="list the shipped layouts, or draw one", description="List the shipped layouts; --show NAME|FILE prints a layout's map.")

@@ -361,7 +361,7 @@ def simulate(
     robots: int = 4,
     seed: int = 1,
     *,
-    trace: bool = False,
+    trace: bool | str | os.PathLike[str] = False,
     series: int = 0,
     **params: Any,
 ) -> RunResult:
@@ -377,7 +377,10 @@ def simulate(
             ``docs/stepping.md``) goes wherever a tag goes: ``[MyRule(), "cooperative"]``.
         robots: number of robots (at least 1, at most the layout's parking places).
         seed: the seed of the run's random numbers (cargo destinations, waits), 0 to 2**64-1.
-        trace: also record the event trace (``result.trace``) for the viewer.
+        trace: also record the event trace for the viewer: ``True`` keeps it in memory
+            (``result.trace``, version 1 JSON, at most 1,000,000 events), a file path writes it
+            there as the run goes (version 2, gzip-compressed lines of JSON, any length, constant
+            memory; ``docs/trace.md``).
         series: record the time series (``result.series()``) every this many steps; 0: none.
         **params: model parameters by name, e.g. ``gt=22``, ``max_steps=50000``
             (``shelfrelay.params()`` lists them).
@@ -398,13 +401,18 @@ def simulate(
         return World(lay, strategy, robots, seed, series_every=series, **params).run()
     tags = resolve_strategies(strategy, robots)
     check_seed(seed)
-    if not isinstance(trace, bool):
-        raise ParameterError(f"invalid parameter trace: {shown(trace)}; allowed: True or False")
+    if not isinstance(trace, (bool, str, os.PathLike)):
+        raise ParameterError(
+            f"invalid parameter trace: {shown(trace)}; allowed: True, False or a file path"
+        )
     if isinstance(series, bool) or not isinstance(series, int) or series < 0:
         raise ParameterError(
             f"invalid parameter series: {shown(series)}; allowed: a whole number, 0 (none) or more"
         )
     if series and trace:
         raise ParameterError("invalid parameters: series and trace cannot be recorded in one run; run twice")
+    if not isinstance(trace, bool):
+        result = _core.simulate_to_file(lay, tags, seed, param_pairs(params), trace)
+        return RunResult.from_json(result)
     result, trace_text = _core.simulate(lay, tags, seed, param_pairs(params), trace, series)
     return RunResult.from_json(result, trace_text)

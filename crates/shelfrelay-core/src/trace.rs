@@ -11,7 +11,8 @@
 //!
 //! Version 2 ([`StreamWriter`]): gzip-compressed lines of JSON written as the run produces them
 //! (memory stays constant, no cap): the header line (with the table of event [`KINDS`]), one line
-//! per event as a compact array `[kind, t, r, fields...]`, and a last line with the result.
+//! per event as a compact array `[kind, dt, r, fields...]` (`dt`: steps since the event before),
+//! and a last line with the result.
 
 use serde::Serialize;
 use std::io::{self, Write};
@@ -25,7 +26,8 @@ pub const VERSION: u32 = 1;
 pub const STREAM_VERSION: u32 = 2;
 
 /// The event kinds of version 2 and their fields after `t` and `r`, in the order an event line
-/// holds them: the line `[k, t, r, f1, f2, ...]` is an event of kind `KINDS[k]`. The header
+/// holds them: the line `[k, dt, r, f1, f2, ...]` is an event of kind `KINDS[k]` on step `dt`
+/// after the event before it (after step 0 for the first). The header
 /// carries this table, so a reader decodes by it and skips a kind it does not know; a new kind
 /// is a new row at the end.
 pub const KINDS: &[(&str, &[&str])] = &[
@@ -212,26 +214,38 @@ pub fn to_json(head: &serde_json::Map<String, serde_json::Value>, events: &[Even
 }
 
 /// Writes a version-2 trace as the run produces it: gzip-compressed lines of JSON, the header
-/// first, then one line per event (`[k, t, r, fields...]` by [`KINDS`]), then
-/// `{"result": ..., "events": N}` ([`StreamWriter::finish`]). Memory stays that of one line and
-/// the compressor's window, however long the run. The first write error stops writing; `finish`
+/// first, then one line per event (`[k, dt, r, fields...]` by [`KINDS`], `dt` the steps since the
+/// event before), then `{"result": ..., "events": N}` ([`StreamWriter::finish`]). The lines are
+/// compressed and written on a thread of their own, so the run does not wait for the compressor
+/// when a core is free. Memory stays a few blocks of lines (at most [`BLOCK`] bytes each) and the
+/// compressor's window, however long the run. The first write error stops writing; `finish`
 /// returns it.
-pub struct StreamWriter<W: Write> {
-    out: flate2::write::GzEncoder<W>,
-    line: Vec<u8>,
+pub struct StreamWriter<W: Write + Send + 'static> {
+    tx: Option<std::sync::mpsc::SyncSender<Block>>,
+    worker: Option<std::thread::JoinHandle<io::Result<W>>>,
+    buf: Vec<u8>,
     events: u64,
-    error: Option<io::Error>,
+    /// The step of the last event written (each line holds its step less this).
+    last_t: u64,
     /// With [`StreamWriter::live`]: flush the compressed stream this often, so a reader of the
     /// growing file (the viewer's server) gets the events while the run goes on.
     flush_every: Option<Duration>,
     last_flush: Instant,
 }
 
-impl<W: Write> StreamWriter<W> {
+/// Bytes of lines handed to the compressing thread at once.
+pub const BLOCK: usize = 1 << 18;
+/// Blocks waiting for the compressing thread at most (then the run waits for it).
+const QUEUED_BLOCKS: usize = 4;
+
+/// Lines for the compressing thread, and whether to flush after them.
+struct Block(Vec<u8>, bool);
+
+impl<W: Write + Send + 'static> StreamWriter<W> {
     /// Starts a trace on `out` with the fields of `head` (layout, seed, params, robots, cargo)
     /// in its header line, `format`, `version` and `kinds` added.
     ///
-    /// Errors: writing to `out` failed.
+    /// Errors: the compressing thread cannot be started.
     pub fn new(out: W, head: &serde_json::Map<String, serde_json::Value>) -> io::Result<Self> {
         let mut head = head.clone();
         head.insert("format".into(), FORMAT.into());
@@ -245,15 +259,30 @@ impl<W: Write> StreamWriter<W> {
             })
             .collect();
         head.insert("kinds".into(), serde_json::json!(kinds));
-        // Level 6 (zlib's default) costs about twice the time of level 1 and gives a third less.
-        let mut out = flate2::write::GzEncoder::new(out, flate2::Compression::new(6));
-        out.write_all(serde_json::Value::Object(head).to_string().as_bytes())?;
-        out.write_all(b"\n")?;
+        let (tx, rx) = std::sync::mpsc::sync_channel::<Block>(QUEUED_BLOCKS);
+        let worker = std::thread::Builder::new()
+            .name("shelfrelay-trace".into())
+            .spawn(move || {
+                // Level 2: on the 50-robot large-100x50 run (6 million events) level 6 took
+                // six times as long for a file 10% smaller (docs/trace.md).
+                let mut enc = flate2::write::GzEncoder::new(out, flate2::Compression::new(2));
+                for Block(bytes, flush) in rx {
+                    enc.write_all(&bytes)?;
+                    if flush {
+                        enc.flush()?;
+                    }
+                }
+                enc.finish()
+            })?;
+        let mut buf = Vec::with_capacity(BLOCK + 4096);
+        buf.extend_from_slice(serde_json::Value::Object(head).to_string().as_bytes());
+        buf.push(b'\n');
         Ok(StreamWriter {
-            out,
-            line: Vec::with_capacity(64),
+            tx: Some(tx),
+            worker: Some(worker),
+            buf,
             events: 0,
-            error: None,
+            last_t: 0,
             flush_every: None,
             last_flush: Instant::now(),
         })
@@ -263,9 +292,7 @@ impl<W: Write> StreamWriter<W> {
     /// what is written so far can be read before the run ends.
     pub fn live(mut self, every: Duration) -> Self {
         self.flush_every = Some(every);
-        if let Err(e) = self.out.flush() {
-            self.error.get_or_insert(e);
-        }
+        self.send(true);
         self
     }
 
@@ -274,40 +301,54 @@ impl<W: Write> StreamWriter<W> {
         self.events
     }
 
+    /// Hands the lines so far to the compressing thread (a failed thread ends the sending; its
+    /// error comes out of `finish`).
+    fn send(&mut self, flush: bool) {
+        let bytes = std::mem::replace(&mut self.buf, Vec::with_capacity(BLOCK + 4096));
+        if let Some(tx) = &self.tx {
+            if tx.send(Block(bytes, flush)).is_err() {
+                self.tx = None;
+            }
+        }
+    }
+
     /// Ends the trace with its last line, `{"result": result, "events": N}`, and the gzip
     /// trailer; returns the writer.
     ///
     /// Errors: the first write error of the trace (a full disk, say).
     pub fn finish(mut self, result: &serde_json::Value) -> io::Result<W> {
-        if let Some(e) = self.error.take() {
-            return Err(e);
-        }
         let last = serde_json::json!({"result": result, "events": self.events});
-        self.out.write_all(last.to_string().as_bytes())?;
-        self.out.write_all(b"\n")?;
-        let mut w = self.out.finish()?;
+        self.buf.extend_from_slice(last.to_string().as_bytes());
+        self.buf.push(b'\n');
+        self.send(false);
+        self.tx = None; // the thread finishes the gzip stream once the channel is closed
+        let worker = self.worker.take().expect("finish runs once");
+        let mut w = match worker.join() {
+            Ok(r) => r?,
+            Err(panic) => std::panic::resume_unwind(panic),
+        };
         w.flush()?;
         Ok(w)
     }
 }
 
-impl<W: Write + Send> EventSink for StreamWriter<W> {
+impl<W: Write + Send + 'static> EventSink for StreamWriter<W> {
     fn event(&mut self, e: &Event) {
-        if self.error.is_some() || matches!(e, Event::Truncated { .. }) {
+        if matches!(e, Event::Truncated { .. }) {
             return;
         }
-        self.line.clear();
-        e.write_line(&mut self.line);
+        e.write_line(&mut self.buf, self.last_t);
+        self.last_t = e.t();
         self.events += 1;
-        let mut res = self.out.write_all(&self.line);
-        if let Some(every) = self.flush_every {
-            if self.events % 256 == 0 && self.last_flush.elapsed() >= every {
+        let due = match self.flush_every {
+            Some(every) if self.events % 256 == 0 && self.last_flush.elapsed() >= every => {
                 self.last_flush = Instant::now();
-                res = res.and_then(|_| self.out.flush());
+                true
             }
-        }
-        if let Err(err) = res {
-            self.error = Some(err);
+            _ => false,
+        };
+        if due || self.buf.len() >= BLOCK {
+            self.send(due);
         }
     }
 
@@ -363,8 +404,9 @@ impl Event {
         }
     }
 
-    /// Appends the event's version-2 line, `[k,t,r,fields...]` and a newline ([`KINDS`]).
-    pub fn write_line(&self, out: &mut Vec<u8>) {
+    /// Appends the event's version-2 line and a newline: `[k,dt,r,fields...]` ([`KINDS`]), where
+    /// `dt` is its step less `since` (the step of the event before it, 0 for the first).
+    pub fn write_line(&self, out: &mut Vec<u8>, since: u64) {
         let (k, t, r) = match *self {
             Event::Move { t, r, .. } => (0, t, r),
             Event::Straight { t, r, .. } => (1, t, r),
@@ -378,7 +420,7 @@ impl Event {
         out.push(b'[');
         push_num(out, k);
         out.push(b',');
-        push_num(out, t);
+        push_num(out, t - since);
         out.push(b',');
         push_num(out, r.into());
         match *self {
@@ -571,7 +613,7 @@ mod tests {
         let mut seen = std::collections::BTreeSet::new();
         for e in &events {
             let mut line = Vec::new();
-            e.write_line(&mut line);
+            e.write_line(&mut line, 0);
             assert_eq!(line.last(), Some(&b'\n'), "one line each");
             let arr: Vec<serde_json::Value> = serde_json::from_slice(&line).unwrap();
             let k = arr[0].as_u64().unwrap() as usize;
@@ -589,5 +631,24 @@ mod tests {
             assert_eq!(obj, serde_json::to_value(e).unwrap());
         }
         assert_eq!(seen.len(), KINDS.len(), "every kind tried");
+    }
+}
+
+#[cfg(test)]
+mod delta_tests {
+    use super::*;
+
+    #[test]
+    fn a_line_holds_the_steps_since_the_event_before() {
+        let e = Event::Wait {
+            t: 40,
+            r: 1,
+            d: 2,
+            x: 3,
+            y: 4,
+        };
+        let mut line = Vec::new();
+        e.write_line(&mut line, 37);
+        assert_eq!(line, b"[5,3,1,3,4,2]\n");
     }
 }

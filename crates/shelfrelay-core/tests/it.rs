@@ -1012,12 +1012,14 @@ fn a_streamed_trace_holds_what_the_in_memory_trace_holds() {
             assert_eq!(head[key], v1[key], "{layout}: header field {key}");
         }
         let kinds = head["kinds"].as_array().unwrap();
+        let mut t = 0;
         let decoded: Vec<serde_json::Value> = events
             .iter()
             .map(|line| {
                 let a = line.as_array().unwrap();
                 let kind = kinds[a[0].as_u64().unwrap() as usize].as_array().unwrap();
-                let mut e = serde_json::json!({"e": kind[0], "t": a[1], "r": a[2]});
+                t += a[1].as_u64().unwrap();
+                let mut e = serde_json::json!({"e": kind[0], "t": t, "r": a[2]});
                 for (f, v) in kind[1..].iter().zip(&a[3..]) {
                     e[f.as_str().unwrap()] = v.clone();
                 }

@@ -3,7 +3,9 @@
 ``shelfrelay view`` starts :func:`shelfrelay.viewer.server.make_server` and opens its page;
 ``shelfrelay export-html`` writes one self-contained HTML file with
 :func:`shelfrelay.viewer.export.export_html`. The page itself (``static/``) is plain JavaScript that
-loads nothing from the internet. This module holds what both need: reading and checking a trace.
+loads nothing from the internet. This module holds what both need: reading and checking a trace,
+of version 1 (one JSON object) or version 2 (gzip-compressed lines of JSON, read as a stream:
+:func:`read_stream_header`, :func:`iter_stream`, :func:`read_stream`).
 
 The checks here are the page's (``checkTrace`` in ``static/trace.js``), rule for rule, so a trace the
 command line accepts is one the page plays, and a trace it refuses is one the page refuses;
@@ -14,10 +16,13 @@ double like any other).
 
 from __future__ import annotations
 
+import gzip
 import json
 import math
 import os
 import re
+import zlib
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -31,10 +36,15 @@ __all__ = [
     "STATIC_DIR",
     "TRACE_FORMAT",
     "TRACE_VERSION",
+    "STREAM_VERSION",
     "check_trace",
+    "is_stream",
+    "iter_stream",
     "load_trace",
     "parse_json",
     "parse_trace",
+    "read_stream",
+    "read_stream_header",
 ]
 
 #: Where the page's assets live inside the package.
@@ -45,6 +55,10 @@ SCRIPTS = ("trace.js", "replay.js", "view.js", "app.js")
 #: The trace format and version the viewer reads (``docs/trace.md``).
 TRACE_FORMAT = "shelfrelay-trace"
 TRACE_VERSION = 1
+#: The version of the streamed trace (gzip-compressed lines of JSON; ``docs/trace.md``).
+STREAM_VERSION = _core.trace_stream_format()[0]
+#: Longest line of a streamed trace (its header holds the map: 4,000,000 cells at most).
+MAX_LINE = 64_000_000
 #: Deepest nesting of lists and objects in a trace (a real one has 4 levels).
 MAX_DEPTH = 32
 #: Largest step (``t``, ``d``, ``result.steps``) a trace may name: sums stay exact in a double.
@@ -146,8 +160,10 @@ def _show(v: Any) -> str:
     return text if len(text) <= 120 else text[:120] + "..."
 
 
-def check_trace(data: Any, source: str = "the trace") -> dict[str, Any]:
-    """Checks that ``data`` (a parsed trace) is a ``shelfrelay-trace`` version 1 the page plays.
+def check_trace(data: Any, source: str = "the trace", stream: bool = False) -> dict[str, Any]:
+    """Checks that ``data`` (a parsed trace) is a ``shelfrelay-trace`` version 1 the page plays,
+    or with ``stream`` the header line of a version 2 trace (the same fields without ``events``
+    and ``result``, with the table of event ``kinds``).
 
     Every field the page uses or shows is checked, by the same rules as ``checkTrace`` in
     ``static/trace.js``: the layout (size, map rows drawn with the legend, destination cells), the
@@ -177,12 +193,14 @@ def check_trace(data: Any, source: str = "the trace") -> dict[str, Any]:
         raise ShelfrelayError(
             f"{source} is not a shelfrelay trace: format is {_show(fmt)}, expected \"{TRACE_FORMAT}\""
         )
-    if _num(data.get("version")) != TRACE_VERSION:
+    version = STREAM_VERSION if stream else TRACE_VERSION
+    if _num(data.get("version")) != version:
         raise ShelfrelayError(
             f"{source} has trace version {_show(data.get('version'))}; this viewer reads version "
-            f"{TRACE_VERSION} only"
+            f"1 (one JSON object, .json) and version 2 (gzip-compressed lines, .trace.gz), and "
+            f"this {'gzip-compressed' if stream else 'JSON'} file must be version {version}"
         )
-    missing = [k for k in ("layout", "robots", "cargo", "events") if k not in data]
+    missing = [k for k in ("layout", "robots", "cargo", "kinds" if stream else "events") if k not in data]
     if missing:
         raise ShelfrelayError(f"{source} is incomplete: missing key(s) {', '.join(missing)}")
     cut = data.get("truncated_at")
@@ -244,9 +262,13 @@ def check_trace(data: Any, source: str = "the trace") -> dict[str, Any]:
                 raise bad(f"result.{k} must be a string, found {_show(res[k])}")
         if res.get("finished") is not None and not isinstance(res["finished"], bool):
             raise bad(f"result.finished must be true or false, found {_show(res['finished'])}")
-    for k in ("robots", "cargo", "events"):
+    for k in ("robots", "cargo", "kinds" if stream else "events"):
         if not isinstance(data[k], list):
             raise bad(f"'{k}' is not a list")
+    if stream:
+        for k, kind in enumerate(data["kinds"]):
+            if not isinstance(kind, list) or not kind or not all(isinstance(f, str) for f in kind):
+                raise bad(f"kinds[{k}] must be a list of strings (an event kind and its fields), found {_show(kind)}")
     robots, cargo = data["robots"], data["cargo"]
     if not robots:
         raise bad("the trace has no robots")
@@ -267,6 +289,8 @@ def check_trace(data: Any, source: str = "the trace") -> dict[str, Any]:
             raise bad(
                 f"cargo[{i}] needs a shelf cell x, y and a destination 'to' from 0 to {nd - 1}: {_show(c)}"
             )
+    if stream:
+        return data
     last = 1.0
     for i, ev in enumerate(data["events"]):
         if not isinstance(ev, dict):
@@ -318,8 +342,116 @@ def parse_trace(text: str, source: str = "the trace") -> dict[str, Any]:
     return check_trace(parse_json(text, source), source)
 
 
+def is_stream(path: str | os.PathLike[str]) -> bool:
+    """Whether the file at ``path`` is gzip-compressed (a version 2 trace), by its first bytes."""
+    try:
+        with open(path, "rb") as f:
+            return f.read(2) == b"\x1f\x8b"
+    except OSError:
+        return False
+
+
+def _stream_lines(path: str | os.PathLike[str], source: str) -> Iterator[str]:
+    """The lines of a gzip-compressed text file, each at most :data:`MAX_LINE` characters."""
+    try:
+        with gzip.open(path, "rt", encoding="utf-8") as f:
+            while True:
+                line = f.readline(MAX_LINE + 1)
+                if not line:
+                    return
+                if len(line) > MAX_LINE:
+                    raise ShelfrelayError(f"{source} has a line over {MAX_LINE} characters (is it a trace?)")
+                yield line
+    except (EOFError, zlib.error, gzip.BadGzipFile) as e:
+        raise ShelfrelayError(
+            f"{source} is not a whole gzip file (cut off while it was written?): {e}"
+        ) from None
+    except UnicodeDecodeError:
+        raise ShelfrelayError(f"{source} is not UTF-8 text inside its gzip (is it a trace?)") from None
+    except OSError as e:
+        raise ShelfrelayError(f"cannot read {source}: {e.strerror or e}") from None
+
+
+def read_stream_header(path: str | os.PathLike[str]) -> dict[str, Any]:
+    """The checked header line of the version 2 trace at ``path`` (reads that line only).
+
+    Raises:
+        ShelfrelayError: the file is missing, not gzip, or its first line is not a version 2
+            header the page plays; the message names the file and the problem.
+    """
+    source = f"trace file {Path(path)}"
+    for line in _stream_lines(path, source):
+        return check_trace(parse_json(line, source + " (its header line)"), source, stream=True)
+    raise ShelfrelayError(f"{source} is empty inside its gzip: no header line")
+
+
+def iter_stream(path: str | os.PathLike[str]) -> Iterator[dict[str, Any]]:
+    """The events of the version 2 trace at ``path``, one at a time as version 1 writes them
+    (``{"e": kind, "t": ..., "r": ..., fields...}``), decoded by the header's ``kinds``; then, last,
+    ``{"e": "end", "result": ..., "events": N}`` from its last line. Memory stays that of one line.
+
+    Raises:
+        ShelfrelayError: not a version 2 trace, a line that is not JSON or names no known kind
+            number, or a file that ends before its last line (cut off).
+    """
+    source = f"trace file {Path(path)}"
+    lines = _stream_lines(path, source)
+    head = None
+    n = t = 0
+    for no, line in enumerate(lines, 1):
+        if head is None:
+            head = check_trace(parse_json(line, source + " (its header line)"), source, stream=True)
+            kinds = head["kinds"]
+            continue
+        if line.startswith("{"):
+            last = parse_json(line, f"{source} line {no}")
+            if not isinstance(last, dict) or "result" not in last:
+                raise ShelfrelayError(f"{source} line {no}: an object line must be the last one, with the result")
+            if last.get("events") != n:
+                raise ShelfrelayError(f"{source} says it has {_show(last.get('events'))} events but holds {n}")
+            yield {"e": "end", "result": last["result"], "events": n}
+            return
+        a = parse_json(line, f"{source} line {no}")
+        if not isinstance(a, list) or len(a) < 3 or not _whole(a[0], 0, len(kinds) - 1):
+            raise ShelfrelayError(
+                f"{source} line {no}: an event line is [kind, t, r, ...] with a kind from 0 to "
+                f"{len(kinds) - 1}, found {_show(a)}"
+            )
+        if not _whole(a[1], 0, MAX_STEP):
+            raise ShelfrelayError(f"{source} line {no}: the steps since the event before must be a whole number, found {_show(a[1])}")
+        t += int(a[1])
+        kind = kinds[int(a[0])]
+        ev = {"e": kind[0], "t": t, "r": a[2]}
+        ev.update(zip(kind[1:], a[3:]))
+        n += 1
+        yield ev
+    if head is None:
+        raise ShelfrelayError(f"{source} is empty inside its gzip: no header line")
+    raise ShelfrelayError(
+        f"{source} ends after {n} events without its last line (the result): it was cut off "
+        "while it was written; run the simulation again"
+    )
+
+
+def read_stream(path: str | os.PathLike[str]) -> dict[str, Any]:
+    """The whole version 2 trace at ``path`` as one version 1 trace (a dict with ``events`` and
+    ``result``), checked as :func:`check_trace` checks version 1. For small traces and tests:
+    it holds every event in memory (:func:`iter_stream` does not).
+    """
+    head = read_stream_header(path)
+    events = []
+    for ev in iter_stream(path):
+        if ev["e"] == "end":
+            break
+        events.append(ev)
+    data = {k: v for k, v in head.items() if k != "kinds"}
+    data.update(version=TRACE_VERSION, events=events, result=ev["result"])
+    return check_trace(data, f"trace file {Path(path)}")
+
+
 def load_trace(path: str | os.PathLike[str]) -> tuple[str, dict[str, Any]]:
-    """Reads and checks the trace file at ``path`` (UTF-8, a byte order mark is allowed).
+    """Reads and checks the version 1 trace file at ``path`` (UTF-8, a byte order mark is
+    allowed).
 
     Returns:
         ``(text, data)``: the file's text (served and inlined as it is) and the parsed trace.

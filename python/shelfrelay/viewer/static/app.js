@@ -10,7 +10,7 @@
 (function (sr) {
   "use strict";
 
-  const { TraceError, parseTrace, isInt, PORT_NAMES } = sr.trace;
+  const { TraceError, parseTrace, readStream, isGzip, isInt, PORT_NAMES } = sr.trace;
   const { Replay, C_SHELF } = sr.replay;
   const { View } = sr.view;
 
@@ -39,7 +39,8 @@
   };
   const view = new View(ui.canvas);
   const app = {
-    replay: null, state: null, traceText: null, name: "run",
+    // traceData: what Download HTML embeds: {text} (version 1) or {gzip: [chunks]} (version 2).
+    replay: null, state: null, traceData: null, name: "run", loading: 0,
     playing: false, acc: 0, lastTime: 0, lastPanel: 0, panelDirty: true, dirty: true,
     layouts: [], uploaded: null, serverLimits: { max_robots: 200 }, params: [],
     // The time shown: the state's step, or up to one step before it while playing (the
@@ -55,9 +56,8 @@
     ui.message.hidden = !text;
   }
 
-  /** Loads a checked trace (and its text, for Download HTML) into the replay and the page. */
-  function loadTrace(trace, text, unknown) {
-    const replay = new Replay(trace);
+  /** Shows a replay (complete or still loading) in the page; `data` is kept for Download HTML. */
+  function startReplay(replay, data) {
     pause();
     app.replay = replay;
     app.state = replay.seek(null, 0);
@@ -65,24 +65,38 @@
     app.selected = -1;
     app.path = null;
     hideTip();
-    app.traceText = text;
+    app.traceData = data;
+    const trace = replay.trace;
     app.name = (trace.layout.name || "run") + "-seed" + trace.seed;
     view.setReplay(replay);
     ui.placeholder.hidden = true;
-    ui.timeline.max = String(replay.maxStep);
     ui.timeline.value = "0";
-    ui.stepMax.textContent = String(replay.maxStep);
-    ui.download.disabled = false;
+    updateLimit();
+    ui.download.disabled = !replay.complete;
     buildPanel();
     setFormFromTrace(trace);
     app.dirty = app.panelDirty = true;
+    ui.canvas.dataset.loaded = "1";
+  }
+
+  /** The timeline's end: the run's last step, or while it loads the last step read. */
+  function updateLimit() {
+    const limit = String(app.replay.limit());
+    if (ui.timeline.max !== limit) ui.timeline.max = limit;
+    if (ui.stepMax.textContent !== limit) ui.stepMax.textContent = limit;
+  }
+
+  /** Loads a checked version 1 trace (and its text, for Download HTML) into the page. */
+  function loadTrace(trace, text, unknown) {
+    const replay = Replay.fromTrace(trace);
+    startReplay(replay, { text });
     if (unknown) showMessage("skipped " + unknown + " event(s) of a kind this viewer does not know", "info");
     if (isInt(trace.truncated_at)) {
       // docs/trace.md: the recorded part ends there; later steps do not show the run's state.
       showMessage("This trace stops at step " + trace.truncated_at + " of " + replay.maxStep +
-        " (a trace holds at most 1,000,000 events): the steps after it do not show the run.", "info");
+        " (a .json trace holds at most 1,000,000 events): the steps after it do not show the run. " +
+        "Write the whole run as a .trace.gz: shelfrelay run ... --trace FILE.trace.gz", "info");
     }
-    ui.canvas.dataset.loaded = "1";
   }
 
   /** Parses, checks and loads trace text; on failure shows what was wrong and keeps the old run. */
@@ -100,18 +114,100 @@
     return true;
   }
 
+  /**
+   * Reads a version 2 trace from `stream` (its gzip bytes) as they arrive, showing the run from
+   * its header on: the first frame is drawn before the rest is read, and the timeline grows as
+   * steps come in. `what` says what is read ("Loading" a file, "Simulating" a run of the form).
+   * Resolves to the replay once the trace is complete, or null (an error shown, or a newer load).
+   */
+  async function openStream(stream, source, what) {
+    const token = ++app.loading;
+    const chunks = [];
+    const [forReplay, forKeeping] = stream.tee();
+    const keeping = (async () => {
+      const reader = forKeeping.getReader();
+      for (;;) {
+        const { value, done } = await reader.read();
+        if (done || token !== app.loading) return;
+        chunks.push(value);
+      }
+    })();
+    let replay = null, shown = 0;
+    const started = performance.now();
+    const stale = () => token !== app.loading;
+    const sink = {
+      header(h) {
+        if (stale()) throw new TraceError("superseded");
+        replay = new Replay(h);
+        startReplay(replay, null);
+        showMessage(what + " " + source + "\u2026", "info");
+      },
+      event(ev) {
+        replay.addEvent(ev);
+      },
+      progress(n, t) {
+        if (stale()) throw new TraceError("superseded");
+        const now = performance.now();
+        if (now - shown < 150) return;
+        shown = now;
+        updateLimit();
+        app.panelDirty = true;
+        const secs = ((now - started) / 1000).toFixed(0);
+        const budget = replay.trace.params && isInt(replay.trace.params.max_steps) ? " (its budget: " + replay.trace.params.max_steps + " steps)" : "";
+        showMessage(what + " " + source + ": step " + t + budget + ", " + n.toLocaleString("en-US") + " events, " + secs + " s so far\u2026", "info");
+      },
+      end(last) {
+        replay.finish(last.result);
+      },
+    };
+    let unknown = 0;
+    try {
+      unknown = await readStream(forReplay, sink);
+    } catch (e) {
+      if (stale()) return null;
+      if (!(e instanceof TraceError)) throw e;
+      showMessage("Cannot open " + source + ": " + e.message + (replay ? " (showing the " + replay.limit() + " steps read)" : ""), "error");
+      if (replay) updateLimit();
+      return null;
+    }
+    await keeping;
+    if (stale()) return null;
+    app.traceData = { gzip: chunks };
+    ui.download.disabled = false;
+    updateLimit();
+    app.dirty = app.panelDirty = true;
+    showMessage(unknown ? "skipped " + unknown + " event(s) of a kind this viewer does not know" : "", "info");
+    return replay;
+  }
+
+  /** Opens trace bytes of either version (a file, the server's trace): by their first bytes. */
+  async function openTraceBlob(blob, source) {
+    const head = new Uint8Array(await blob.slice(0, 2).arrayBuffer());
+    if (isGzip(head)) return openStream(blob.stream(), source, "Loading");
+    let text;
+    try {
+      // As the command line reads a trace: UTF-8, a byte order mark allowed, nothing replaced.
+      text = new TextDecoder("utf-8", { fatal: true }).decode(await blob.arrayBuffer());
+    } catch (e) {
+      showMessage("Cannot open " + source + ": it is not UTF-8 text (is it a trace?)", "error");
+      return null;
+    }
+    app.loading++;
+    return openTraceText(text, source) ? app.replay : null;
+  }
+
   /** Shows step s (clamped to the run; Infinity is the last step). */
   function seek(s) {
     if (!app.replay) return;
     app.state = app.replay.seek(app.state, s);
     app.tau = app.state.step;
     app.dirty = app.panelDirty = true;
-    if (app.state.step >= app.replay.maxStep && app.playing) pause();
+    if (app.state.step >= app.replay.limit() && app.playing && app.replay.complete) pause();
   }
 
   function play() {
     if (!app.replay) return;
-    if (app.state.step >= app.replay.maxStep) seek(0);
+    if (app.replay.complete && app.state.step >= app.replay.maxStep) seek(0);
     app.playing = true;
     app.tau = app.state.step;
     app.lastTime = performance.now();
@@ -163,7 +259,7 @@
       // each robot's operation is drawn as far along as the time is (Replay.pose).
       const dt = Math.min(0.25, (now - app.lastTime) / 1000);
       app.lastTime = now;
-      const max = app.replay.maxStep;
+      const max = app.replay.limit();
       const tau = Math.min(max, app.tau + dt * stepsPerSecond());
       const target = Math.ceil(tau - 1e-9);
       if (target !== app.state.step) {
@@ -172,7 +268,7 @@
       }
       app.tau = tau;
       app.dirty = true;
-      if (tau >= max) pause();
+      if (tau >= max && app.replay.complete) pause();
     }
     if (app.dirty && app.replay) {
       const sel = app.selected;
@@ -276,7 +372,7 @@
 
   function updatePanel() {
     const r = app.replay, st = app.state, m = r.metrics(st);
-    $("stat-step").textContent = st.step + " / " + r.maxStep;
+    $("stat-step").textContent = st.step + " / " + r.limit() + (r.complete ? "" : " (loading)");
     $("delivered-value").textContent = st.delivered + "/" + r.nc;
     const o = outcomeTexts(r, st, m);
     $("stat-ttotal").textContent = o.tTotal;
@@ -642,9 +738,10 @@
     if (info.trace) {
       try {
         const resp = await fetch("api/trace");
-        const text = await resp.text();
-        if (!resp.ok) throw new Error(errorText(text, resp));
-        openTraceText(text, info.trace_name || "the trace");
+        if (!resp.ok) throw new Error(errorText(await resp.text(), resp));
+        const source = info.trace_name || "the trace";
+        if ((resp.headers.get("Content-Type") || "").startsWith("application/gzip")) await openStream(resp.body, source, "Loading");
+        else openTraceText(await resp.text(), source);
       } catch (e) {
         showMessage("Cannot load the trace from the server: " + e.message, "error");
       }
@@ -685,7 +782,8 @@
         return;
       }
     }
-    const body = { strategy, robots, seed, params: formParams() };
+    // stream: the trace comes back as it is simulated (version 2), however long the run.
+    const body = { strategy, robots, seed, params: formParams(), stream: true };
     if (ui.layout.value === "__upload__" && app.uploaded) {
       body.map = app.uploaded.text;
       body.fmt = app.uploaded.fmt;
@@ -706,12 +804,12 @@
       } catch (e) {
         throw new Error("cannot reach the server (is shelfrelay view still running?)");
       }
-      const text = await resp.text();
-      if (!resp.ok) throw new Error(errorText(text, resp));
-      if (openTraceText(text, "the simulation's trace")) {
-        const res = app.replay.trace.result || {};
+      if (!resp.ok) throw new Error(errorText(await resp.text(), resp));
+      ui.canvas.focus();
+      const replay = await openStream(resp.body, "the run", "Simulating");
+      if (replay) {
+        const res = replay.trace.result || {};
         if (res.finished === false) showMessage(res.reason ? "Run: " + res.reason : "The run did not finish (step budget used up)", "info");
-        ui.canvas.focus();
       }
     } catch (e) {
       showMessage("Simulation failed: " + e.message, "error");
@@ -759,14 +857,7 @@
     const f = ui.traceFile.files[0];
     if (!f) return;
     try {
-      let text;
-      try {
-        // As the command line reads a trace: UTF-8, a byte order mark allowed, nothing replaced.
-        text = new TextDecoder("utf-8", { fatal: true }).decode(await f.arrayBuffer());
-      } catch (e) {
-        throw new Error("it is not UTF-8 text (is it a trace?)");
-      }
-      openTraceText(text, f.name);
+      await openTraceBlob(f, f.name);
     } catch (e) {
       showMessage("Cannot open " + f.name + ": " + e.message, "error");
     }
@@ -780,12 +871,32 @@
     return text.replace(/</g, "\\u003c");
   }
 
-  /** One self-contained page playing `traceText`: the same rules as shelfrelay/viewer/export.py. */
-  async function standaloneHtml(traceText) {
-    const dataTag = '<script type="application/json" id="shelfrelay-trace">' + traceForHtml(traceText) + "</" + "script>";
+  /** Base64 of bytes given as chunks (a version 2 trace for an exported page). */
+  function base64(chunks) {
+    const n = chunks.reduce((k, c) => k + c.length, 0), all = new Uint8Array(n);
+    let at = 0;
+    for (const c of chunks) { all.set(c, at); at += c.length; }
+    const parts = [], step = 3 * 16384;
+    for (let i = 0; i < n; i += step) parts.push(btoa(String.fromCharCode.apply(null, all.subarray(i, i + step))));
+    return parts.join("");
+  }
+
+  /**
+   * One self-contained page playing `data` ({text}: a version 1 trace; {gzip}: a version 2
+   * trace's bytes, embedded as base64): the same rules as shelfrelay/viewer/export.py.
+   */
+  async function standaloneHtml(data) {
+    const gz = !!data.gzip, payload = gz ? base64(data.gzip) : traceForHtml(data.text);
+    const dataTag = gz
+      ? '<script type="application/octet-stream" id="shelfrelay-trace" data-encoding="gzip-base64">' + payload + "</" + "script>"
+      : '<script type="application/json" id="shelfrelay-trace">' + payload + "</" + "script>";
     if (embedded) {
       const doc = new DOMParser().parseFromString(INITIAL_HTML, "text/html");
-      doc.getElementById("shelfrelay-trace").textContent = traceForHtml(traceText);
+      const el = doc.getElementById("shelfrelay-trace");
+      el.textContent = payload;
+      el.setAttribute("type", gz ? "application/octet-stream" : "application/json");
+      if (gz) el.setAttribute("data-encoding", "gzip-base64");
+      else el.removeAttribute("data-encoding");
       return "<!DOCTYPE html>\n" + doc.documentElement.outerHTML;
     }
     const get = async (path) => {
@@ -812,9 +923,9 @@
   }
 
   async function download() {
-    if (!app.traceText) return;
+    if (!app.traceData) return;
     try {
-      const html = await standaloneHtml(app.traceText);
+      const html = await standaloneHtml(app.traceData);
       const url = URL.createObjectURL(new Blob([html], { type: "text/html" }));
       const a = document.createElement("a");
       a.href = url;
@@ -995,7 +1106,9 @@
     /** Where the depot is drawn (a cell beside the entrance), or null. */
     depotCell: () => view.depotCell(),
     loaded: () => !!app.replay,
-    standaloneHtml: () => (app.traceText ? standaloneHtml(app.traceText) : Promise.resolve(null)),
+    standaloneHtml: () => (app.traceData ? standaloneHtml(app.traceData) : Promise.resolve(null)),
+    /** Whether the loaded trace is complete (a version 2 trace still loading is not). */
+    complete: () => !!(app.replay && app.replay.complete),
     /** null if the page would play trace `text`, else the message saying why not. */
     checkTraceText: (text) => {
       try {
@@ -1009,7 +1122,12 @@
     /** Robots by what they did in step `s` (see Replay.stateCounts), for each step of `steps`. */
     stateCountsAt: (steps) => steps.map((s) => app.replay.stateCounts(app.replay.seek(null, s))),
     /** What the loaded replay holds: effects, snapshots and the snapshot interval (in steps). */
-    replayInfo: () => (app.replay ? { effects: app.replay.nfx, snapshots: app.replay.snapshots.length, interval: app.replay.interval } : null),
+    replayInfo: () => (app.replay ? {
+      effects: app.replay.nfx, events: app.replay.ne, snapshots: app.replay.snapshots.length,
+      interval: app.replay.interval, bytes: app.replay.bytes(), complete: app.replay.complete,
+    } : null),
+    /** Robot r's events as the loaded replay holds them (as version 1 writes them), for tests. */
+    events: () => (app.replay ? Array.from({ length: app.replay.ne }, (_, i) => app.replay.event(i)) : null),
   });
 
   // ---- start
@@ -1021,7 +1139,13 @@
   if (embedded) {
     // No server behind an exported file: only replaying (and opening other trace files) works.
     ui.form.hidden = true;
-    openTraceText(embedded.textContent, "the embedded trace");
+    if (embedded.dataset.encoding === "gzip-base64") {
+      const bin = atob(embedded.textContent.trim()), bytes = new Uint8Array(bin.length);
+      for (let i = 0; i < bin.length; i++) bytes[i] = bin.charCodeAt(i);
+      openStream(new Blob([bytes]).stream(), "the embedded trace", "Loading");
+    } else {
+      openTraceText(embedded.textContent, "the embedded trace");
+    }
   } else if (location.protocol === "file:") {
     ui.form.querySelectorAll("input, select, button").forEach((el) => { el.disabled = true; });
     showMessage("This page needs its server: run  shelfrelay view  (or open a file made by shelfrelay export-html). You can still open a trace file.", "info");

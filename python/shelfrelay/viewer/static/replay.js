@@ -1,6 +1,7 @@
 /* shelfrelay viewer, part 2 of 4 (replay.js): the state at any step of a checked trace.
  *
- * Replay turns the events into effects sorted by step and keeps snapshots for fast scrubbing;
+ * Replay turns the events, as they arrive, into columns of numbers and effects sorted by step,
+ * and keeps keyframes (snapshots) for fast scrubbing;
  * metrics() gives the paper's T_total, TR and %EU as they stand at a step, outcomeAt() what is
  * known of the run's end there, pose() where a robot is between two steps (for smooth motion),
  * upcomingCells() and taskHistory() a robot's next moves and past tasks. No drawing, no page.
@@ -30,12 +31,66 @@
   // The heading marker's angle for each side of a turntable (N, E, S, W; y grows downwards).
   const PORT_ANGLE = [-Math.PI / 2, 0, Math.PI / 2, Math.PI];
 
+  // Event kinds as the replay stores them (by name: a version 2 trace's own numbering may differ).
+  const EV = new Map([["move", 0], ["straight", 1], ["turn", 2], ["pick", 3], ["drop", 4], ["wait", 5], ["task", 6]]);
+  const EV_MOVE = 0, EV_STRAIGHT = 1, EV_TURN = 2, EV_PICK = 3, EV_DROP = 4, EV_WAIT = 5, EV_TASK = 6;
+  const EV_NAMES = ["move", "straight", "turn", "pick", "drop", "wait", "task"];
+  // Flags of an event: its side (port code + 1) in bits 0-2, a drop into a destination, a replan.
+  const F_DEST = 8, F_REPLAN = 16;
+
+  // Columns hold numbers in typed arrays of CHUNK entries each: no copying as they grow, no spare
+  // room beyond the last chunk. A column of whole numbers starts as Uint32 and turns Float64 the
+  // first time a value does not fit (a version 1 trace may name steps up to 10^15).
+  const CHUNK_BITS = 16, CHUNK = 1 << CHUNK_BITS, CHUNK_MASK = CHUNK - 1;
+  class Column {
+    constructor(Type) {
+      this.Type = Type;
+      this.chunks = [];
+    }
+    set(i, v) {
+      const c = i >>> CHUNK_BITS;
+      while (c >= this.chunks.length) this.chunks.push(new this.Type(CHUNK));
+      if (v > 4294967295 && this.Type === Uint32Array) this.widen();
+      this.chunks[c][i & CHUNK_MASK] = v;
+    }
+    get(i) {
+      return this.chunks[i >>> CHUNK_BITS][i & CHUNK_MASK];
+    }
+    widen() {
+      this.Type = Float64Array;
+      this.chunks = this.chunks.map((a) => Float64Array.from(a));
+    }
+    bytes() {
+      return this.chunks.reduce((n, a) => n + a.byteLength, 0);
+    }
+  }
+
+  /** A growing list of whole numbers (a robot's event indices). */
+  class IntList {
+    constructor() {
+      this.a = new Int32Array(16);
+      this.length = 0;
+    }
+    push(v) {
+      if (this.length === this.a.length) {
+        const b = new Int32Array(this.a.length * 2);
+        b.set(this.a);
+        this.a = b;
+      }
+      this.a[this.length++] = v;
+    }
+  }
+
   /**
-   * The replay of one trace: the start state plus every event, turned into effects sorted by the
-   * step they take effect on (a pick's or drop's cargo effect at t + d - 1). `seek(st, s)` gives the
-   * state after every effect of step <= s; snapshots every `interval` steps make scrubbing fast.
+   * The replay of one trace, built as its events arrive (addEvent, then finish): the start state
+   * plus every event, turned into effects sorted by the step they take effect on (a pick's or
+   * drop's cargo effect at t + d - 1). The events are kept as columns of numbers, not objects.
+   * `seek(st, s)` gives the state after every effect of step <= s; snapshots (keyframes) every
+   * `interval` steps make scrubbing fast. While events still arrive, only the steps up to
+   * `readyStep` are complete; seek goes no further.
    */
   class Replay {
+    /** `trace`: a checked trace header (a version 1 trace's fields but its events). */
     constructor(trace) {
       this.trace = trace;
       // Traces written before `tr_count` existed counted busy steps.
@@ -55,30 +110,153 @@
       this.depotRun = trace.robots.some((r) => r.depot === true) || !!(trace.params && trace.params.parking === "depot");
       const d0 = trace.robots.find((r) => r.depot === true) || trace.robots[0];
       this.entrance = [d0.x, d0.y];
-      this.buildEffects();
-      this.buildRobotEvents();
-      this.buildSnapshots();
+      // The events, a column per field: step, robot, kind, cell, duration, cargo or task, flags.
+      this.ne = 0;
+      this.eT = new Column(Uint32Array); this.eR = new Column(Uint32Array); this.eK = new Column(Uint8Array);
+      this.eX = new Column(Int32Array); this.eY = new Column(Int32Array); this.eD = new Column(Uint32Array);
+      this.eA = new Column(Int32Array); this.eF = new Column(Uint8Array);
+      // The effects, in the order they apply: step, event, kind.
+      this.nfx = 0;
+      this.fxTime = new Column(Uint32Array); this.fxEvent = new Column(Uint32Array); this.fxKind = new Column(Uint8Array);
+      // Cargo effects not yet placed: [step, event, kind], sorted (at most one per robot).
+      this.late = [];
+      this.robotEvents = Array.from({ length: this.nr }, () => new IntList());
+      const res = trace.result;
+      this.maxStep = res && isInt(res.steps) ? res.steps : 0;
+      this.lastT = 0;
+      this.readyStep = 0;
+      this.complete = false;
+      // Keyframes: the state at steps 0, interval, 2 interval, ...; `builder` is the state at
+      // the last one, advanced as steps become complete. Over the budget, every other one goes.
+      const perState = this.nr * 30 + this.nc * 6 + this.nd + 8;
+      this.maxSnapshots = Math.max(2, Math.min(2000, Math.floor(SNAPSHOT_BUDGET / perState)));
+      this.interval = 25;
+      this.snapshots = [];
+      this.builder = this.initialState();
+      this.snapshots.push(this.copyState(this.builder));
     }
 
-    /** Each robot's move and task events (indices into trace.events), in order. */
-    buildRobotEvents() {
-      const events = this.trace.events, count = new Int32Array(this.nr);
-      const mine = (ev) => ev && (ev.e === "move" || ev.e === "task");
-      for (const ev of events) if (mine(ev)) count[ev.r]++;
-      this.robotEvents = Array.from(count, (n) => new Int32Array(n));
-      count.fill(0);
-      events.forEach((ev, i) => {
-        if (mine(ev)) this.robotEvents[ev.r][count[ev.r]++] = i;
-      });
+    /** A replay of a whole version 1 trace (its events are not kept as objects). */
+    static fromTrace(trace) {
+      const { events, ...head } = trace;
+      const r = new Replay(head);
+      // The run's length is known: keyframes spread over it from the start.
+      let end = r.maxStep;
+      for (const ev of events) if (ev && isInt(ev.t)) end = Math.max(end, ev.d ? ev.t + ev.d - 1 : ev.t);
+      r.interval = Math.max(25, Math.ceil(end / r.maxSnapshots));
+      for (const ev of events) r.addEvent(ev);
+      r.finish(trace.result);
+      return r;
+    }
+
+    /** Adds the next event (checked, in step order); events of unknown kinds are skipped. */
+    addEvent(ev) {
+      const kind = EV.get(ev.e);
+      if (kind === undefined) return;
+      const i = this.ne++, t = ev.t;
+      this.flushLate(t);
+      this.eT.set(i, t); this.eR.set(i, ev.r); this.eK.set(i, kind);
+      this.eX.set(i, isInt(ev.x) ? ev.x : -1); this.eY.set(i, isInt(ev.y) ? ev.y : -1);
+      this.eD.set(i, isInt(ev.d) ? ev.d : 0);
+      let a = 0, f = portCode(ev.port) + 1;
+      if (kind === EV_PICK || kind === EV_DROP) a = ev.c;
+      if (kind === EV_TASK) a = this.taskCode(ev.task);
+      if (kind === EV_DROP && ev.into === "destination") f |= F_DEST;
+      if (ev.replan) f |= F_REPLAN;
+      this.eA.set(i, a); this.eF.set(i, f);
+      if (kind === EV_MOVE || kind === EV_TASK) this.robotEvents[ev.r].push(i);
+      const fx = kind === EV_MOVE ? FX_MOVE : kind === EV_STRAIGHT || kind === EV_TURN ? FX_ROTATE
+        : kind === EV_WAIT ? FX_WAIT : kind === EV_TASK ? FX_TASK : FX_OP;
+      this.pushEffect(t, i, fx);
+      const end = ev.d ? t + ev.d - 1 : t;
+      if (end > this.maxStep) this.maxStep = end;
+      if (kind === EV_PICK || kind === EV_DROP) {
+        const l = [end, i, kind === EV_PICK ? FX_PICKED : FX_DROPPED];
+        let k = this.late.length;
+        while (k > 0 && (this.late[k - 1][0] > end)) k--;
+        this.late.splice(k, 0, l);
+      }
+      if (t > this.lastT) {
+        this.lastT = t;
+        this.ready(t - 1);
+      }
+    }
+
+    pushEffect(t, i, kind) {
+      const k = this.nfx++;
+      this.fxTime.set(k, t); this.fxEvent.set(k, i); this.fxKind.set(k, kind);
+    }
+
+    /** Places the cargo effects due by step t (before the events of step t that come after them). */
+    flushLate(t) {
+      let k = 0;
+      while (k < this.late.length && this.late[k][0] <= t) {
+        const [end, i, kind] = this.late[k++];
+        this.pushEffect(end, i, kind);
+      }
+      if (k) this.late.splice(0, k);
+    }
+
+    /** The trace is complete: its last line's result (if any) and every effect placed. */
+    finish(result) {
+      this.flushLate(Infinity);
+      if (result !== undefined) this.trace.result = result;
+      const res = this.trace.result;
+      if (res && isInt(res.steps) && res.steps > this.maxStep) this.maxStep = res.steps;
+      this.complete = true;
+      this.ready(this.maxStep);
+    }
+
+    /** Every effect of the steps up to `s` is in: keyframes up to there. */
+    ready(s) {
+      this.readyStep = s;
+      let next = this.snapshots.length * this.interval;
+      while (next <= s) {
+        this.advance(this.builder, next);
+        this.snapshots.push(this.copyState(this.builder));
+        if (this.snapshots.length > this.maxSnapshots) {
+          this.snapshots = this.snapshots.filter((_, j) => j % 2 === 0);
+          this.interval *= 2;
+        }
+        next = this.snapshots.length * this.interval;
+      }
+    }
+
+    /** The last step that can be shown: the end, or while events arrive the last complete step. */
+    limit() {
+      return this.complete ? this.maxStep : this.readyStep;
+    }
+
+    /** Bytes the replay's event and effect columns hold (for the tests of memory). */
+    bytes() {
+      const cols = [this.eT, this.eR, this.eK, this.eX, this.eY, this.eD, this.eA, this.eF, this.fxTime, this.fxEvent, this.fxKind];
+      return cols.reduce((n, c) => n + c.bytes(), 0);
+    }
+
+    /** Event i as version 1 writes it (an object), for the panel and the tests. */
+    event(i) {
+      const k = this.eK.get(i), f = this.eF.get(i), x = this.eX.get(i), y = this.eY.get(i);
+      const ev = { e: EV_NAMES[k], t: this.eT.get(i), r: this.eR.get(i) };
+      if (x >= 0) { ev.x = x; ev.y = y; }
+      if (k !== EV_TASK) ev.d = this.eD.get(i);
+      if (k === EV_MOVE || k === EV_STRAIGHT || k === EV_TURN) ev.port = (f & 7) ? sr.trace.PORT_NAMES[(f & 7) - 1] : null;
+      if (k === EV_PICK || k === EV_DROP) ev.c = this.eA.get(i);
+      if (k === EV_DROP) ev.into = f & F_DEST ? "destination" : "shelf";
+      if (k === EV_TASK) {
+        ev.task = this.taskNames[this.eA.get(i)];
+        if (x < 0) { ev.x = null; ev.y = null; }
+        ev.replan = !!(f & F_REPLAN);
+      }
+      return ev;
     }
 
     /** The index in robotEvents[r] of robot r's first move/task event after step s. */
     robotEventAfter(r, s) {
-      const list = this.robotEvents[r], events = this.trace.events;
-      let lo = 0, hi = list.length;
+      const list = this.robotEvents[r].a;
+      let lo = 0, hi = this.robotEvents[r].length;
       while (lo < hi) {
         const mid = (lo + hi) >>> 1;
-        if (events[list[mid]].t <= s) lo = mid + 1;
+        if (this.eT.get(list[mid]) <= s) lo = mid + 1;
         else hi = mid;
       }
       return lo;
@@ -90,30 +268,30 @@
      * trace holds no planned path, so this is what the robot actually drives next.
      */
     upcomingCells(st, r, limit) {
-      const list = this.robotEvents[r], events = this.trace.events, out = [];
+      const list = this.robotEvents[r], out = [];
       for (let k = this.robotEventAfter(r, st.step); k < list.length && out.length < limit; k++) {
-        const ev = events[list[k]];
-        if (ev.e === "task") break;
-        out.push([ev.x, ev.y]);
+        const i = list.a[k];
+        if (this.eK.get(i) === EV_TASK) break;
+        out.push([this.eX.get(i), this.eY.get(i)]);
       }
       return out;
     }
 
     /** Robot r's last `n` task events up to the state's step, newest first. */
     taskHistory(st, r, n) {
-      const list = this.robotEvents[r], events = this.trace.events, out = [];
+      const list = this.robotEvents[r], out = [];
       for (let k = this.robotEventAfter(r, st.step) - 1; k >= 0 && out.length < n; k--) {
-        const ev = events[list[k]];
-        if (ev.e === "task") out.push(ev);
+        const i = list.a[k];
+        if (this.eK.get(i) === EV_TASK) out.push(this.event(i));
       }
       return out;
     }
 
     /** How many task events robot r has had up to the state's step. */
     taskCount(st, r) {
-      const list = this.robotEvents[r], events = this.trace.events;
+      const list = this.robotEvents[r];
       let n = 0;
-      for (let k = this.robotEventAfter(r, st.step) - 1; k >= 0; k--) if (events[list[k]].e === "task") n++;
+      for (let k = this.robotEventAfter(r, st.step) - 1; k >= 0; k--) if (this.eK.get(list.a[k]) === EV_TASK) n++;
       return n;
     }
 
@@ -127,55 +305,12 @@
       return c;
     }
 
-    buildEffects() {
-      const events = this.trace.events;
-      let maxStep = 0;
-      const res = this.trace.result;
-      if (res && isInt(res.steps)) maxStep = res.steps;
-      // Effects in the order they apply: by step, and within a step in event order with an
-      // event's own effect before its cargo effect. The events are in step order already; the
-      // cargo effects (at t + d - 1) are sorted apart and merged in. Nothing is allocated per
-      // step, so a trace whose last step is 10^12 costs what its events cost.
-      const mainT = [], mainI = [], mainK = [], late = [];
-      for (let i = 0; i < events.length; i++) {
-        const ev = events[i];
-        let kind;
-        switch (ev.e) {
-          case "move": kind = FX_MOVE; break;
-          case "straight": case "turn": kind = FX_ROTATE; break;
-          case "pick": case "drop": kind = FX_OP; break;
-          case "wait": kind = FX_WAIT; break;
-          case "task": kind = FX_TASK; this.taskCode(ev.task); break;
-          default: continue;
-        }
-        mainT.push(ev.t); mainI.push(i); mainK.push(kind);
-        const end = ev.d ? ev.t + ev.d - 1 : ev.t;
-        if (end > maxStep) maxStep = end;
-        if (ev.e === "pick" || ev.e === "drop") late.push([end, i, ev.e === "pick" ? FX_PICKED : FX_DROPPED]);
-      }
-      late.sort((a, b) => a[0] - b[0] || a[1] - b[1]);
-      this.maxStep = maxStep;
-      const na = mainT.length, n = na + late.length;
-      this.fxEvent = new Int32Array(n);
-      this.fxKind = new Uint8Array(n);
-      this.fxTime = new Float64Array(n);
-      for (let k = 0, a = 0, b = 0; k < n; k++) {
-        const l = late[b];
-        if (a < na && (!l || mainT[a] < l[0] || (mainT[a] === l[0] && mainI[a] <= l[1]))) {
-          this.fxTime[k] = mainT[a]; this.fxEvent[k] = mainI[a]; this.fxKind[k] = mainK[a]; a++;
-        } else {
-          this.fxTime[k] = l[0]; this.fxEvent[k] = l[1]; this.fxKind[k] = l[2]; b++;
-        }
-      }
-      this.nfx = n;
-    }
-
     /** The index of the first effect after step s (binary search over the effects' steps). */
     effectsUpTo(s) {
       let lo = 0, hi = this.nfx;
       while (lo < hi) {
         const mid = (lo + hi) >>> 1;
-        if (this.fxTime[mid] <= s) lo = mid + 1;
+        if (this.fxTime.get(mid) <= s) lo = mid + 1;
         else hi = mid;
       }
       return lo;
@@ -227,58 +362,65 @@
 
     /** Applies every effect up to and including step `s` to `st` (st.step <= s). */
     advance(st, s) {
-      const events = this.trace.events;
       const end = this.effectsUpTo(s);
       for (let k = st.fx; k < end; k++) {
-        const ev = events[this.fxEvent[k]];
-        const r = ev.r;
-        switch (this.fxKind[k]) {
+        const i = this.fxEvent.get(k);
+        const r = this.eR.get(i), port = (this.eF.get(i) & 7) - 1;
+        switch (this.fxKind.get(k)) {
           case FX_MOVE:
             st.rfx[r] = st.rx[r]; st.rfy[r] = st.ry[r]; st.rfport[r] = st.rport[r];
-            st.rx[r] = ev.x; st.ry[r] = ev.y;
-            st.rport[r] = portCode(ev.port);
+            st.rx[r] = this.eX.get(i); st.ry[r] = this.eY.get(i);
+            st.rport[r] = port;
             st.rdepot[r] = 0;
             st.ropKind[r] = OP_MOVE;
-            this.startOp(st, r, ev);
+            this.startOp(st, r, i, EV_MOVE);
             break;
-          case FX_ROTATE:
+          case FX_ROTATE: {
+            const kind = this.eK.get(i);
             st.rfport[r] = st.rport[r];
-            if (portCode(ev.port) >= 0) st.rport[r] = portCode(ev.port);
-            st.ropKind[r] = ev.e === "turn" ? OP_TURN : OP_STRAIGHT;
-            this.startOp(st, r, ev);
+            if (port >= 0) st.rport[r] = port;
+            st.ropKind[r] = kind === EV_TURN ? OP_TURN : OP_STRAIGHT;
+            this.startOp(st, r, i, kind);
             break;
+          }
           case FX_OP:
             st.ropKind[r] = OP_HANDLE;
-            this.startOp(st, r, ev);
+            this.startOp(st, r, i, this.eK.get(i));
             break;
-          case FX_WAIT:
+          case FX_WAIT: {
+            const t = this.eT.get(i), d = this.eD.get(i);
             st.rwaits[r]++;
-            st.rwaitSteps[r] += ev.d;
-            st.rwaitT[r] = ev.t;
-            st.rwaitEnd[r] = ev.t + ev.d - 1;
-            st.rwx[r] = ev.x; st.rwy[r] = ev.y;
+            st.rwaitSteps[r] += d;
+            st.rwaitT[r] = t;
+            st.rwaitEnd[r] = t + d - 1;
+            st.rwx[r] = this.eX.get(i); st.rwy[r] = this.eY.get(i);
             break;
-          case FX_TASK:
-            st.rtask[r] = this.taskCodes.get(ev.task);
-            st.rtx[r] = isInt(ev.x) ? ev.x : -1;
-            st.rty[r] = isInt(ev.y) ? ev.y : -1;
-            st.rreplan[r] = ev.replan ? 1 : 0;
-            if (ev.task === "PARKED" && this.depotRun) st.rdepot[r] = 1;
+          }
+          case FX_TASK: {
+            const code = this.eA.get(i);
+            st.rtask[r] = code;
+            st.rtx[r] = this.eX.get(i);
+            st.rty[r] = this.eX.get(i) >= 0 ? this.eY.get(i) : -1;
+            st.rreplan[r] = this.eF.get(i) & F_REPLAN ? 1 : 0;
+            if (this.depotRun && this.taskNames[code] === "PARKED") st.rdepot[r] = 1;
             break;
-          case FX_PICKED:
-            st.cstate[ev.c] = C_ROBOT; st.crobot[ev.c] = r;
-            st.rload[r] = ev.c;
+          }
+          case FX_PICKED: {
+            const c = this.eA.get(i);
+            st.cstate[c] = C_ROBOT; st.crobot[c] = r;
+            st.rload[r] = c;
             break;
+          }
           case FX_DROPPED: {
-            const c = ev.c;
+            const c = this.eA.get(i), x = this.eX.get(i), y = this.eY.get(i);
             st.crobot[c] = -1;
             if (st.rload[r] === c) st.rload[r] = -1;
-            st.cx[c] = ev.x; st.cy[c] = ev.y;
-            if (ev.into === "destination") {
+            st.cx[c] = x; st.cy[c] = y;
+            if (this.eF.get(i) & F_DEST) {
               st.cstate[c] = C_DELIVERED;
               st.delivered++;
-              st.lastDelivery = this.fxTime[k];
-              const di = this.destIndex.get(ev.y * this.width + ev.x);
+              st.lastDelivery = this.fxTime.get(k);
+              const di = this.destIndex.get(y * this.width + x);
               st.ddelivered[di !== undefined ? di : this.trace.cargo[c].to]++;
             } else {
               st.cstate[c] = C_SHELF;
@@ -293,37 +435,25 @@
       st.step = s;
     }
 
-    /** Starts an operation lasting d steps: the previous one is then complete (ops are sequential). */
-    startOp(st, r, ev) {
+    /** Starts operation (event i, of kind `kind`) of robot r: the previous one is then complete. */
+    startOp(st, r, i, kind) {
       st.rmoves[r]++;
       const d = st.ropD[r];
       st.rbusyDone[r] += d;
       if (st.ropEmpty[r]) st.remptyDone[r] += d;
-      st.ropT[r] = ev.t;
-      st.ropD[r] = ev.d;
+      st.ropT[r] = this.eT.get(i);
+      st.ropD[r] = this.eD.get(i);
       st.ropEmpty[r] = st.rload[r] < 0 ? 1 : 0;
       // What TR counts of this operation (`tr_count`; see docs/model.md), counted when it starts.
-      const w = opCount(this.trCount, ev.e);
+      const w = opCount(this.trCount, EV_NAMES[kind]);
       st.rcount[r] += w;
       if (st.ropEmpty[r]) st.rcountEmpty[r] += w;
     }
 
-    buildSnapshots() {
-      const perState = this.nr * 30 + this.nc * 6 + this.nd + 8;
-      const count = Math.max(1, Math.min(2000, Math.floor(SNAPSHOT_BUDGET / perState)));
-      this.interval = Math.max(25, Math.ceil(this.maxStep / count));
-      this.snapshots = [];
-      const st = this.initialState();
-      for (let s = 0; s <= this.maxStep; s += this.interval) {
-        this.advance(st, s);
-        this.snapshots.push(this.copyState(st));
-      }
-    }
-
-    /** Moves the state `st` to step `s` (forward from st, or from the nearest snapshot). */
+    /** Moves the state `st` to step `s` (forward from st, or from the nearest keyframe). */
     seek(st, s) {
-      s = Math.max(0, Math.min(this.maxStep, Math.floor(s) || 0));
-      const j = Math.floor(s / this.interval);
+      s = Math.max(0, Math.min(this.limit(), Math.floor(s) || 0));
+      const j = Math.min(this.snapshots.length - 1, Math.floor(s / this.interval));
       if (st && st.step <= s && st.step >= j * this.interval) {
         this.advance(st, s);
         return st;

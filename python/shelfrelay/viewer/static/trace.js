@@ -1,7 +1,8 @@
 /* shelfrelay viewer, part 1 of 4 (trace.js): checking a trace (docs/trace.md).
  *
  * checkTrace and parseTrace refuse what the page cannot read, saying what and where, by the same
- * rules as check_trace in shelfrelay/viewer/__init__.py. The viewer is four classic scripts that
+ * rules as check_trace in shelfrelay/viewer/__init__.py; readStream reads a version 2 trace
+ * (gzip-compressed lines) as it arrives, checking each event by the same rules. The viewer is four classic scripts that
  * share the object window.shelfrelay, loaded in this order: trace.js, replay.js, view.js, app.js
  * (static/index.html); `shelfrelay export-html` inlines them, in that order, into one script. No
  * build step and nothing loaded from the internet, so an exported page also works from file://.
@@ -10,6 +11,8 @@
   "use strict";
   const TRACE_FORMAT = "shelfrelay-trace";
   const TRACE_VERSION = 1;
+  // The streamed trace: gzip-compressed lines of JSON (docs/trace.md).
+  const STREAM_VERSION = 2;
 
   // The same rules as check_trace in shelfrelay/viewer/__init__.py (tests/test_viewer_traces.py
   // runs one corpus through both): every field the page uses or shows is checked before anything
@@ -70,7 +73,20 @@
    * Returns the number of events of unknown kinds (skipped).
    */
   function checkTrace(t) {
+    checkHeader(t, TRACE_VERSION);
+    const check = eventChecker(t);
+    const events = t.events;
+    for (let i = 0; i < events.length; i++) check(events[i], i);
+    return check.unknown();
+  }
+
+  /**
+   * Checks everything of a trace but its events: of a version 1 trace, or the header line of a
+   * version 2 one (`version` 2: no events or result, a table of event `kinds` instead).
+   */
+  function checkHeader(t, version) {
     const bad = (m) => new TraceError(m);
+    const stream = version === STREAM_VERSION;
     if (!isObj(t)) {
       throw bad("not a shelfrelay trace: expected a JSON object, found " +
         (Array.isArray(t) ? "an array" : t === null ? "null" : typeof t));
@@ -78,10 +94,12 @@
     if (t.format !== TRACE_FORMAT) {
       throw bad("not a shelfrelay trace: format is " + show(t.format) + ', expected "' + TRACE_FORMAT + '"');
     }
-    if (t.version !== TRACE_VERSION) {
-      throw bad("unsupported trace version " + show(t.version) + ": this viewer reads version " + TRACE_VERSION + " only");
+    if (t.version !== version) {
+      throw bad("unsupported trace version " + show(t.version) + ": this viewer reads version 1 (one JSON object, .json) " +
+        "and version 2 (gzip-compressed lines, .trace.gz), and this " + (stream ? "gzip-compressed" : "JSON") +
+        " trace must be version " + version);
     }
-    for (const k of ["layout", "robots", "cargo", "events"]) {
+    for (const k of ["layout", "robots", "cargo", stream ? "kinds" : "events"]) {
       if (!has(t, k)) throw bad('the trace is incomplete: missing key "' + k + '"');
     }
     if (t.truncated_at !== undefined && t.truncated_at !== null && !whole(t.truncated_at, 0, MAX_STEP)) {
@@ -138,8 +156,15 @@
         throw bad("result.finished must be true or false, found " + show(res.finished));
       }
     }
-    for (const k of ["robots", "cargo", "events"]) {
+    for (const k of ["robots", "cargo", stream ? "kinds" : "events"]) {
       if (!Array.isArray(t[k])) throw bad('"' + k + '" is not a list');
+    }
+    if (stream) {
+      t.kinds.forEach((kind, k) => {
+        if (!Array.isArray(kind) || !kind.length || !kind.every((f) => typeof f === "string")) {
+          throw bad("kinds[" + k + "] must be a list of strings (an event kind and its fields), found " + show(kind));
+        }
+      });
     }
     if (t.robots.length === 0) throw bad("the trace has no robots");
     t.robots.forEach((r, i) => {
@@ -150,16 +175,26 @@
         throw bad("robots[" + i + "].strategy must be one of " + STRATEGIES.join(", ") + ", found " + show(r.strategy));
       }
     });
-    const nr = t.robots.length, nc = t.cargo.length, nd = L.destinations.length;
+    const nd = L.destinations.length;
     t.cargo.forEach((c, i) => {
       if (!isObj(c) || !cell(c.x, c.y) || !whole(c.to, 0, nd - 1)) {
         throw bad("cargo[" + i + "] needs a shelf cell x, y and a destination 'to' from 0 to " + (nd - 1) + ": " + show(c));
       }
     });
+  }
+
+  /**
+   * A function check(ev, i) that checks event i of a trace whose header is checked (robots, cargo
+   * and cells of that trace; events in step order), with check.unknown() the number of events of
+   * kinds this viewer does not know (skipped), so far.
+   */
+  function eventChecker(t) {
+    const bad = (m) => new TraceError(m);
+    const w = t.layout.width, h = t.layout.height;
+    const cell = (x, y) => whole(x, 0, w - 1) && whole(y, 0, h - 1);
+    const nr = t.robots.length, nc = t.cargo.length;
     let last = 1, unknown = 0;
-    const events = t.events;
-    for (let i = 0; i < events.length; i++) {
-      const ev = events[i];
+    function check(ev, i) {
       const where = () => "event " + i + " " + show(ev);
       if (!isObj(ev)) throw bad(where() + " is not an object");
       if (!whole(ev.t, 1, MAX_STEP)) throw bad(where() + ': "t" must be a step from 1 to ' + MAX_STEP);
@@ -170,7 +205,7 @@
       const need = EVENT_FIELDS.get(ev.e);
       if (!need) {
         unknown++;
-        continue;
+        return false;
       }
       for (const f of need) {
         if (ev[f] == null) throw bad(where() + ': a "' + ev.e + '" event needs "' + f + '"');
@@ -189,8 +224,10 @@
         if (!(ev.x == null && ev.y == null) && !cell(ev.x, ev.y)) throw bad(where() + ": the task's cell is outside the layout");
         if (ev.replan != null && typeof ev.replan !== "boolean") throw bad(where() + ': "replan" must be true or false');
       }
+      return true;
     }
-    return unknown;
+    check.unknown = () => unknown;
+    return check;
   }
 
   /** Parses trace text and checks it; throws a TraceError that says what was wrong. */
@@ -206,5 +243,90 @@
     return { trace: t, unknown };
   }
 
-  sr.trace = { TraceError, checkTrace, parseTrace, isInt, portCode, PORT_NAMES };
+  /** Whether bytes begin as a gzip file does (a version 2 trace). */
+  const isGzip = (bytes) => bytes.length >= 2 && bytes[0] === 0x1f && bytes[1] === 0x8b;
+
+  /**
+   * Reads a version 2 trace from `stream` (a ReadableStream of its gzip bytes) as it arrives:
+   * `sink.header(h)` with the checked header line, then `sink.event(ev, i)` for each checked event
+   * of a kind this viewer knows (as version 1 writes it: {e, t, r, fields...}, decoded by the
+   * header's kinds), `sink.progress(n, t)` after each piece read (events so far, the last step),
+   * and `sink.end(last)` with the last line ({result, events}). Resolves to the number of skipped
+   * events of unknown kinds; rejects with a TraceError saying what was wrong (a file cut off
+   * before its last line, a line that is not JSON, an event against the rules).
+   */
+  async function readStream(stream, sink) {
+    let text;
+    try {
+      text = stream.pipeThrough(new DecompressionStream("gzip")).pipeThrough(new TextDecoderStream("utf-8", { fatal: true }));
+    } catch (e) {
+      throw new TraceError("this browser cannot read gzip-compressed traces (no DecompressionStream): " + e.message);
+    }
+    const reader = text.getReader();
+    let rest = "", head = null, kinds = null, check = null, n = 0, line = 0, t = 0, ended = null;
+    const handle = (block) => {
+      let items;
+      try {
+        items = JSON.parse("[" + block.replace(/\n/g, ",") + "]");
+      } catch (e) {
+        throw new TraceError("line " + (line + 1) + " or one of the " + block.split("\n").length + " after it is not valid JSON: " + e.message);
+      }
+      for (const a of items) {
+        line++;
+        if (ended) throw new TraceError("line " + line + " comes after the last line (the result)");
+        if (!head) {
+          if (tooDeep(a)) throw new TraceError("the header line is nested too deeply");
+          checkHeader(a, STREAM_VERSION);
+          head = a;
+          kinds = a.kinds.map((k) => [k[0], k.slice(1)]);
+          check = eventChecker(a);
+          sink.header(a);
+          continue;
+        }
+        if (!Array.isArray(a)) {
+          if (!isObj(a) || !has(a, "result")) throw new TraceError("line " + line + ": an object line must be the last one, with the result");
+          if (a.events !== n) throw new TraceError("the last line says " + show(a.events) + " events, the trace holds " + n);
+          ended = a;
+          continue;
+        }
+        if (a.length < 3 || !whole(a[0], 0, kinds.length - 1) || !whole(a[1], 0, MAX_STEP)) {
+          throw new TraceError("line " + line + " " + show(a) + ": an event line is [kind, steps since the event before, robot, ...] with a kind from 0 to " + (kinds.length - 1));
+        }
+        t += a[1];
+        const [name, fields] = kinds[a[0]];
+        const ev = { e: name, t, r: a[2] };
+        for (let f = 0; f < fields.length && f + 3 < a.length; f++) ev[fields[f]] = a[f + 3];
+        if (check(ev, n)) sink.event(ev, n);
+        n++;
+      }
+    };
+    try {
+      for (;;) {
+        const { value, done } = await reader.read();
+        if (done) break;
+        rest += value;
+        const cut = rest.lastIndexOf("\n");
+        if (cut < 0) continue;
+        const block = rest.slice(0, cut);
+        rest = rest.slice(cut + 1);
+        if (block) handle(block);
+        if (sink.progress) sink.progress(n, t);
+      }
+    } catch (e) {
+      if (e instanceof TraceError) throw e;
+      throw new TraceError("cannot read the gzip-compressed trace (cut off or damaged?): " + (e && e.message || e));
+    }
+    if (rest.trim()) handle(rest);
+    if (!head) throw new TraceError("the trace is empty: no header line");
+    if (!ended) {
+      throw new TraceError("the trace ends after " + n + " events (step " + t + ") without its last line: it was cut off " +
+        "while it was written; run the simulation again");
+    }
+    sink.end(ended);
+    return check.unknown();
+  }
+
+  sr.trace = {
+    TraceError, checkTrace, checkHeader, eventChecker, parseTrace, readStream, isGzip, isInt, portCode, PORT_NAMES,
+  };
 })(window.shelfrelay = window.shelfrelay || {});
