@@ -363,6 +363,7 @@ def simulate(
     *,
     trace: bool | str | os.PathLike[str] = False,
     series: int = 0,
+    trace_flush: float = 0,
     **params: Any,
 ) -> RunResult:
     """Runs one simulation and returns its :class:`RunResult`.
@@ -382,6 +383,8 @@ def simulate(
             there as the run goes (version 2, gzip-compressed lines of JSON, any length, constant
             memory; ``docs/trace.md``).
         series: record the time series (``result.series()``) every this many steps; 0: none.
+        trace_flush: with a trace file, flush it at least every this many seconds, so it can be
+            read while the run goes on (the viewer's server does); 0: only at the end.
         **params: model parameters by name, e.g. ``gt=22``, ``max_steps=50000``
             (``shelfrelay.params()`` lists them).
 
@@ -412,7 +415,12 @@ def simulate(
     if series and trace:
         raise ParameterError("invalid parameters: series and trace cannot be recorded in one run; run twice")
     if not isinstance(trace, bool):
-        result = _core.simulate_to_file(lay, tags, seed, param_pairs(params), trace)
+        if isinstance(trace_flush, bool) or not isinstance(trace_flush, (int, float)) or not 0 <= trace_flush <= 3600:
+            raise ParameterError(
+                f"invalid parameter trace_flush: {shown(trace_flush)}; allowed: seconds from 0 to 3600"
+            )
+        live_ms = max(1, round(trace_flush * 1000)) if trace_flush else 0
+        result = _core.simulate_to_file(lay, tags, seed, param_pairs(params), trace, live_ms)
         return RunResult.from_json(result)
     result, trace_text = _core.simulate(lay, tags, seed, param_pairs(params), trace, series)
     return RunResult.from_json(result, trace_text)

@@ -37,6 +37,7 @@ __all__ = [
     "TRACE_FORMAT",
     "TRACE_VERSION",
     "STREAM_VERSION",
+    "check_stream",
     "check_trace",
     "is_stream",
     "iter_stream",
@@ -383,6 +384,51 @@ def read_stream_header(path: str | os.PathLike[str]) -> dict[str, Any]:
     for line in _stream_lines(path, source):
         return check_trace(parse_json(line, source + " (its header line)"), source, stream=True)
     raise ShelfrelayError(f"{source} is empty inside its gzip: no header line")
+
+
+def check_stream(path: str | os.PathLike[str]) -> dict[str, Any]:
+    """Checks the version 2 trace at ``path`` without reading its events one by one: its header
+    line (:func:`read_stream_header`), that the gzip stream is whole, and that its last line holds
+    the result and the number of event lines there are. Fast (it counts lines); the page checks
+    each event as it reads it.
+
+    Returns:
+        The header.
+
+    Raises:
+        ShelfrelayError: not a version 2 trace, or cut off (no last line, a count that differs).
+    """
+    source = f"trace file {Path(path)}"
+    head = read_stream_header(path)
+    lines, tail = 0, b""  # tail: the bytes of the last line so far
+    try:
+        with gzip.open(path, "rb") as f:
+            while block := f.read(1 << 20):
+                lines += block.count(b"\n")
+                buf = tail + block
+                tail = buf[buf.rfind(b"\n", 0, len(buf) - 1) + 1:]
+                if len(tail) > MAX_LINE:
+                    raise ShelfrelayError(f"{source} has a line over {MAX_LINE} characters (is it a trace?)")
+    except (EOFError, zlib.error, gzip.BadGzipFile) as e:
+        raise ShelfrelayError(f"{source} is not a whole gzip file (cut off while it was written?): {e}") from None
+    except OSError as e:
+        raise ShelfrelayError(f"cannot read {source}: {e.strerror or e}") from None
+    last_line = tail.rstrip(b"\n").rsplit(b"\n", 1)[-1]
+    if not last_line.startswith(b"{"):
+        raise ShelfrelayError(
+            f"{source} ends without its last line (the result): it was cut off while it was "
+            "written; run the simulation again"
+        )
+    try:
+        last = parse_json(last_line.decode("utf-8"), f"{source} (its last line)")
+    except UnicodeDecodeError:
+        raise ShelfrelayError(f"{source} is not UTF-8 text inside its gzip (is it a trace?)") from None
+    if not isinstance(last, dict) or "result" not in last or last.get("events") != lines - 2:
+        raise ShelfrelayError(
+            f"{source}: its last line must hold the result and the number of events ({lines - 2} "
+            f"lines of events), found {_show(last)}"
+        )
+    return head
 
 
 def iter_stream(path: str | os.PathLike[str]) -> Iterator[dict[str, Any]]:

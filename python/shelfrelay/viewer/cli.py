@@ -13,9 +13,17 @@ from pathlib import Path
 
 from shelfrelay._options import whole_number
 from shelfrelay.exceptions import ParameterError
-from shelfrelay.viewer import load_trace
-from shelfrelay.viewer.export import export_html
-from shelfrelay.viewer.server import IO_TIMEOUT, MAX_CELLS, MAX_ROBOTS, MAX_STEPS, make_server
+from shelfrelay.viewer import check_stream, is_stream, load_trace
+from shelfrelay.viewer.export import MAX_EMBED, export_html
+from shelfrelay.viewer.server import (
+    IO_TIMEOUT,
+    MAX_CELLS,
+    MAX_ROBOT_STEPS,
+    MAX_ROBOTS,
+    MAX_STEPS,
+    MAX_STREAM_STEPS,
+    make_server,
+)
 
 __all__ = ["cmd_export_html", "cmd_view", "register"]
 
@@ -26,11 +34,18 @@ def cmd_view(args: argparse.Namespace) -> int:
     """``shelfrelay view [TRACE]``: serve the viewer on 127.0.0.1 and open it in a browser."""
     if not 0 <= args.port <= 65535:
         raise ParameterError(f"invalid --port {args.port}; allowed: 0 (a free port) to 65535")
-    trace_text = trace_name = None
+    trace_text = trace_name = trace_path = None
     if args.trace is not None:
-        trace_text, _ = load_trace(args.trace)
+        if is_stream(args.trace):
+            check_stream(args.trace)  # a version 2 trace stays in its file; the page reads it as sent
+            trace_path = str(args.trace)
+        else:
+            trace_text, _ = load_trace(args.trace)
         trace_name = Path(args.trace).name
-    server = make_server(port=args.port, trace_text=trace_text, trace_name=trace_name, verbose=args.verbose)
+    server = make_server(
+        port=args.port, trace_text=trace_text, trace_name=trace_name, trace_path=trace_path,
+        verbose=args.verbose,
+    )
     try:
         print(f"serving on {server.url}", flush=True)
         print("press Ctrl+C to stop", flush=True)
@@ -49,7 +64,9 @@ def cmd_view(args: argparse.Namespace) -> int:
 
 def cmd_export_html(args: argparse.Namespace) -> int:
     """``shelfrelay export-html TRACE -o OUT``: write a self-contained page of the trace."""
-    out = Path(args.output) if args.output else Path(args.trace).with_suffix(".html")
+    trace = Path(args.trace)
+    stem = trace.name[: -len(".trace.gz")] if trace.name.endswith(".trace.gz") else trace.stem
+    out = Path(args.output) if args.output else trace.with_name(stem + ".html")
     if out.resolve() == Path(args.trace).resolve():
         raise ParameterError(f"the output {out} would overwrite the trace; choose another -o")
     written = export_html(args.trace, out)
@@ -65,12 +82,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description=(
             "Start a small local web server on 127.0.0.1 and open the viewer page: choose a layout, "
             "strategy, robots and seed and press Run, or replay TRACE (written by "
-            "`shelfrelay run --trace`). The server refuses runs with more than "
-            f"{MAX_ROBOTS} robots or layouts over {MAX_CELLS} cells, caps max_steps at "
-            f"{MAX_STEPS}, and closes connections idle for {IO_TIMEOUT:.0f} s. Stop it with Ctrl+C."
+            "`shelfrelay run --trace`: a .trace.gz of any length is sent from its file as the page "
+            "reads it; a .json trace is read into memory). The page's Run streams the trace while "
+            f"the run goes on (with its progress), up to max_steps {MAX_STREAM_STEPS} (the core's "
+            f"default) whatever the fleet. Limits: at most {MAX_ROBOTS} robots and {MAX_CELLS} "
+            "cells per run; the JSON answer of POST /api/simulate without \"stream\" is capped at "
+            f"min({MAX_STEPS}, {MAX_ROBOT_STEPS} / robots) steps; connections idle for "
+            f"{IO_TIMEOUT:.0f} s are closed. Stop it with Ctrl+C."
         ),
     )
-    view.add_argument("trace", nargs="?", metavar="TRACE.json", help="a trace file to open (optional)")
+    view.add_argument("trace", nargs="?", metavar="TRACE", help="a trace file to open (.trace.gz or .json; optional)")
     view.add_argument(
         "--port", type=whole_number, default=DEFAULT_PORT,
         help=f"port to listen on (default {DEFAULT_PORT}; 0 picks a free port)",
@@ -84,9 +105,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="write a trace as one self-contained HTML page",
         description=(
             "Write one HTML file with the viewer's script, style and TRACE inlined; it plays in a "
-            "browser without a server or a network."
+            "browser without a server or a network. A .trace.gz is embedded compressed (base64), "
+            f"up to {MAX_EMBED // 1_000_000} MB; a larger one is refused (view it with "
+            "`shelfrelay view TRACE`)."
         ),
     )
-    exp.add_argument("trace", metavar="TRACE.json", help="a trace written by `shelfrelay run --trace`")
+    exp.add_argument("trace", metavar="TRACE", help="a trace written by `shelfrelay run --trace` (.trace.gz or .json)")
     exp.add_argument("-o", "--output", metavar="OUT.html", help="the file to write (default: TRACE with .html)")
     exp.set_defaults(func=cmd_export_html)

@@ -8,6 +8,7 @@ follows the same rules, so both give the same file.
 
 from __future__ import annotations
 
+import base64
 import json
 import os
 import re
@@ -15,9 +16,13 @@ from pathlib import Path
 from typing import Any
 
 from shelfrelay.exceptions import ShelfrelayError
-from shelfrelay.viewer import SCRIPTS, STATIC_DIR, load_trace, parse_trace
+from shelfrelay.viewer import SCRIPTS, STATIC_DIR, check_stream, is_stream, load_trace, parse_trace
 
-__all__ = ["build_html", "export_html"]
+__all__ = ["MAX_EMBED", "build_html", "export_html"]
+
+#: Largest version 2 trace file a page embeds (bytes, compressed): about 130 MB of page, which a
+#: browser still opens; a larger run is viewed with ``shelfrelay view TRACE``.
+MAX_EMBED = 100_000_000
 
 CSS_MARKER = '<link rel="stylesheet" href="static/style.css">'
 # The script tags of the page, one a line, replaced by one inline script.
@@ -59,8 +64,9 @@ def build_html(trace: str | dict[str, Any]) -> str:
     return _render(text)
 
 
-def _render(text: str) -> str:
-    """The page with the stylesheet, the script and the (already checked) trace text inlined."""
+def _render(text: str, gzip_base64: bool = False) -> str:
+    """The page with the stylesheet, the script and the (already checked) trace inlined: its JSON
+    text, or with ``gzip_base64`` a version 2 trace file's bytes in base64."""
     page = _asset("index.html")
     css = re.sub(r"</style", r"<\\/style", _asset("style.css"), flags=re.IGNORECASE)
     js = "\n".join(_asset(name) for name in SCRIPTS)
@@ -68,7 +74,10 @@ def _render(text: str) -> str:
     parts = {
         CSS_MARKER: f'<style id="sr-style">\n{css}\n</style>',
         TRACE_MARKER: (
-            '<script type="application/json" id="shelfrelay-trace">'
+            '<script type="application/octet-stream" id="shelfrelay-trace" data-encoding="gzip-base64">'
+            f"{text}</script>"
+            if gzip_base64
+            else '<script type="application/json" id="shelfrelay-trace">'
             f"{_json_for_script(text)}</script>"
         ),
         JS_MARKER: f'<script id="sr-script">\n{js}\n</script>',
@@ -81,7 +90,8 @@ def _render(text: str) -> str:
 
 
 def export_html(trace_path: str | os.PathLike[str], out_path: str | os.PathLike[str]) -> Path:
-    """Writes the self-contained page of the trace file ``trace_path`` to ``out_path``.
+    """Writes the self-contained page of the trace file ``trace_path`` (version 1 JSON, or version 2
+    embedded compressed, at most :data:`MAX_EMBED` bytes) to ``out_path``.
 
     Returns:
         The path written.
@@ -90,8 +100,19 @@ def export_html(trace_path: str | os.PathLike[str], out_path: str | os.PathLike[
         ShelfrelayError: the trace is missing, unreadable or malformed, or the output cannot be
             written; the message says which.
     """
-    text, _ = load_trace(trace_path)
-    html = _render(text)
+    if is_stream(trace_path):
+        check_stream(trace_path)
+        size = os.path.getsize(trace_path)
+        if size > MAX_EMBED:
+            raise ShelfrelayError(
+                f"trace file {trace_path} is too large for one HTML file: {size / 1e6:.0f} MB "
+                f"compressed, the limit is {MAX_EMBED // 1_000_000} MB; view it with: shelfrelay view {trace_path}"
+            )
+        with open(trace_path, "rb") as f:
+            html = _render(base64.b64encode(f.read()).decode("ascii"), gzip_base64=True)
+    else:
+        text, _ = load_trace(trace_path)
+        html = _render(text)
     out = Path(out_path)
     try:
         out.write_text(html, encoding="utf-8")

@@ -5,11 +5,15 @@ Endpoints:
 - ``GET /``: the page; ``GET /static/NAME``: its assets (``static/``).
 - ``GET /api/layouts``: the shipped layouts (with their maps), the strategies, the model
   parameters (:func:`params_info`), the limits, and whether a trace was given on the command line.
-- ``GET /api/trace``: that trace (404 if none).
+- ``GET /api/trace``: that trace (404 if none); a version 2 trace is sent from its file as it is
+  read (``application/gzip``), never held in memory.
 - ``POST /api/simulate`` (JSON body ``{"layout": NAME}`` or ``{"map": TEXT, "fmt": "map"|"toml",
   "name": NAME}``, plus ``strategy`` (a tag, tags separated by commas, or a list of tags: one per
-  robot), ``robots``, ``seed`` and ``params`` (model parameters by name)): runs
-  :func:`shelfrelay.simulate` with ``trace=True`` and answers the trace.
+  robot), ``robots``, ``seed``, ``params`` (model parameters by name) and ``stream``): runs
+  :func:`shelfrelay.simulate` and answers its trace. Without ``stream`` the version 1 JSON, within
+  :data:`MAX_ROBOT_STEPS`; with ``"stream": true`` the version 2 trace (``application/gzip``, sent
+  chunked while the run goes on, so the page shows progress), up to :data:`MAX_STREAM_STEPS` steps
+  whatever the fleet: its memory does not grow with the run.
 
 A bad request gets a 4xx answer ``{"error": message}``; any other failure a 500 with the same
 shape. Every connection is handled in its own thread (``ThreadingHTTPServer``) and no exception
@@ -24,9 +28,11 @@ from __future__ import annotations
 import contextlib
 import errno
 import json
+import os
 import re
 import socket
 import sys
+import tempfile
 import threading
 import time
 import traceback
@@ -51,6 +57,7 @@ __all__ = [
     "MAX_ROBOTS",
     "MAX_ROBOT_STEPS",
     "MAX_STEPS",
+    "MAX_STREAM_STEPS",
     "RequestError",
     "ViewerServer",
     "make_server",
@@ -68,6 +75,10 @@ MAX_STEPS = 200_000
 #: Robot-steps budget of one simulation (robots x steps): bounds the size of a trace, so the
 #: step budget of a request is ``min(MAX_STEPS, MAX_ROBOT_STEPS // robots)``.
 MAX_ROBOT_STEPS = 2_000_000
+#: Step budget of a streamed simulation (``"stream": true``): the core's default ``max_steps``.
+MAX_STREAM_STEPS = 1_000_000
+#: Seconds between flushes of a streamed simulation's trace (what the page sees of its progress).
+STREAM_FLUSH = 0.25
 #: Simulations running at once; further requests wait for a slot.
 MAX_CONCURRENT = 2
 #: Requests that may wait for a slot; beyond that the server answers 503 at once.
@@ -88,6 +99,8 @@ _DRAIN_LIMIT = 16_000_000
 _SEED_MAX = 2**64 - 1
 _HOST = re.compile(r"(?:127\.0\.0\.1|localhost|\[::1\])(?::[0-9]{1,5})?")
 _LENGTH = re.compile(r"[0-9]{1,15}")
+# Bytes of a trace file read and sent at once.
+_BLOCK = 1 << 20
 # The files GET /static/NAME serves: only these names, looked up, never joined into a path.
 _STATIC_TYPES = {
     ".js": "text/javascript; charset=utf-8",
@@ -130,6 +143,11 @@ def _run_in_slot(fn: Any, admit: Any = None) -> Any:
     """Runs ``fn`` on one of the :data:`MAX_CONCURRENT` simulation threads: memory stays bounded
     however many requests arrive; a request that cannot get a thread in time gets a 503.
     ``admit`` (if given) runs when the thread is there and may refuse the run by raising."""
+    return _start_in_slot(fn, admit).result()
+
+
+def _start_in_slot(fn: Any, admit: Any = None) -> Any:
+    """As :func:`_run_in_slot`, returning the running job's future once it has a thread."""
     global _waiting
     with _waiting_lock:
         if _waiting >= MAX_WAITING:
@@ -150,20 +168,42 @@ def _run_in_slot(fn: Any, admit: Any = None) -> Any:
     finally:
         with _waiting_lock:
             _waiting -= 1
-    return future.result()
+    return future
 
 
 def simulate_request(body: Any, admit: Any = None) -> bytes:
     """Runs the simulation a ``POST /api/simulate`` body asks for and returns its trace JSON
-    (UTF-8). ``admit`` runs when a simulation slot is free and may refuse the run by raising.
+    (UTF-8, version 1). ``admit`` runs when a simulation slot is free and may refuse the run by
+    raising.
 
     Raises:
         RequestError: the body is not a valid request (400) or the simulation would be too big.
         ShelfrelayError: the core refused the input (unknown layout or strategy, bad map, ...).
     """
+    run = parse_request(body)
+
+    def simulate() -> bytes:
+        result = shelfrelay.simulate(trace=True, **run)
+        if result.trace_json is None:
+            raise InternalError("the simulation returned no trace although one was asked for")
+        return result.trace_json.encode("utf-8")
+
+    return _run_in_slot(simulate, admit)
+
+
+def parse_request(body: Any, stream: bool | None = None) -> dict[str, Any]:
+    """The keyword arguments of :func:`shelfrelay.simulate` a ``POST /api/simulate`` body asks
+    for (``layout``, ``strategy``, ``robots``, ``seed`` and the parameters, ``max_steps`` within
+    the server's budget: :data:`MAX_STREAM_STEPS` for a streamed run, else
+    ``min(MAX_STEPS, MAX_ROBOT_STEPS // robots)``). ``stream`` overrides the body's field.
+
+    Raises:
+        RequestError: the body is not a valid request (400) or the simulation would be too big.
+        ShelfrelayError: the core refused the layout (unknown name, bad map, ...).
+    """
     if not isinstance(body, dict):
         raise RequestError(400, "the request body must be a JSON object")
-    known = {"layout", "map", "fmt", "name", "strategy", "robots", "seed", "params"}
+    known = {"layout", "map", "fmt", "name", "strategy", "robots", "seed", "params", "stream"}
     unknown = sorted(set(body) - known)
     if unknown:
         raise RequestError(
@@ -178,7 +218,11 @@ def simulate_request(body: Any, admit: Any = None) -> bytes:
         )
     robots = _int_field(body, "robots", None, 1, MAX_ROBOTS)
     seed = _int_field(body, "seed", 1, 0, _SEED_MAX)
-    max_steps = min(MAX_STEPS, MAX_ROBOT_STEPS // robots)
+    if stream is None:
+        stream = body.get("stream", False)
+        if not isinstance(stream, bool):
+            raise RequestError(400, f"stream must be true or false, got {_clip(json.dumps(stream))}")
+    max_steps = MAX_STREAM_STEPS if stream else min(MAX_STEPS, MAX_ROBOT_STEPS // robots)
     params = body.get("params", {})
     if not isinstance(params, dict):
         raise RequestError(400, f"params must be an object of parameter names and values, got {_clip(json.dumps(params))}")
@@ -220,16 +264,7 @@ def simulate_request(body: Any, admit: Any = None) -> bytes:
             f"layout {layout.name!r} is too big for the viewer: {layout.width} x {layout.height} "
             f"= {cells} cells, the limit is {MAX_CELLS}",
         )
-
-    def run() -> bytes:
-        result = shelfrelay.simulate(
-            layout=layout, strategy=strategy, robots=robots, seed=seed, trace=True, **params
-        )
-        if result.trace_json is None:
-            raise InternalError("the simulation returned no trace although one was asked for")
-        return result.trace_json.encode("utf-8")
-
-    return _run_in_slot(run, admit)
+    return {"layout": layout, "strategy": strategy, "robots": robots, "seed": seed, **params}
 
 
 def layouts_info() -> list[dict[str, Any]]:
@@ -315,10 +350,13 @@ class ViewerServer(ThreadingHTTPServer):
         trace_name: str | None = None,
         verbose: bool = False,
         io_timeout: float = IO_TIMEOUT,
+        trace_path: str | None = None,
         max_connections: int = MAX_CONNECTIONS,
         max_pending: int = MAX_PENDING,
     ) -> None:
         self.trace_bytes = trace_text.encode("utf-8") if trace_text is not None else None
+        # A version 2 trace stays in its file and is sent from there.
+        self.trace_path = trace_path
         self.trace_name = trace_name
         self.verbose = verbose
         self.io_timeout = io_timeout
@@ -604,14 +642,18 @@ class Handler(BaseHTTPRequestHandler):
                         "max_cells": MAX_CELLS,
                         "max_steps": MAX_STEPS,
                         "max_robot_steps": MAX_ROBOT_STEPS,
+                        "max_stream_steps": MAX_STREAM_STEPS,
                         "max_body": MAX_BODY,
                     },
-                    "trace": self.server.trace_bytes is not None,
+                    "trace": self.server.trace_bytes is not None or self.server.trace_path is not None,
                     "trace_name": self.server.trace_name,
                     "version": shelfrelay.__version__,
                 },
             )
         elif path == "/api/trace":
+            if self.server.trace_path is not None:
+                self.send_file(self.server.trace_path)
+                return
             if self.server.trace_bytes is None:
                 raise RequestError(404, "no trace was given on the command line (shelfrelay view TRACE.json)")
             self.send_bytes(200, self.server.trace_bytes, "application/json; charset=utf-8")
@@ -636,11 +678,85 @@ class Handler(BaseHTTPRequestHandler):
             text = raw.decode("utf-8")
         except UnicodeDecodeError:
             raise RequestError(400, "the request body is not valid JSON: it is not UTF-8 text") from None
-        data = simulate_request(parse_json(text, "the request body"), admit=self.admit)
+        body = parse_json(text, "the request body")
+        if isinstance(body, dict) and body.get("stream") is True:
+            self.send_live_run(parse_request(body))
+            return
+        data = simulate_request(body, admit=self.admit)
         if self.client_gone():
             raise ConnectionResetError("the client went away during its simulation")
         with self.server.holding(len(data)):
             self.send_bytes(200, data, "application/json; charset=utf-8")
+
+    def send_file(self, path: str) -> None:
+        """A version 2 trace file, sent a block at a time (``application/gzip``)."""
+        try:
+            f = open(path, "rb")
+        except OSError as e:
+            raise RequestError(500, f"cannot read the trace file {path}: {e.strerror or e}") from None
+        with f:
+            size = os.fstat(f.fileno()).st_size
+            self.server.watch(self.connection, self.server.io_timeout)
+            self.send_response(200)
+            self.send_header("Content-Type", "application/gzip")
+            self.send_header("Content-Length", str(size))
+            self.send_header("Cache-Control", "no-store")
+            self.send_header("X-Content-Type-Options", "nosniff")
+            self.end_headers()
+            if self.command == "HEAD":
+                return
+            while block := f.read(_BLOCK):
+                self.server.watch(self.connection, self.server.io_timeout)
+                self.wfile.write(block)
+
+    def send_live_run(self, run: dict[str, Any]) -> None:
+        """Runs a streamed simulation and sends its version 2 trace while it is written
+        (``Transfer-Encoding: chunked``): the core writes it to a temporary file, flushed every
+        :data:`STREAM_FLUSH` seconds, and the new bytes go out as they appear. An error before
+        the trace begins (a bad strategy, say) is a JSON error answer as usual."""
+        fd, tmp = tempfile.mkstemp(prefix="shelfrelay-run-", suffix=".trace.gz")
+        os.close(fd)
+        try:
+            future = _start_in_slot(
+                lambda: shelfrelay.simulate(trace=tmp, trace_flush=STREAM_FLUSH, **run),
+                self.admit,
+            )
+            with open(tmp, "rb") as f:
+                first = b""
+                while not first and not future.done():
+                    time.sleep(0.02)
+                    first = f.read(_BLOCK)
+                if not first:
+                    future.result()  # raises what went wrong before the trace began
+                    first = f.read(_BLOCK)
+                self.send_response(200)
+                self.send_header("Content-Type", "application/gzip")
+                self.send_header("Transfer-Encoding", "chunked")
+                self.send_header("Cache-Control", "no-store")
+                self.send_header("X-Content-Type-Options", "nosniff")
+                self.end_headers()
+                block = first
+                while True:
+                    if block:
+                        self.server.watch(self.connection, self.server.io_timeout)
+                        self.wfile.write(b"%x\r\n%s\r\n" % (len(block), block))
+                        self.wfile.flush()
+                    elif future.done():
+                        block = f.read(_BLOCK)
+                        if not block:
+                            break
+                        continue
+                    else:
+                        time.sleep(STREAM_FLUSH / 2)
+                    block = f.read(_BLOCK)
+                if future.exception() is not None:
+                    # The trace is cut short: the page says so (it has no last line); no end chunk.
+                    self.close_connection = True
+                    return
+                self.wfile.write(b"0\r\n\r\n")
+        finally:
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
 
     def send_static(self, name: str) -> None:
         """One file of ``static/``, looked up by its name (nothing else is served)."""
@@ -654,11 +770,13 @@ def make_server(
     port: int = 8765,
     trace_text: str | None = None,
     trace_name: str | None = None,
+    trace_path: str | None = None,
     host: str = "127.0.0.1",
     verbose: bool = False,
     **limits: Any,
 ) -> ViewerServer:
     """A viewer server listening on ``host:port`` (port 0: a free port); call ``serve_forever``.
+    It serves the version 1 trace ``trace_text`` or the version 2 trace file at ``trace_path``.
     ``limits`` may set ``io_timeout``, ``max_connections`` and ``max_pending`` (see
     :class:`ViewerServer`; the defaults are this module's constants).
 
@@ -667,7 +785,8 @@ def make_server(
     """
     try:
         return ViewerServer(
-            (host, port), trace_text=trace_text, trace_name=trace_name, verbose=verbose, **limits
+            (host, port), trace_text=trace_text, trace_name=trace_name, verbose=verbose,
+            trace_path=trace_path, **limits,
         )
     except OSError as e:
         raise ShelfrelayError(

@@ -39,18 +39,24 @@
   const F_DEST = 8, F_REPLAN = 16;
 
   // Columns hold numbers in typed arrays of CHUNK entries each: no copying as they grow, no spare
-  // room beyond the last chunk. A column of whole numbers starts as Uint32 and turns Float64 the
-  // first time a value does not fit (a version 1 trace may name steps up to 10^15).
+  // room beyond the last chunk. A column starts with the smallest type its values are expected to
+  // fit and turns Float64 the first time one does not (a version 1 trace may name steps up to
+  // 10^15): about 21 bytes an event in all.
   const CHUNK_BITS = 16, CHUNK = 1 << CHUNK_BITS, CHUNK_MASK = CHUNK - 1;
+  const TYPE_RANGE = new Map([
+    [Uint8Array, [0, 255]], [Uint16Array, [0, 65535]], [Int16Array, [-32768, 32767]],
+    [Uint32Array, [0, 4294967295]], [Int32Array, [-2147483648, 2147483647]],
+  ]);
   class Column {
     constructor(Type) {
       this.Type = Type;
+      [this.lo, this.hi] = TYPE_RANGE.get(Type) || [-Infinity, Infinity];
       this.chunks = [];
     }
     set(i, v) {
       const c = i >>> CHUNK_BITS;
       while (c >= this.chunks.length) this.chunks.push(new this.Type(CHUNK));
-      if (v > 4294967295 && this.Type === Uint32Array) this.widen();
+      if (v > this.hi || v < this.lo) this.widen();
       this.chunks[c][i & CHUNK_MASK] = v;
     }
     get(i) {
@@ -58,6 +64,7 @@
     }
     widen() {
       this.Type = Float64Array;
+      this.lo = -Infinity; this.hi = Infinity;
       this.chunks = this.chunks.map((a) => Float64Array.from(a));
     }
     bytes() {
@@ -112,12 +119,13 @@
       this.entrance = [d0.x, d0.y];
       // The events, a column per field: step, robot, kind, cell, duration, cargo or task, flags.
       this.ne = 0;
-      this.eT = new Column(Uint32Array); this.eR = new Column(Uint32Array); this.eK = new Column(Uint8Array);
-      this.eX = new Column(Int32Array); this.eY = new Column(Int32Array); this.eD = new Column(Uint32Array);
-      this.eA = new Column(Int32Array); this.eF = new Column(Uint8Array);
-      // The effects, in the order they apply: step, event, kind.
+      this.eT = new Column(Uint32Array); this.eR = new Column(Uint16Array); this.eK = new Column(Uint8Array);
+      this.eX = new Column(Int16Array); this.eY = new Column(Int16Array); this.eD = new Column(Uint16Array);
+      this.eA = new Column(Uint16Array); this.eF = new Column(Uint8Array);
+      // The effects, in the order they apply: event and kind (the step is the event's: its start,
+      // or for a cargo effect its end, t + d - 1).
       this.nfx = 0;
-      this.fxTime = new Column(Uint32Array); this.fxEvent = new Column(Uint32Array); this.fxKind = new Column(Uint8Array);
+      this.fxEvent = new Column(Uint32Array); this.fxKind = new Column(Uint8Array);
       // Cargo effects not yet placed: [step, event, kind], sorted (at most one per robot).
       this.late = [];
       this.robotEvents = Array.from({ length: this.nr }, () => new IntList());
@@ -167,7 +175,7 @@
       if (kind === EV_MOVE || kind === EV_TASK) this.robotEvents[ev.r].push(i);
       const fx = kind === EV_MOVE ? FX_MOVE : kind === EV_STRAIGHT || kind === EV_TURN ? FX_ROTATE
         : kind === EV_WAIT ? FX_WAIT : kind === EV_TASK ? FX_TASK : FX_OP;
-      this.pushEffect(t, i, fx);
+      this.pushEffect(i, fx);
       const end = ev.d ? t + ev.d - 1 : t;
       if (end > this.maxStep) this.maxStep = end;
       if (kind === EV_PICK || kind === EV_DROP) {
@@ -182,17 +190,25 @@
       }
     }
 
-    pushEffect(t, i, kind) {
+    pushEffect(i, kind) {
       const k = this.nfx++;
-      this.fxTime.set(k, t); this.fxEvent.set(k, i); this.fxKind.set(k, kind);
+      this.fxEvent.set(k, i); this.fxKind.set(k, kind);
+    }
+
+    /** The step effect k takes effect on. */
+    fxTime(k) {
+      const i = this.fxEvent.get(k), t = this.eT.get(i);
+      if (this.fxKind.get(k) < FX_PICKED) return t;
+      const d = this.eD.get(i);
+      return d ? t + d - 1 : t;
     }
 
     /** Places the cargo effects due by step t (before the events of step t that come after them). */
     flushLate(t) {
       let k = 0;
       while (k < this.late.length && this.late[k][0] <= t) {
-        const [end, i, kind] = this.late[k++];
-        this.pushEffect(end, i, kind);
+        const l = this.late[k++];
+        this.pushEffect(l[1], l[2]);
       }
       if (k) this.late.splice(0, k);
     }
@@ -229,7 +245,7 @@
 
     /** Bytes the replay's event and effect columns hold (for the tests of memory). */
     bytes() {
-      const cols = [this.eT, this.eR, this.eK, this.eX, this.eY, this.eD, this.eA, this.eF, this.fxTime, this.fxEvent, this.fxKind];
+      const cols = [this.eT, this.eR, this.eK, this.eX, this.eY, this.eD, this.eA, this.eF, this.fxEvent, this.fxKind];
       return cols.reduce((n, c) => n + c.bytes(), 0);
     }
 
@@ -310,7 +326,7 @@
       let lo = 0, hi = this.nfx;
       while (lo < hi) {
         const mid = (lo + hi) >>> 1;
-        if (this.fxTime.get(mid) <= s) lo = mid + 1;
+        if (this.fxTime(mid) <= s) lo = mid + 1;
         else hi = mid;
       }
       return lo;
@@ -419,7 +435,7 @@
             if (this.eF.get(i) & F_DEST) {
               st.cstate[c] = C_DELIVERED;
               st.delivered++;
-              st.lastDelivery = this.fxTime.get(k);
+              st.lastDelivery = this.fxTime(k);
               const di = this.destIndex.get(y * this.width + x);
               st.ddelivered[di !== undefined ? di : this.trace.cargo[c].to]++;
             } else {
