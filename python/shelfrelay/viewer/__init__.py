@@ -445,6 +445,11 @@ def iter_stream(path: str | os.PathLike[str]) -> Iterator[dict[str, Any]]:
     head = None
     n = t = 0
     for no, line in enumerate(lines, 1):
+        if not line.endswith("\n"):
+            raise ShelfrelayError(
+                f"{source} ends in the middle of line {no}, after {n} events, without its last line "
+                "(the result): it was cut off while it was written; run the simulation again"
+            )
         if head is None:
             head = check_trace(parse_json(line, source + " (its header line)"), source, stream=True)
             kinds = head["kinds"]

@@ -550,9 +550,13 @@
     onRobotsChange();
   }
 
-  /** The server's step budget for `robots` robots (docs/viewer.md): its max_steps default. */
+  /**
+   * The server's step budget for a run of the form (docs/viewer.md): its max_steps default. The
+   * form's runs are streamed, so the fleet does not bound it (an older server's JSON answer did).
+   */
   function stepBudget(robots) {
     const L = app.serverLimits;
+    if (L.max_stream_steps) return L.max_stream_steps;
     if (!L.max_steps || !L.max_robot_steps) return null;
     return Math.min(L.max_steps, Math.floor(L.max_robot_steps / Math.max(1, robots)));
   }

@@ -316,9 +316,8 @@
       if (e instanceof TraceError) throw e;
       throw new TraceError("cannot read the gzip-compressed trace (cut off or damaged?): " + (e && e.message || e));
     }
-    if (rest.trim()) handle(rest);
     if (!head) throw new TraceError("the trace is empty: no header line");
-    if (!ended) {
+    if (!ended || rest.trim()) {
       throw new TraceError("the trace ends after " + n + " events (step " + t + ") without its last line: it was cut off " +
         "while it was written; run the simulation again");
     }

@@ -10,6 +10,9 @@
 
   const { C_SHELF } = sr.replay;
 
+  /** Smallest radius a robot is drawn with, in CSS px (whatever the zoom). */
+  const MIN_ROBOT_RADIUS = 4;
+
   const COLORS = {
     bg: "#f6f6f2",
     track: "#111111",
@@ -344,7 +347,9 @@
       if (sel >= 0 && !st.rdepot[sel]) this.drawFollowed(st, sel, tau, opts.path || []);
       // Robots: blue, pink with cargo, an orange ring while waiting, their id, the side they face;
       // drawn where they are between two steps (a move slides, a turn rotates the side marker).
-      const rad = Math.max(2.5, s * 0.42);
+      // At least MIN_ROBOT_RADIUS px, so a fleet on a 200-column map stays visible at fit zoom
+      // (a disc then overlaps its neighbours' cells; a white rim keeps robots apart).
+      const rad = Math.max(MIN_ROBOT_RADIUS, s * 0.42);
       const inDepot = [];
       for (let i = 0; i < r.nr; i++) {
         if (st.rdepot[i]) {
@@ -382,6 +387,11 @@
       g.beginPath();
       g.arc(cx, cy, rad, 0, 2 * Math.PI);
       g.fill();
+      if (rad > s * 0.42) {
+        g.strokeStyle = "#fff";
+        g.lineWidth = 1;
+        g.stroke();
+      }
       if (s >= 12 && (p.angle !== null || p.offset)) {
         const [ux, uy] = p.offset || [Math.cos(p.angle), Math.sin(p.angle)];
         g.fillStyle = loaded ? "#5a0630" : "#fff";
@@ -470,5 +480,5 @@
     }
   }
 
-  sr.view = { View };
+  sr.view = { View, MIN_ROBOT_RADIUS };
 })(window.shelfrelay = window.shelfrelay || {});
