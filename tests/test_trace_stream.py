@@ -87,6 +87,9 @@ def test_run_writes_a_compressed_trace_or_json_by_the_name(tmp_path: Path, capsy
     assert f"trace written to {gz}" in capsys.readouterr().out
     assert cli.main([*args, "--trace", "/nonexistent-dir/t.trace.gz"]) == 2
     assert "cannot write the trace to /nonexistent-dir/t.trace.gz" in capsys.readouterr().err
+    assert cli.main([*args, "--trace", str(tmp_path / "r.trace")]) == 2
+    assert "the name says the form: FILE.trace.gz" in capsys.readouterr().err
+    assert not (tmp_path / "r.trace").exists()
 
 
 def test_export_html_embeds_a_compressed_trace_or_says_it_is_too_large(
@@ -263,3 +266,12 @@ def test_the_form_streams_a_run_past_the_old_cut_with_progress_and_visible_robot
         robot = sum(1 for c in box if close(c, BLUE) or close(c, PINK)) / dpr2
         assert robot >= 24, (r["id"], robot)
     assert console.errors == []
+
+
+def test_view_help_states_the_limits_the_server_applies(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit):
+        cli.main(["view", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert f"up to max_steps {srv_mod.MAX_STREAM_STEPS}" in text and "whatever the fleet" in text
+    assert f"at most {srv_mod.MAX_ROBOTS} robots and {srv_mod.MAX_CELLS} cells" in text
+    assert f"min({srv_mod.MAX_STEPS}, {srv_mod.MAX_ROBOT_STEPS} / robots)" in text

@@ -19,7 +19,7 @@ from pathlib import Path
 
 from shelfrelay import _core
 from shelfrelay._options import add_param, params_help, parse_params, whole_number
-from shelfrelay.exceptions import ShelfrelayError
+from shelfrelay.exceptions import ParameterError, ShelfrelayError
 from shelfrelay.simulation import RunResult, resolve_layout, simulate
 
 # Modules that add their own subcommands with a `register(subparsers)` function.
@@ -68,9 +68,14 @@ def cmd_run(args: argparse.Namespace) -> int:
     params = parse_params(args.param)
     if args.max_steps is not None:
         params["max_steps"] = str(args.max_steps)
-    # FILE.json: the version-1 JSON trace, built in memory (at most 1,000,000 events); any other
-    # name: version 2, gzip-compressed lines of JSON written as the run goes (docs/trace.md).
+    # FILE.json: the version-1 JSON trace, built in memory (at most 1,000,000 events); FILE.gz:
+    # version 2, gzip-compressed lines of JSON written as the run goes (docs/trace.md).
     json_trace = args.trace is not None and args.trace.lower().endswith(".json")
+    if args.trace is not None and not json_trace and not args.trace.lower().endswith(".gz"):
+        raise ParameterError(
+            f"invalid --trace {args.trace}: the name says the form: FILE.trace.gz (compressed, the "
+            "whole run, any length) or FILE.json (one JSON object, at most 1,000,000 events)"
+        )
     if args.trace is not None:
         from shelfrelay.experiments.runner import check_output_file
 
@@ -163,9 +168,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--json", action="store_true", help="print the full result as JSON")
     run.add_argument(
         "--trace", metavar="FILE",
-        help="write the event trace for the viewer: FILE.trace.gz (any name not ending in .json) "
-             "is written as the run goes, gzip-compressed, whole however long the run; FILE.json "
-             "is one JSON object of at most 1,000,000 events (docs/trace.md)",
+        help="write the event trace for the viewer: FILE.trace.gz (any name ending in .gz) is "
+             "written as the run goes, gzip-compressed, whole however long the run; FILE.json is "
+             "one JSON object of at most 1,000,000 events (docs/trace.md)",
     )
     run.set_defaults(func=cmd_run)
 

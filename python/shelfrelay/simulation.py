@@ -379,8 +379,8 @@ def simulate(
         robots: number of robots (at least 1, at most the layout's parking places).
         seed: the seed of the run's random numbers (cargo destinations, waits), 0 to 2**64-1.
         trace: also record the event trace for the viewer: ``True`` keeps it in memory
-            (``result.trace``, version 1 JSON, at most 1,000,000 events), a file path writes it
-            there as the run goes (version 2, gzip-compressed lines of JSON, any length, constant
+            (``result.trace``, version 1 JSON, at most 1,000,000 events), the path of a ``.gz``
+            file writes it there as the run goes (version 2, gzip-compressed lines of JSON, any length, constant
             memory; ``docs/trace.md``).
         series: record the time series (``result.series()``) every this many steps; 0: none.
         trace_flush: with a trace file, flush it at least every this many seconds, so it can be
@@ -404,9 +404,12 @@ def simulate(
         return World(lay, strategy, robots, seed, series_every=series, **params).run()
     tags = resolve_strategies(strategy, robots)
     check_seed(seed)
-    if not isinstance(trace, (bool, str, os.PathLike)):
+    if not isinstance(trace, bool) and (
+        not isinstance(trace, (str, os.PathLike)) or not os.fspath(trace).lower().endswith(".gz")
+    ):
         raise ParameterError(
-            f"invalid parameter trace: {shown(trace)}; allowed: True, False or a file path"
+            f"invalid parameter trace: {shown(trace)}; allowed: True, False or the path of a .gz "
+            "file to write (e.g. \"run.trace.gz\")"
         )
     if isinstance(series, bool) or not isinstance(series, int) or series < 0:
         raise ParameterError(
