@@ -382,8 +382,9 @@ def simulate(
     robots: int = 4,
     seed: int = 1,
     *,
-    trace: bool = False,
+    trace: bool | str | os.PathLike[str] = False,
     series: int = 0,
+    trace_flush: float = 0,
     **params: Any,
 ) -> RunResult:
     """Runs one simulation and returns its :class:`RunResult`.
@@ -400,8 +401,13 @@ def simulate(
             (:mod:`shelfrelay.plugins`).
         robots: number of robots (at least 1, at most the layout's parking places).
         seed: the seed of the run's random numbers (cargo destinations, waits), 0 to 2**64-1.
-        trace: also record the event trace (``result.trace``) for the viewer.
+        trace: also record the event trace for the viewer: ``True`` keeps it in memory
+            (``result.trace``, version 1 JSON, at most 1,000,000 events), the path of a ``.gz``
+            file writes it there as the run goes (version 2, gzip-compressed lines of JSON, any length, constant
+            memory; ``docs/trace.md``).
         series: record the time series (``result.series()``) every this many steps; 0: none.
+        trace_flush: with a trace file, flush it at least every this many seconds, so it can be
+            read while the run goes on (the viewer's server does); 0: only at the end.
         **params: model parameters by name, e.g. ``gt=22``, ``max_steps=50000``
             (``shelfrelay.params()`` lists them), and the order model: ``orders="poisson"``
             (with ``order_rate=`` cargo per 1000 steps, ``initial_fill=``, ``horizon=``,
@@ -428,13 +434,26 @@ def simulate(
         return World(lay, strategy, robots, seed, series_every=series, **params).run()
     tags = resolve_strategies(strategy, robots)
     check_seed(seed)
-    if not isinstance(trace, bool):
-        raise ParameterError(f"invalid parameter trace: {shown(trace)}; allowed: True or False")
+    if not isinstance(trace, bool) and (
+        not isinstance(trace, (str, os.PathLike)) or not os.fspath(trace).lower().endswith(".gz")
+    ):
+        raise ParameterError(
+            f"invalid parameter trace: {shown(trace)}; allowed: True, False or the path of a .gz "
+            "file to write (e.g. \"run.trace.gz\")"
+        )
     if isinstance(series, bool) or not isinstance(series, int) or series < 0:
         raise ParameterError(
             f"invalid parameter series: {shown(series)}; allowed: a whole number, 0 (none) or more"
         )
     if series and trace:
         raise ParameterError("invalid parameters: series and trace cannot be recorded in one run; run twice")
+    if not isinstance(trace, bool):
+        if isinstance(trace_flush, bool) or not isinstance(trace_flush, (int, float)) or not 0 <= trace_flush <= 3600:
+            raise ParameterError(
+                f"invalid parameter trace_flush: {shown(trace_flush)}; allowed: seconds from 0 to 3600"
+            )
+        live_ms = max(1, round(trace_flush * 1000)) if trace_flush else 0
+        result = _core.simulate_to_file(lay, tags, seed, param_pairs(params), trace, live_ms)
+        return RunResult.from_json(result)
     result, trace_text = _core.simulate(lay, tags, seed, param_pairs(params), trace, series)
     return RunResult.from_json(result, trace_text)

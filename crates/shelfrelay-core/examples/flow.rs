@@ -49,7 +49,10 @@ fn main() {
                 for n in &robots {
                     let n: usize = n.parse().expect("--robots N,N");
                     if n > layout.parking().len() {
-                        println!("<!-- {name}: {n} robots, only {} parking places -->", layout.parking().len());
+                        println!(
+                            "<!-- {name}: {n} robots, only {} parking places -->",
+                            layout.parking().len()
+                        );
                         continue;
                     }
                     let mut params = Params::default();
@@ -64,10 +67,7 @@ fn main() {
                     };
                     let t0 = std::time::Instant::now();
                     let r = simulate(&cfg).unwrap();
-                    let t_total = r
-                        .metrics
-                        .t_total
-                        .map_or("-".to_string(), |t| t.to_string());
+                    let t_total = r.metrics.t_total.map_or("-".to_string(), |t| t.to_string());
                     println!(
                         "| {name} | {flow} | {strategy} | {n} | {avoid} | {:?} | {}/{} | {t_total} | {} | {:.0} | {} | {} | {:.0} s |",
                         r.outcome,

@@ -39,6 +39,9 @@ pub enum Error {
         line: usize,
         message: String,
     },
+    /// A file that cannot be written (a trace: a missing folder, a full disk).
+    #[error("cannot write {path}: {message}")]
+    Write { path: String, message: String },
     /// An error found in the file at `path` (a layout or parameter error, which does not name the
     /// file itself); its kind is the inner error's.
     #[error("{path}: {error}")]
@@ -63,7 +66,7 @@ impl Error {
             Error::Layout { .. } => "layout",
             Error::UnknownName { .. } => "unknown_name",
             Error::Parameter { .. } => "parameter",
-            Error::Io { .. } => "io",
+            Error::Io { .. } | Error::Write { .. } => "io",
             Error::OrderFile { .. } => "order_file",
             Error::InFile { error, .. } => error.kind(),
         }
@@ -75,6 +78,7 @@ impl Error {
         match self {
             Error::Parse { .. }
             | Error::Io { .. }
+            | Error::Write { .. }
             | Error::OrderFile { .. }
             | Error::InFile { .. } => self,
             error => Error::InFile {

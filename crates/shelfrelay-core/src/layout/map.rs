@@ -289,18 +289,32 @@ mod tests {
             l.cell(Pos::new(1, 3)),
             Cell::Track(Axis::Horizontal, Flow::Minus)
         );
-        assert_eq!(l.cell(Pos::new(0, 1)), Cell::Track(Axis::Vertical, Flow::Minus));
-        assert_eq!(l.cell(Pos::new(2, 1)), Cell::Track(Axis::Vertical, Flow::Plus));
+        assert_eq!(
+            l.cell(Pos::new(0, 1)),
+            Cell::Track(Axis::Vertical, Flow::Minus)
+        );
+        assert_eq!(
+            l.cell(Pos::new(2, 1)),
+            Cell::Track(Axis::Vertical, Flow::Plus)
+        );
         assert_eq!(l.to_map(), RING);
         // Moves go with the arrows only; turntables and the tracks beside them follow the track.
         assert!(l.allows(Pos::new(0, 2), Pos::new(0, 1)));
         assert!(!l.allows(Pos::new(0, 1), Pos::new(0, 2)));
-        assert!(l.allows(Pos::new(0, 1), Pos::new(0, 0)), "up onto the turntable");
-        assert!(!l.allows(Pos::new(0, 0), Pos::new(0, 1)), "down off it, against '^'");
+        assert!(
+            l.allows(Pos::new(0, 1), Pos::new(0, 0)),
+            "up onto the turntable"
+        );
+        assert!(
+            !l.allows(Pos::new(0, 0), Pos::new(0, 1)),
+            "down off it, against '^'"
+        );
         assert!(l.allows(Pos::new(1, 3), Pos::new(0, 3)));
         assert!(!l.allows(Pos::new(0, 3), Pos::new(1, 3)));
         // Two-way maps stay two-way.
-        assert!(!parse_map("m", "<s>", "+-+D\n|S|.\nP-+.\n").unwrap().is_one_way());
+        assert!(!parse_map("m", "<s>", "+-+D\n|S|.\nP-+.\n")
+            .unwrap()
+            .is_one_way());
     }
 
     #[test]
@@ -313,7 +327,12 @@ mod tests {
             msg.starts_with("invalid layout at cell (x=2, y=1): one-way flow: the track serving the shelf at (x=1, y=1) cannot be reached from parking place 1"),
             "{msg}"
         );
-        assert!(msg.contains("turn a one-way track ('^', 'v', '<', '>') around or make it two-way ('|', '-')"), "{msg}");
+        assert!(
+            msg.contains(
+                "turn a one-way track ('^', 'v', '<', '>') around or make it two-way ('|', '-')"
+            ),
+            "{msg}"
+        );
         // The bottom corridor points right: a robot reaching parking place 2 can never leave it.
         let msg = err("+>+D\n^SvD\n^SvD\nP>P.\n");
         assert!(
@@ -322,7 +341,10 @@ mod tests {
         );
         // A destination served from a one-way dead end.
         let msg = err("+>+>+\n^SvS^D\n^SvS^.\nP<+<+.\n");
-        assert!(msg.contains("the track serving the destination at (x=5, y=1)"), "{msg}");
+        assert!(
+            msg.contains("the track serving the destination at (x=5, y=1)"),
+            "{msg}"
+        );
         // The same maps with two-way tracks are fine.
         for text in ["+-+D\n|S|.\n|S|.\nP-+.\n", "+-+D\n|S|D\n|S|D\nP-P.\n"] {
             parse_map("m", "<s>", text).unwrap();

@@ -108,7 +108,10 @@ impl Params {
                 };
             }
         }
-        let last_cross = (1..yw - 1).rev().find(|&y| corridor[y as usize]).unwrap_or(0);
+        let last_cross = (1..yw - 1)
+            .rev()
+            .find(|&y| corridor[y as usize])
+            .unwrap_or(0);
         let mut out = String::new();
         for y in 0..yw {
             for x in 0..xw {
@@ -122,7 +125,11 @@ impl Params {
                         corridor_track[y as usize]
                     }
                 } else if alley {
-                    if y > last_cross { '|' } else { alley_track(x) }
+                    if y > last_cross {
+                        '|'
+                    } else {
+                        alley_track(x)
+                    }
                 } else {
                     'S'
                 };
@@ -217,16 +224,17 @@ pub fn family(file: &LayoutFile) -> Result<Params> {
     let tables = count("tables", file.tables, None, 1, BIG)?;
     let places = count("places", file.places, None, 1, BIG)?;
     let corridor_every = count("corridor_every", file.corridor_every, Some(0), 0, BIG)?;
-    let one_way = match file.flow.as_deref() {
-        None | Some("two-way") => false,
-        Some("one-way") => true,
-        Some(other) => {
-            return Err(Error::param(
+    let one_way =
+        match file.flow.as_deref() {
+            None | Some("two-way") => false,
+            Some("one-way") => true,
+            Some(other) => return Err(Error::param(
                 "flow",
-                format!("{other:?} is not a flow; allowed: \"two-way\" (the default) or \"one-way\""),
-            ))
-        }
-    };
+                format!(
+                    "{other:?} is not a flow; allowed: \"two-way\" (the default) or \"one-way\""
+                ),
+            )),
+        };
     let mut p = Params {
         tables,
         places,
@@ -323,7 +331,8 @@ mod tests {
                 for every in 0..=3 {
                     for parking in [1, tables + 1, 2 * tables + 1] {
                         let text = format!("tables = {tables}\nplaces = {places}\ndestinations = 1\nparking = {parking}\ncorridor_every = {every}\nflow = \"one-way\"\n");
-                        let l = parse_toml("x", "<s>", &text).unwrap_or_else(|e| panic!("{text}: {e}"));
+                        let l =
+                            parse_toml("x", "<s>", &text).unwrap_or_else(|e| panic!("{text}: {e}"));
                         assert!(l.is_one_way(), "{text}");
                     }
                 }
@@ -345,9 +354,13 @@ mod tests {
             e,
             "invalid parameter flow: \"sideways\" is not a flow; allowed: \"two-way\" (the default) or \"one-way\""
         );
-        let e = parse_toml("x", "f.toml", "map = \"+-+D\\n|S|.\\nP-+.\\n\"\nflow = \"one-way\"\n")
-            .unwrap_err()
-            .to_string();
+        let e = parse_toml(
+            "x",
+            "f.toml",
+            "map = \"+-+D\\n|S|.\\nP-+.\\n\"\nflow = \"one-way\"\n",
+        )
+        .unwrap_err()
+        .to_string();
         assert!(e.contains("`flow` applies to the family keys"), "{e}");
     }
 

@@ -8,8 +8,8 @@ use shelfrelay_core::config::Params;
 use shelfrelay_core::graph::planner::Planner;
 use shelfrelay_core::graph::{EdgeKind, Graph, Node, Weights};
 use shelfrelay_core::layout::{map, params, Layout, Pos};
-use shelfrelay_core::world::{RunConfig, World};
 use shelfrelay_core::simulate;
+use shelfrelay_core::world::{RunConfig, World};
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
@@ -58,7 +58,10 @@ fn random_one_way(rng: &mut Rng8) -> Layout {
                 other => other,
             };
         }
-        let text: String = chars.iter().map(|r| r.iter().collect::<String>() + "\n").collect();
+        let text: String = chars
+            .iter()
+            .map(|r| r.iter().collect::<String>() + "\n")
+            .collect();
         if let Ok(edited) = map::parse_map("random", "<test>", &text) {
             if edited.is_one_way() {
                 return edited;
@@ -126,7 +129,10 @@ fn the_graph_has_exactly_the_moves_the_arrows_allow() {
                     assert_eq!(p, q, "turns and crossings stay on their turntable");
                 }
                 // The edges in are the edges out, turned around.
-                let back = g.edges_in(e.to).iter().filter(|b| b.to == n && b.cost == e.cost);
+                let back = g
+                    .edges_in(e.to)
+                    .iter()
+                    .filter(|b| b.to == n && b.cost == e.cost);
                 assert_eq!(back.count(), 1, "{} edge {n:?} -> {:?}", l.to_map(), e.to);
             }
         }
@@ -181,7 +187,12 @@ fn planners_never_plan_against_a_track_and_cost_what_dijkstra_finds() {
             let is_blocked = |c: Pos| blocked.contains(&c);
             let reference = p.shortest_path(&g, start, |n| goals.contains(&n), is_blocked);
             let fast = p.astar(&g, start, &goals, is_blocked);
-            assert_eq!(fast, reference, "{} from {start:?} to {goals:?}", l.to_map());
+            assert_eq!(
+                fast,
+                reference,
+                "{} from {start:?} to {goals:?}",
+                l.to_map()
+            );
             assert_eq!(
                 fast.as_ref().map(|f| f.cost),
                 reference_cost(&g, start, &goals, &blocked),
@@ -245,7 +256,11 @@ fn robots_never_drive_against_a_track() {
             orders: Default::default(),
         };
         let mut w = World::new(&cfg).unwrap();
-        let mut at: Vec<Pos> = w.robots.iter().map(|r| w.env.graph.cell_of(r.node)).collect();
+        let mut at: Vec<Pos> = w
+            .robots
+            .iter()
+            .map(|r| w.env.graph.cell_of(r.node))
+            .collect();
         while !w.is_over() && w.state.t < 100_000 {
             w.step();
             for (k, r) in w.robots.iter().enumerate() {
@@ -267,7 +282,10 @@ fn robots_never_drive_against_a_track() {
         runs += 1;
     }
     assert_eq!(runs, 12);
-    assert!(moves > 1000 && withdrawals > 0, "{moves} moves, {withdrawals} withdrawals");
+    assert!(
+        moves > 1000 && withdrawals > 0,
+        "{moves} moves, {withdrawals} withdrawals"
+    );
 }
 
 #[test]
