@@ -14,6 +14,7 @@ POSITIVE = (
     "cells",
     "cargo",
     "wall_s",
+    "cpu_s",
     "steps",
     "robot_steps",
     "robot_steps_per_s",
@@ -70,3 +71,37 @@ def test_full_case_list_has_the_paper_grid_and_the_large_presets():
 def test_bad_jobs_is_an_error(capsys):
     assert main(["bench", "--quick", "--jobs", "0"]) == 2
     assert "--jobs" in capsys.readouterr().err
+
+
+def test_only_and_compare_print_old_new_and_speed_up_per_case(tmp_path, capsys):
+    old = tmp_path / "old.json"
+    assert main(["bench", "--quick", "--only", "paper-1/", "--json", str(old)]) == 0
+    first = json.loads(old.read_text(encoding="utf-8"))
+    assert [c["case"] for c in first["cases"]] == ["paper-1/individual/4", "paper-1/cooperative/4"]
+    assert "python_strategy" not in first and "rl" not in first, "--only leaves out the other sections"
+    capsys.readouterr()
+    new = tmp_path / "new.json"
+    assert main(["bench", "--quick", "--only", "paper-1/", "--compare", str(old), "--json", str(new)]) == 0
+    doc = json.loads(new.read_text(encoding="utf-8"))
+    rows = doc["compare"]["cases"]
+    assert [r["case"] for r in rows] == ["paper-1/individual/4", "paper-1/cooperative/4"]
+    for r, o in zip(rows, first["cases"]):
+        assert r["old_wall_s"] == o["wall_s"] and r["old_cpu_s"] == o["cpu_s"]
+        assert r["wall_x"] == o["wall_s"] / r["new_wall_s"] and r["cpu_x"] == o["cpu_s"] / r["new_cpu_s"]
+        assert r["same_steps"] is True, "the same build simulates the same steps"
+    printed = capsys.readouterr().out
+    assert f"compared with {old}" in printed and "same" in printed
+
+
+def test_compare_with_a_file_that_is_not_a_bench_result_is_an_error_before_running(tmp_path, capsys):
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"cases": [{"name": "x"}]}', encoding="utf-8")
+    assert main(["bench", "--quick", "--compare", str(bad)]) == 2
+    captured = capsys.readouterr()
+    assert "is not a bench result" in captured.err and "'case' and 'wall_s'" in captured.err
+    assert "paper-grid" not in captured.out, "checked before the benchmark"
+    bad.write_text("{not json", encoding="utf-8")
+    assert main(["bench", "--quick", "--compare", str(bad)]) == 2
+    assert "is not JSON" in capsys.readouterr().err
+    assert main(["bench", "--quick", "--compare", str(tmp_path / "missing.json")]) == 2
+    assert "cannot read --compare" in capsys.readouterr().err

@@ -1,7 +1,9 @@
 """``shelfrelay bench``: how fast shelfrelay runs and how its cost grows.
 
-For each case it prints (and with ``--json FILE`` writes) the wall time, the simulated steps, the
-robot-steps (steps x robots) per second, the plans made and their mean time, and the peak memory:
+For each case it prints (and with ``--json FILE`` writes) the wall time and the CPU time of the
+simulating thread(s) (the machines are shared: CPU time is what the run itself cost), the simulated
+steps, the robot-steps (steps x robots) per second, the plans made and their mean time, and the
+peak memory:
 
 * ``paper-grid``: the paper's grid of 200 runs (2 layouts x 2 strategies x 1-5 robots x 10 seeds);
   with ``--jobs N`` also on N threads (``simulate_many`` releases the GIL), with the speed-up;
@@ -16,7 +18,10 @@ robot-steps (steps x robots) per second, the plans made and their mean time, and
   random policy over the action mask, on ``paper-1`` with 4 robots and ``large-20x20`` with 20
   (needs the ``rl`` extra; left out without it).
 
-``--quick`` runs a short version (seconds). Timings are of the native core through the binding;
+``--quick`` runs a short version (seconds); ``--only TEXT`` the cases whose name contains TEXT;
+``--compare OLD.json`` prints, after the run, each case's wall and CPU time in that earlier JSON
+(of ``shelfrelay bench`` or of ``cargo run --example bench``, e.g. of the previous build) beside
+this run's, and the speed-up. Timings are of the native core through the binding;
 the same cases without Python: ``cargo run --release --example bench``. Peak memory is the
 process's resident high-water mark during the case (reset before it through
 ``/proc/self/clear_refs`` on Linux; elsewhere the high-water mark of the whole process).
@@ -71,6 +76,8 @@ class Measure:
     cargo: int
     threads: int
     wall_s: float
+    #: CPU time of the thread(s) that simulated (``time.thread_time``, summed over the threads).
+    cpu_s: float
     steps: int
     robot_steps: int
     robot_steps_per_s: float
@@ -183,11 +190,15 @@ def _maxrss_kb() -> int:
     return r // 1024 if sys.platform == "darwin" else r
 
 
-def _run_jobs(case: Case) -> list[tuple[str, int]]:
-    """Runs the case's jobs on ``case.threads`` threads; returns ``(result_json, plan_ns)``s."""
+def _run_jobs(case: Case) -> tuple[list[tuple[str, int]], float]:
+    """Runs the case's jobs on ``case.threads`` threads; returns the ``(result_json, plan_ns)``s
+    and the CPU seconds of the simulating threads (the binding simulates on the calling thread,
+    with the GIL released)."""
     work = case.work
     if case.threads <= 1:
-        return [r for lay, js in work for r in _core.simulate_many_timed(lay, js)]
+        c0 = time.thread_time()
+        out = [r for lay, js in work for r in _core.simulate_many_timed(lay, js)]
+        return out, time.thread_time() - c0
     # Interleave the jobs over the threads so each gets a share of every kind of run.
     chunks: list[list[tuple[Any, list[Job]]]] = [[] for _ in range(case.threads)]
     for lay, js in work:
@@ -196,14 +207,17 @@ def _run_jobs(case: Case) -> list[tuple[str, int]]:
             if part:
                 chunks[k].append((lay, part))
     results: list[list[tuple[str, int]]] = [[] for _ in range(case.threads)]
+    cpu = [0.0] * case.threads
     errors: list[Exception] = []
 
     def worker(k: int) -> None:
+        c0 = time.thread_time()
         try:
             for lay, js in chunks[k]:
                 results[k].extend(_core.simulate_many_timed(lay, js))
         except Exception as e:  # noqa: BLE001 (re-raised in the caller's thread)
             errors.append(e)
+        cpu[k] = time.thread_time() - c0
 
     threads = [threading.Thread(target=worker, args=(k,)) for k in range(case.threads)]
     for th in threads:
@@ -212,7 +226,7 @@ def _run_jobs(case: Case) -> list[tuple[str, int]]:
         th.join()
     if errors:
         raise errors[0]
-    return [r for part in results for r in part]
+    return [r for part in results for r in part], sum(cpu)
 
 
 def measure(case: Case) -> Measure:
@@ -220,7 +234,7 @@ def measure(case: Case) -> Measure:
     exact = _reset_peak()
     rss0 = _status_kb("VmRSS:") or _maxrss_kb()
     t0 = time.perf_counter()
-    out = _run_jobs(case)
+    out, cpu = _run_jobs(case)
     wall = time.perf_counter() - t0
     peak = (_status_kb("VmHWM:") if exact else None) or _maxrss_kb()
     steps = robot_steps = plans = nodes = plan_ns = finished = 0
@@ -247,6 +261,7 @@ def measure(case: Case) -> Measure:
         cargo=cargo,
         threads=case.threads,
         wall_s=wall,
+        cpu_s=cpu,
         steps=steps,
         robot_steps=robot_steps,
         robot_steps_per_s=robot_steps / wall if wall > 0 else 0.0,
@@ -290,7 +305,7 @@ def growth(rows: Sequence[Measure]) -> list[dict[str, Any]]:
 
 
 HEADER = (
-    f"{'case':<34}{'runs':>5}{'wall s':>9}{'steps':>10}{'robot-steps':>13}{'M r-st/s':>10}"
+    f"{'case':<34}{'runs':>5}{'wall s':>9}{'cpu s':>9}{'steps':>10}{'robot-steps':>13}{'M r-st/s':>10}"
     f"{'plans':>9}{'plan us':>9}{'peak MB':>9}  finished"
 )
 
@@ -298,7 +313,7 @@ HEADER = (
 def row(m: Measure) -> str:
     """One line of the results table."""
     return (
-        f"{m.case:<34}{m.runs:>5}{m.wall_s:>9.3f}{m.steps:>10}{m.robot_steps:>13}"
+        f"{m.case:<34}{m.runs:>5}{m.wall_s:>9.3f}{m.cpu_s:>9.3f}{m.steps:>10}{m.robot_steps:>13}"
         f"{m.robot_steps_per_s / 1e6:>10.2f}{m.plans:>9}{m.mean_plan_us:>9.2f}{m.peak_rss_mb:>9.1f}"
         f"  {m.finished}/{m.runs}"
         + ("" if m.finished == m.runs else f" ({', '.join(f'{k} {v}' for k, v in m.outcomes.items())})")
@@ -371,13 +386,91 @@ def rl_case(quick: bool = False) -> list[dict[str, Any]] | None:
     return rows
 
 
-def run_bench(quick: bool = False, jobs: int = 1, out: TextIO | None = None) -> dict[str, Any]:
-    """Runs every case, prints the tables to ``out`` (standard output by default) and returns the
-    JSON document."""
+def load_compare(path: str) -> dict[str, dict[str, Any]]:
+    """The cases of an earlier bench's JSON (``shelfrelay bench --json`` or ``cargo run --example
+    bench -- --json``), by case name; a :class:`ShelfrelayError` saying what is wrong otherwise."""
+    try:
+        doc = json.loads(Path(path).read_text(encoding="utf-8"))
+    except OSError as e:
+        raise ShelfrelayError(f"cannot read --compare {path}: {e.strerror}") from None
+    except (UnicodeDecodeError, json.JSONDecodeError) as e:
+        raise ShelfrelayError(f"--compare {path} is not JSON: {e}") from None
+    rows = doc.get("cases") if isinstance(doc, dict) else None
+    if not isinstance(rows, list) or not all(
+        isinstance(r, dict) and isinstance(r.get("case"), str) and isinstance(r.get("wall_s"), (int, float))
+        for r in rows
+    ):
+        raise ShelfrelayError(
+            f"--compare {path} is not a bench result: it needs a 'cases' list of objects with "
+            "'case' and 'wall_s' (the JSON of shelfrelay bench --json or cargo run --example bench -- --json)"
+        )
+    return {r["case"]: r for r in rows}
+
+
+def compare(old: dict[str, dict[str, Any]], rows: Sequence[Measure]) -> list[dict[str, Any]]:
+    """Each case of ``rows`` also in ``old``: old and new wall time and CPU time (``None`` where the
+    old file has none), their speed-ups (old / new), and whether the simulated steps are the same
+    (different steps: the builds ran different simulations, the times are not like for like)."""
+    out = []
+    for m in rows:
+        o = old.get(m.case)
+        if o is None:
+            continue
+        old_cpu = o.get("cpu_s")
+        out.append(
+            {
+                "case": m.case,
+                "old_wall_s": o["wall_s"],
+                "new_wall_s": m.wall_s,
+                "wall_x": o["wall_s"] / m.wall_s if m.wall_s > 0 else 0.0,
+                "old_cpu_s": old_cpu,
+                "new_cpu_s": m.cpu_s,
+                "cpu_x": old_cpu / m.cpu_s if old_cpu is not None and m.cpu_s > 0 else None,
+                "same_steps": o.get("steps") == m.steps,
+            }
+        )
+    return out
+
+
+def _print_compare(path: str, rows: Sequence[dict[str, Any]], missing: int, out: TextIO) -> None:
+    print(
+        f"\n{'compared with ' + path:<34}{'old wall':>10}{'new wall':>10}{'x':>7}"
+        f"{'old cpu':>10}{'new cpu':>10}{'x':>7}  steps",
+        file=out,
+    )
+    for r in rows:
+        cpu = (
+            f"{r['old_cpu_s']:>10.3f}{r['new_cpu_s']:>10.3f}{r['cpu_x']:>7.2f}"
+            if r["cpu_x"] is not None
+            else f"{'-':>10}{r['new_cpu_s']:>10.3f}{'-':>7}"
+        )
+        print(
+            f"{r['case']:<34}{r['old_wall_s']:>10.3f}{r['new_wall_s']:>10.3f}{r['wall_x']:>7.2f}{cpu}"
+            f"  {'same' if r['same_steps'] else 'DIFFERENT'}",
+            file=out,
+        )
+    if missing:
+        print(f"({missing} case(s) of this run are not in {path})", file=out)
+
+
+def run_bench(
+    quick: bool = False,
+    jobs: int = 1,
+    out: TextIO | None = None,
+    only: str | None = None,
+    compare_with: str | None = None,
+) -> dict[str, Any]:
+    """Runs every case (``only``: those whose name contains the text, and the python-strategy and
+    rl sections only if their names do), prints the tables to ``out`` (standard output by default)
+    and returns the JSON document; ``compare_with``: an earlier bench JSON to compare each case
+    with (read before the benchmark runs)."""
     out = out or sys.stdout
+    old = load_compare(compare_with) if compare_with else None
     rows: list[Measure] = []
     print(HEADER, file=out, flush=True)
     for c in cases(quick=quick, jobs=jobs):
+        if only is not None and only not in c.name:
+            continue
         m = measure(c)
         rows.append(m)
         print(row(m), file=out, flush=True)
@@ -403,11 +496,12 @@ def run_bench(quick: bool = False, jobs: int = 1, out: TextIO | None = None) -> 
             f"{multi.threads} threads: speed-up x{single.wall_s / multi.wall_s:.2f}",
             file=out,
         )
-    print(
-        f"\n{'growth (vs base)':<28}{'robot-steps x':>14}{'wall x':>9}{'per r-step x':>14}"
-        f"{'plans x':>9}{'plan time x':>12}",
-        file=out,
-    )
+    if doc["growth"]:
+        print(
+            f"\n{'growth (vs base)':<28}{'robot-steps x':>14}{'wall x':>9}{'per r-step x':>14}"
+            f"{'plans x':>9}{'plan time x':>12}",
+            file=out,
+        )
     for g in doc["growth"]:
         print(
             f"{g['series'] + ', ' + g['doubled'] + ' x2':<28}{g['robot_steps_x']:>14.2f}"
@@ -415,7 +509,7 @@ def run_bench(quick: bool = False, jobs: int = 1, out: TextIO | None = None) -> 
             f"{g['mean_plan_time_x']:>12.2f}",
             file=out,
         )
-    py = python_strategy_case(quick=quick)
+    py = python_strategy_case(quick=quick) if only is None or only in "python-strategy" else None
     if py is not None:
         doc["python_strategy"] = py
         print(
@@ -424,7 +518,7 @@ def run_bench(quick: bool = False, jobs: int = 1, out: TextIO | None = None) -> 
             f"{py['python_s']:.3f} s: x{py['ratio']:.2f}",
             file=out,
         )
-    rl = rl_case(quick=quick)
+    rl = rl_case(quick=quick) if only is None or only in "rl" else None
     if rl is not None:
         doc["rl"] = rl
         for r in rl:
@@ -434,6 +528,9 @@ def run_bench(quick: bool = False, jobs: int = 1, out: TextIO | None = None) -> 
                 f"{r['decisions_per_s']:,.0f} decisions/s",
                 file=out,
             )
+    if old is not None and compare_with is not None:
+        doc["compare"] = {"file": compare_with, "cases": compare(old, rows)}
+        _print_compare(compare_with, doc["compare"]["cases"], len(rows) - len(doc["compare"]["cases"]), out)
     return doc
 
 
@@ -445,7 +542,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
         from shelfrelay.experiments.runner import check_output_file
 
         check_output_file(args.json)  # before the benchmark, not after it
-    doc = run_bench(quick=args.quick, jobs=args.jobs)
+    doc = run_bench(quick=args.quick, jobs=args.jobs, only=args.only, compare_with=args.compare)
     if args.json:
         try:
             Path(args.json).write_text(json.dumps(doc, indent=2) + "\n", encoding="utf-8")
@@ -464,6 +561,13 @@ def register(subparsers: Any) -> None:
     )
     p.add_argument("--quick", action="store_true", help="a short version (a few seconds)")
     p.add_argument("--json", metavar="FILE", help="also write the results as JSON")
+    p.add_argument("--only", metavar="TEXT", help="run only the cases whose name contains TEXT (e.g. large-)")
+    p.add_argument(
+        "--compare",
+        metavar="OLD.json",
+        help="an earlier run's --json (e.g. of the previous build): print old and new wall and CPU "
+        "time and the speed-up per case",
+    )
     add_jobs(p, default=min(2, os.cpu_count() or 1),
              help="threads for the parallel paper grid case (default: 2, or 1 on one CPU)")
     p.set_defaults(func=cmd_bench)

@@ -9,6 +9,10 @@
 //! cargo run --release --example bench -- --only large-100x50   # the cases whose name has it
 //! ```
 //!
+//! CPU time is the simulating thread's own (`/proc/thread-self/schedstat`, Linux; 0 elsewhere): the
+//! machines are shared, and wall time counts the other work too. The kernel updates it at scheduler
+//! ticks, so it is exact to a few milliseconds: meaningful for the larger cases.
+//!
 //! Peak memory is the process's resident high-water mark (`VmHWM`) during the case, reset before
 //! it through `/proc/self/clear_refs` (Linux); the harness itself takes about 2 MB.
 
@@ -155,6 +159,14 @@ fn status_kb(key: &str) -> Option<u64> {
     line.split_whitespace().nth(1)?.parse().ok()
 }
 
+/// Seconds of CPU this thread has run (the first field of `/proc/thread-self/schedstat`, in ns).
+fn thread_cpu_s() -> f64 {
+    std::fs::read_to_string("/proc/thread-self/schedstat")
+        .ok()
+        .and_then(|s| s.split_whitespace().next()?.parse::<u64>().ok())
+        .map_or(0.0, |ns| ns as f64 / 1e9)
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let quick = args.iter().any(|a| a == "--quick");
@@ -164,10 +176,11 @@ fn main() {
         .and_then(|i| args.get(i + 1).cloned());
     let mut rows = Vec::new();
     println!(
-        "{:<34} {:>5} {:>9} {:>11} {:>13} {:>11} {:>9} {:>10} {:>8} {:>8}",
+        "{:<34} {:>5} {:>9} {:>9} {:>11} {:>13} {:>11} {:>9} {:>10} {:>8} {:>8}",
         "case",
         "runs",
         "wall s",
+        "cpu s",
         "steps",
         "robot-steps",
         "M r-steps/s",
@@ -188,6 +201,7 @@ fn main() {
         let (mut steps, mut rsteps, mut plans, mut nodes, mut plan_ns, mut finished) =
             (0u64, 0u64, 0u64, 0u64, 0u64, 0usize);
         let t0 = Instant::now();
+        let c0 = thread_cpu_s();
         for (strategies, seed) in &case.runs {
             let n = strategies.len() as u64;
             let mut params = Params::default();
@@ -215,14 +229,16 @@ fn main() {
             finished += r.finished as usize;
         }
         let wall = t0.elapsed().as_secs_f64();
+        let cpu = thread_cpu_s() - c0;
         let peak_mb = status_kb("VmHWM:").unwrap_or(0) as f64 / 1024.0;
         let delta_mb = status_kb("VmHWM:").unwrap_or(0).saturating_sub(rss0) as f64 / 1024.0;
         let mean_us = plan_ns as f64 / plans.max(1) as f64 / 1e3;
         println!(
-            "{:<34} {:>5} {:>9.3} {:>11} {:>13} {:>11.2} {:>9} {:>10.2} {:>8.1} {:>4}/{:<3}",
+            "{:<34} {:>5} {:>9.3} {:>9.3} {:>11} {:>13} {:>11.2} {:>9} {:>10.2} {:>8.1} {:>4}/{:<3}",
             case.name,
             case.runs.len(),
             wall,
+            cpu,
             steps,
             rsteps,
             rsteps as f64 / wall / 1e6,
@@ -236,7 +252,7 @@ fn main() {
             "case": case.name, "group": case.group, "runs": case.runs.len(),
             "cells": case.layout.len(), "cargo": case.layout.shelves().iter().filter(|&&p| case.layout.cell(p) == (shelfrelay_core::layout::Cell::Shelf { stocked: true })).count(),
             "robots": case.runs[0].0.len(),
-            "wall_s": wall, "steps": steps, "robot_steps": rsteps, "robot_steps_per_s": rsteps as f64 / wall,
+            "wall_s": wall, "cpu_s": cpu, "steps": steps, "robot_steps": rsteps, "robot_steps_per_s": rsteps as f64 / wall,
             "plans": plans, "plan_nodes": nodes, "mean_plan_us": mean_us, "plan_time_share": plan_ns as f64 / 1e9 / wall,
             "peak_mb": peak_mb, "peak_delta_mb": delta_mb, "finished": finished,
         }));
