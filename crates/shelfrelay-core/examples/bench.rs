@@ -1,5 +1,6 @@
 //! The Rust benchmark harness (no criterion): for each case, wall time, simulated steps,
-//! robot-steps per second, plans made and mean plan time, peak memory. The same cases as
+//! robot-steps per second, plans made (and the share answered from the path cache) and mean plan
+//! time, peak memory. The same cases as
 //! `shelfrelay bench` (python/shelfrelay/bench.py), without the Python layer.
 //!
 //! ```text
@@ -176,7 +177,7 @@ fn main() {
         .and_then(|i| args.get(i + 1).cloned());
     let mut rows = Vec::new();
     println!(
-        "{:<34} {:>5} {:>9} {:>9} {:>11} {:>13} {:>11} {:>9} {:>10} {:>8} {:>8}",
+        "{:<34} {:>5} {:>9} {:>9} {:>11} {:>13} {:>11} {:>9} {:>6} {:>10} {:>8} {:>8}",
         "case",
         "runs",
         "wall s",
@@ -185,6 +186,7 @@ fn main() {
         "robot-steps",
         "M r-steps/s",
         "plans",
+        "hits%",
         "plan us",
         "peak MB",
         "finished"
@@ -200,6 +202,7 @@ fn main() {
         let rss0 = status_kb("VmRSS:").unwrap_or(0);
         let (mut steps, mut rsteps, mut plans, mut nodes, mut plan_ns, mut finished) =
             (0u64, 0u64, 0u64, 0u64, 0u64, 0usize);
+        let mut hits = 0u64;
         let t0 = Instant::now();
         let c0 = thread_cpu_s();
         for (strategies, seed) in &case.runs {
@@ -226,6 +229,7 @@ fn main() {
             plans += r.plans;
             nodes += r.plan_nodes;
             plan_ns += w.plan_time_ns();
+            hits += w.path_cache_hits();
             finished += r.finished as usize;
         }
         let wall = t0.elapsed().as_secs_f64();
@@ -234,7 +238,7 @@ fn main() {
         let delta_mb = status_kb("VmHWM:").unwrap_or(0).saturating_sub(rss0) as f64 / 1024.0;
         let mean_us = plan_ns as f64 / plans.max(1) as f64 / 1e3;
         println!(
-            "{:<34} {:>5} {:>9.3} {:>9.3} {:>11} {:>13} {:>11.2} {:>9} {:>10.2} {:>8.1} {:>4}/{:<3}",
+            "{:<34} {:>5} {:>9.3} {:>9.3} {:>11} {:>13} {:>11.2} {:>9} {:>6.1} {:>10.2} {:>8.1} {:>4}/{:<3}",
             case.name,
             case.runs.len(),
             wall,
@@ -243,6 +247,7 @@ fn main() {
             rsteps,
             rsteps as f64 / wall / 1e6,
             plans,
+            100.0 * hits as f64 / plans.max(1) as f64,
             mean_us,
             peak_mb,
             finished,
@@ -253,7 +258,7 @@ fn main() {
             "cells": case.layout.len(), "cargo": case.layout.shelves().iter().filter(|&&p| case.layout.cell(p) == (shelfrelay_core::layout::Cell::Shelf { stocked: true })).count(),
             "robots": case.runs[0].0.len(),
             "wall_s": wall, "cpu_s": cpu, "steps": steps, "robot_steps": rsteps, "robot_steps_per_s": rsteps as f64 / wall,
-            "plans": plans, "plan_nodes": nodes, "mean_plan_us": mean_us, "plan_time_share": plan_ns as f64 / 1e9 / wall,
+            "plans": plans, "path_cache_hits": hits, "plan_nodes": nodes, "mean_plan_us": mean_us, "plan_time_share": plan_ns as f64 / 1e9 / wall,
             "peak_mb": peak_mb, "peak_delta_mb": delta_mb, "finished": finished,
         }));
     }

@@ -413,6 +413,18 @@ impl World {
         self.planner.timing = on;
     }
 
+    /// Turns the planner's path cache on (the default) or off (see
+    /// [`Planner::astar_avoiding`](crate::graph::planner::Planner::astar_avoiding)). A run's
+    /// result, its trace and its `plans`/`plan_nodes` counters do not depend on it; for tests.
+    pub fn set_path_cache(&mut self, on: bool) {
+        self.planner.cache_on = on;
+    }
+
+    /// How many path questions the planner answered from its cache.
+    pub fn path_cache_hits(&self) -> u64 {
+        self.planner.cache_hits
+    }
+
     /// Nanoseconds spent in path searches while timing was on (see [`World::set_plan_timing`]).
     pub fn plan_time_ns(&self) -> u64 {
         self.planner.time_ns

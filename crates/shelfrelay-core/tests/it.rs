@@ -971,3 +971,60 @@ fn the_time_series_counts_every_robot_and_ends_with_the_run() {
         serde_json::to_string(&whole).unwrap()
     );
 }
+
+/// The path cache changes nothing a run shows: the same result (metrics, per-robot counters,
+/// `plans` and `plan_nodes`) and the same trace events with it on and off, on runs where it
+/// answers many questions (large-20x20 with `replan_avoid = blocked`, where every plan may use
+/// it) and where replans keep out of occupied tracks (the default, where only fresh plans may).
+#[test]
+fn path_cache_on_and_off_give_identical_runs() {
+    let mut cases = Vec::new();
+    for s in ["individual", "cooperative", "mixed"] {
+        let strategies: Vec<String> = (0..20)
+            .map(|i| match s {
+                "mixed" if i % 2 == 0 => "cooperative".to_string(),
+                "mixed" => "individual".to_string(),
+                s => s.to_string(),
+            })
+            .collect();
+        let mut params = Params::default();
+        params.set("replan_avoid", "blocked").unwrap();
+        cases.push(("large-20x20", strategies, 1, params));
+    }
+    for (layout, s) in [("paper-1", "individual"), ("paper-2", "cooperative")] {
+        for seed in 1..=3 {
+            cases.push((layout, vec![s.to_string(); 4], seed, Params::default()));
+        }
+    }
+    let mut replan = Params::default();
+    replan.set("after_wait", "replan").unwrap();
+    cases.push(("paper-1", vec!["individual".to_string(); 5], 2, replan));
+    for (layout, strategies, seed, params) in cases {
+        let cfg = RunConfig {
+            layout: named::get(layout).unwrap(),
+            strategies: strategies.clone(),
+            seed,
+            params,
+            trace: true,
+        };
+        let run = |cache: bool| {
+            let mut w = World::new(&cfg).unwrap();
+            w.set_path_cache(cache);
+            w.run();
+            let r = shelfrelay_core::result_of(&w, &cfg);
+            (serde_json::to_string(&r).unwrap(), w.events().to_vec(), w.path_cache_hits())
+        };
+        let (on, on_events, hits) = run(true);
+        let (off, off_events, no_hits) = run(false);
+        let what = format!("{layout} {:?} seed {seed}", strategies[0]);
+        assert_eq!(on, off, "{what}");
+        assert!(on_events.len() > 100, "{what}: a traced run");
+        assert!(on_events == off_events, "{what}: trace events differ");
+        assert_eq!(no_hits, 0, "{what}");
+        assert!(hits > 0, "{what}: the cache answered no question");
+        if layout == "large-20x20" {
+            let plans: u64 = serde_json::from_str::<serde_json::Value>(&on).unwrap()["plans"].as_u64().unwrap();
+            assert!(hits * 5 > plans, "{what}: {hits} of {plans} plans from the cache");
+        }
+    }
+}

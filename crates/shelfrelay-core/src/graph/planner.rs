@@ -23,7 +23,8 @@ use super::{Graph, Node};
 use crate::layout::Pos;
 use astar::{AState, Geo, MonotoneQueue, Target};
 use std::cmp::Reverse;
-use std::collections::BinaryHeap;
+use std::collections::{BinaryHeap, HashMap};
+use std::hash::{Hash, Hasher};
 
 /// Number of goal nodes up to which [`Planner::nearest`] runs A* towards every goal; above it,
 /// Dijkstra (many goals are usually near, and the heuristic costs one term per goal).
@@ -36,6 +37,63 @@ pub struct Path {
     pub cost: u32,
     /// The nodes, start first, goal last.
     pub nodes: Vec<Node>,
+}
+
+/// Paths a generation of [`PathCache`] holds before it becomes the old one, and the path nodes.
+const CACHE_ENTRIES: usize = 4096;
+const CACHE_NODES: usize = 1 << 19;
+
+/// One answer of [`Planner::astar_avoiding`]: the question (to check the key's hash), the path (or
+/// none) and the nodes its search settled.
+#[derive(Debug, Clone)]
+struct CacheEntry {
+    start: Node,
+    avoid: Option<Pos>,
+    goals: Box<[Node]>,
+    path: Option<Path>,
+    settled: u64,
+}
+
+/// A bounded cache of the paths [`Planner::astar_avoiding`] found, close to least-recently-used:
+/// two generations of at most [`CACHE_ENTRIES`] paths (and [`CACHE_NODES`] nodes); when the
+/// current one is full it becomes the old one and the old one is dropped, and a path found in the
+/// old one moves to the current one. So memory stays bounded (two generations) and paths asked
+/// for again and again stay.
+#[derive(Debug, Clone, Default)]
+struct PathCache {
+    cur: HashMap<u64, CacheEntry>,
+    old: HashMap<u64, CacheEntry>,
+    cur_nodes: usize,
+    /// The graph the paths are of (its node slots and weights); another graph clears the cache.
+    graph: Option<(usize, super::Weights)>,
+}
+
+impl PathCache {
+    fn key(start: Node, goals: &[Node], avoid: Option<Pos>) -> u64 {
+        let mut h = std::collections::hash_map::DefaultHasher::new();
+        (start, goals, avoid).hash(&mut h);
+        h.finish()
+    }
+
+    fn get(&mut self, key: u64, start: Node, goals: &[Node], avoid: Option<Pos>) -> Option<&CacheEntry> {
+        let same = |e: &CacheEntry| e.start == start && e.avoid == avoid && *e.goals == *goals;
+        if !self.cur.get(&key).is_some_and(same) {
+            let e = self.old.remove(&key).filter(same)?;
+            self.insert(key, e);
+        }
+        self.cur.get(&key)
+    }
+
+    fn insert(&mut self, key: u64, e: CacheEntry) {
+        if self.cur.len() >= CACHE_ENTRIES || self.cur_nodes >= CACHE_NODES {
+            self.old = std::mem::take(&mut self.cur);
+            self.cur_nodes = 0;
+        }
+        self.cur_nodes += e.path.as_ref().map_or(0, |p| p.nodes.len()) + e.goals.len();
+        if let Some(prev) = self.cur.insert(key, e) {
+            self.cur_nodes -= prev.path.as_ref().map_or(0, |p| p.nodes.len()) + prev.goals.len();
+        }
+    }
 }
 
 /// Reusable search buffers, so a run plans thousands of paths without allocating each time.
@@ -67,9 +125,17 @@ pub struct Planner {
     fill: Vec<u32>,
     fill_gen: u32,
     fill_stack: Vec<u32>,
-    /// Number of searches made (a metric of the planner's work).
+    /// The paths of [`Planner::astar_avoiding`], when `cache_on`.
+    cache: PathCache,
+    /// Whether [`Planner::astar_avoiding`] answers from its cache (on by default; off searches
+    /// every time: the same paths, for tests).
+    pub cache_on: bool,
+    /// Number of [`Planner::astar_avoiding`] questions answered from the cache.
+    pub cache_hits: u64,
+    /// Number of searches made (a metric of the planner's work; a path answered from the cache
+    /// counts as the search that found it, so the count does not depend on `cache_on`).
     pub searches: u64,
-    /// Number of nodes settled (closed) over all searches.
+    /// Number of nodes settled (closed) over all searches (a cached path: its search's nodes).
     pub settled: u64,
     /// Whether to time searches (see [`Planner::time_ns`]); off by default.
     pub timing: bool,
@@ -97,6 +163,9 @@ impl Planner {
             fill: Vec::new(),
             fill_gen: 0,
             fill_stack: Vec::new(),
+            cache: PathCache::default(),
+            cache_on: true,
+            cache_hits: 0,
             searches: 0,
             settled: 0,
             timing: false,
@@ -296,6 +365,76 @@ impl Planner {
         self.timed(|p| {
             p.astar_search(graph, start, goals, &blocked)
                 .map(|(g, d)| p.walk_back(graph, start, g, d, &blocked))
+        })
+    }
+
+    /// [`Planner::astar`] around one cell at most, `avoid`: the path is a function of `start`,
+    /// `goals` and `avoid` alone (the graph never changes), so with [`Planner::cache_on`] a
+    /// question asked before is answered with the path found then, without searching. Call it
+    /// only where the path may depend on nothing else (not where it keeps out of the cells other
+    /// robots are on), and with one graph (another graph clears the cache).
+    ///
+    /// Arguments: `goals` as [`Planner::astar`] (the same goals in another order are another
+    /// question); `avoid`: the one cell the path may not enter (the start's cell is allowed).
+    /// Returns: what [`Planner::astar`] returns. It counts as one search of the nodes that search
+    /// settled in [`Planner::searches`] and [`Planner::settled`] whether cached or not; a cached
+    /// answer does not change [`Planner::closed_in_last_search`].
+    /// Complexity: O(|goals|) for a cached path plus copying it; else that of [`Planner::astar`].
+    /// Memory: at most 2 x 4096 paths and 2 x 2^19 of their nodes.
+    ///
+    /// Example:
+    /// ```
+    /// use shelfrelay_core::{graph::{Graph, Weights, Port, planner::Planner}, layout::{named, Pos}};
+    /// let layout = named::get("paper-1").unwrap();
+    /// let g = Graph::new(&layout, Weights::default());
+    /// let mut planner = Planner::new(g.node_slots());
+    /// let a = g.node(&layout, Pos::new(0, 11), Port::E);
+    /// let b = g.node(&layout, Pos::new(6, 5), Port::N);
+    /// let first = planner.astar_avoiding(&g, a, &[b], None);
+    /// assert_eq!(planner.astar_avoiding(&g, a, &[b], None), first);
+    /// assert_eq!((planner.searches, planner.cache_hits), (2, 1));
+    /// assert_eq!(first, planner.astar(&g, a, &[b], |_| false));
+    /// ```
+    pub fn astar_avoiding(
+        &mut self,
+        graph: &Graph,
+        start: Node,
+        goals: &[Node],
+        avoid: Option<Pos>,
+    ) -> Option<Path> {
+        if !self.cache_on {
+            return self.astar(graph, start, goals, |c| Some(c) == avoid);
+        }
+        self.timed(|p| {
+            let id = (graph.node_slots(), graph.weights());
+            if p.cache.graph != Some(id) {
+                p.cache = PathCache {
+                    graph: Some(id),
+                    ..PathCache::default()
+                };
+            }
+            let key = PathCache::key(start, goals, avoid);
+            if let Some(e) = p.cache.get(key, start, goals, avoid) {
+                let (path, settled) = (e.path.clone(), e.settled);
+                p.searches += 1;
+                p.settled += settled;
+                p.cache_hits += 1;
+                return path;
+            }
+            let settled0 = p.settled;
+            let blocked = |c: Pos| Some(c) == avoid;
+            let path = p
+                .astar_search(graph, start, goals, &blocked)
+                .map(|(g, d)| p.walk_back(graph, start, g, d, &blocked));
+            let e = CacheEntry {
+                start,
+                avoid,
+                goals: goals.into(),
+                path: path.clone(),
+                settled: p.settled - settled0,
+            };
+            p.cache.insert(key, e);
+            path
         })
     }
 

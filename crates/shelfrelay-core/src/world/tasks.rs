@@ -330,8 +330,14 @@ impl World {
     }
 
     /// A shortest path for robot `i` from `from` to one of `goals`, around the cells it avoids
-    /// (see [`strategy::avoids`]).
+    /// (see [`strategy::avoids`]). Where those are the blocked cell alone (a fresh plan, or
+    /// `replan_avoid = blocked`), the path depends on nothing else and may come from the
+    /// planner's cache ([`Planner::astar_avoiding`](crate::graph::planner::Planner::astar_avoiding));
+    /// where it keeps out of occupied tracks, it is searched.
     fn path(&mut self, i: usize, from: Node, goals: &[Node], avoid: Option<Pos>) -> Option<Path> {
+        if avoid.is_none() || !self.env.params.replan_avoid_occupied {
+            return self.planner.astar_avoiding(&self.env.graph, from, goals, avoid);
+        }
         let blocked = strategy::avoids(&self.env, &self.state, RobotId(i as u32), avoid);
         self.planner.astar(&self.env.graph, from, goals, blocked)
     }
