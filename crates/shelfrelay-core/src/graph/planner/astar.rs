@@ -27,17 +27,20 @@ pub(super) struct MonotoneQueue {
     buckets: Vec<Vec<u32>>,
     /// The key of the bucket being emptied; every key queued is in `cur..cur + buckets.len()`.
     cur: u64,
+    /// `buckets.len() - 1` (the length is a power of two).
+    mask: u64,
     len: usize,
     heap: BinaryHeap<Reverse<(u64, u32)>>,
     use_heap: bool,
 }
 
-/// Largest ring [`MonotoneQueue`] uses; above it, the heap.
+/// Largest ring [`MonotoneQueue`] uses (a power of two); above it, the heap.
 const MAX_BUCKETS: u64 = 4096;
 
 impl MonotoneQueue {
     fn reset(&mut self, max_edge: u64, first: u64) {
-        let ring = 2 * max_edge + 1;
+        // A power of two, so a key's bucket is `key & mask` (no division per push and pop).
+        let ring = (2 * max_edge + 1).next_power_of_two();
         self.use_heap = ring > MAX_BUCKETS;
         self.heap.clear();
         for b in &mut self.buckets {
@@ -46,6 +49,7 @@ impl MonotoneQueue {
         if !self.use_heap && self.buckets.len() as u64 != ring {
             self.buckets = vec![Vec::new(); ring as usize];
         }
+        self.mask = ring - 1;
         self.cur = first;
         self.len = 0;
     }
@@ -60,8 +64,7 @@ impl MonotoneQueue {
             key >= self.cur && key < self.cur + self.buckets.len() as u64,
             "A* keys stay in the ring"
         );
-        let r = self.buckets.len() as u64;
-        self.buckets[(key % r) as usize].push(n);
+        self.buckets[(key & self.mask) as usize].push(n);
         self.len += 1;
     }
 
@@ -73,9 +76,8 @@ impl MonotoneQueue {
         if self.len == 0 {
             return None;
         }
-        let r = self.buckets.len() as u64;
         loop {
-            if let Some(n) = self.buckets[(self.cur % r) as usize].pop() {
+            if let Some(n) = self.buckets[(self.cur & self.mask) as usize].pop() {
                 self.len -= 1;
                 return Some((self.cur, n));
             }
