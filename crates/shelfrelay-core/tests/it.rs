@@ -1012,7 +1012,11 @@ fn path_cache_on_and_off_give_identical_runs() {
             w.set_path_cache(cache);
             w.run();
             let r = shelfrelay_core::result_of(&w, &cfg);
-            (serde_json::to_string(&r).unwrap(), w.events().to_vec(), w.path_cache_hits())
+            (
+                serde_json::to_string(&r).unwrap(),
+                w.events().to_vec(),
+                w.path_cache_hits(),
+            )
         };
         let (on, on_events, hits) = run(true);
         let (off, off_events, no_hits) = run(false);
@@ -1023,8 +1027,13 @@ fn path_cache_on_and_off_give_identical_runs() {
         assert_eq!(no_hits, 0, "{what}");
         assert!(hits > 0, "{what}: the cache answered no question");
         if layout == "large-20x20" {
-            let plans: u64 = serde_json::from_str::<serde_json::Value>(&on).unwrap()["plans"].as_u64().unwrap();
-            assert!(hits * 5 > plans, "{what}: {hits} of {plans} plans from the cache");
+            let plans: u64 = serde_json::from_str::<serde_json::Value>(&on).unwrap()["plans"]
+                .as_u64()
+                .unwrap();
+            assert!(
+                hits * 5 > plans,
+                "{what}: {hits} of {plans} plans from the cache"
+            );
         }
     }
 }

@@ -21,7 +21,7 @@ mod astar;
 
 use super::{Graph, Node};
 use crate::layout::Pos;
-use astar::{AState, Geo, MonotoneQueue, Target};
+use astar::{AState, MonotoneQueue, Net, Target};
 use std::cmp::Reverse;
 use std::collections::{BinaryHeap, HashMap};
 use std::hash::{Hash, Hasher};
@@ -75,7 +75,13 @@ impl PathCache {
         h.finish()
     }
 
-    fn get(&mut self, key: u64, start: Node, goals: &[Node], avoid: Option<Pos>) -> Option<&CacheEntry> {
+    fn get(
+        &mut self,
+        key: u64,
+        start: Node,
+        goals: &[Node],
+        avoid: Option<Pos>,
+    ) -> Option<&CacheEntry> {
         let same = |e: &CacheEntry| e.start == start && e.avoid == avoid && *e.goals == *goals;
         if !self.cur.get(&key).is_some_and(same) {
             let e = self.old.remove(&key).filter(same)?;
@@ -111,8 +117,11 @@ pub struct Planner {
     astate: Vec<AState>,
     /// Goal marks of [`Planner::nearest`]'s many-goal search.
     marks: Vec<u32>,
-    /// Grid place and axis of every node slot, built on the first A* search over a graph.
-    geo: Vec<Geo>,
+    /// The graph as A* reads it (dense node ids, grid places, arcs out and in), built on the first
+    /// A* search over a graph.
+    net: Net,
+    /// The walk back's buffer of dense ids.
+    back: Vec<u32>,
     targets: Vec<Target>,
     /// Per column, for [`Planner::nearest_in_columns`]: distance to the nearest goal column, and
     /// to the nearest other than itself.
@@ -153,9 +162,10 @@ impl Planner {
             generation: 0,
             heap: BinaryHeap::new(),
             aheap: MonotoneQueue::default(),
-            astate: vec![AState::default(); slots],
+            astate: Vec::new(),
             marks: vec![0; slots],
-            geo: Vec::new(),
+            net: Net::default(),
+            back: Vec::new(),
             targets: Vec::new(),
             col_near: Vec::new(),
             col_other: Vec::new(),
@@ -509,7 +519,7 @@ impl Planner {
     /// Returns: the path, or `None` when the last search cannot answer.
     /// Complexity: O(path length x degree).
     pub fn path_of_last_nearest(
-        &self,
+        &mut self,
         graph: &Graph,
         start: Node,
         goals: &[Node],
@@ -592,8 +602,7 @@ impl Planner {
     /// A test of which nodes the last [`Planner::astar`] or [`Planner::nearest`] search closed (its
     /// exact distance known); after a search that found no goal, which nodes `start` reaches.
     pub fn closed_in_last_search(&self) -> impl Fn(Node) -> bool + '_ {
-        let generation = self.generation;
-        move |n: Node| self.astate[n.0 as usize].closed == generation
+        move |n: Node| self.closed_in_last(n)
     }
 
     fn path_to(&self, goal: Node, cost: u32) -> Path {

@@ -336,7 +336,9 @@ impl World {
     /// where it keeps out of occupied tracks, it is searched.
     fn path(&mut self, i: usize, from: Node, goals: &[Node], avoid: Option<Pos>) -> Option<Path> {
         if avoid.is_none() || !self.env.params.replan_avoid_occupied {
-            return self.planner.astar_avoiding(&self.env.graph, from, goals, avoid);
+            return self
+                .planner
+                .astar_avoiding(&self.env.graph, from, goals, avoid);
         }
         let blocked = strategy::avoids(&self.env, &self.state, RobotId(i as u32), avoid);
         self.planner.astar(&self.env.graph, from, goals, blocked)

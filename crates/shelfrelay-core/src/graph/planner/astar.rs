@@ -97,22 +97,71 @@ pub(super) struct AState {
     pub(super) estimate: u32,
 }
 
-/// A goal of an A* search, with its place on the grid for the heuristic.
+/// A goal of an A* search (its dense id), with its place on the grid for the heuristic.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Target {
-    node: Node,
+    node: u32,
     geo: Geo,
 }
 
-impl Planner {
-    pub(super) fn build_geo(&mut self, graph: &Graph) {
+/// An arc of [`Net`]: the node at its other end (dense id) and its cost, whose top bit says that
+/// it leaves the cell (a `MOVE`; turns and crossings stay on one turntable).
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Arc {
+    node: u32,
+    packed: u32,
+}
+
+const LEAVES_CELL: u32 = 1 << 31;
+
+impl Arc {
+    #[inline]
+    fn cost(self) -> u32 {
+        self.packed & !LEAVES_CELL
+    }
+    #[inline]
+    fn leaves_cell(self) -> bool {
+        self.packed & LEAVES_CELL != 0
+    }
+}
+
+/// The graph as A* reads it: dense ids for the real nodes only (in node order, so comparing
+/// ids compares nodes), their grid places, and their arcs out and in, 8 bytes each. A graph has
+/// up to 4 node slots per cell but most cells are plain tracks with one node: the search's
+/// per-node records stay a quarter of the size and closer together. Arcs in are the edges into
+/// a node, for the walk back (edges are not assumed symmetric).
+#[derive(Debug, Clone, Default)]
+pub(super) struct Net {
+    /// The graph's node slots (to see that a planner is asked about another graph).
+    slots: usize,
+    /// Per node slot its dense id, `u32::MAX` where the slot is no node.
+    dense: Vec<u32>,
+    /// Per dense id its node.
+    node: Vec<Node>,
+    pub(super) geo: Vec<Geo>,
+    out_at: Vec<u32>,
+    out: Vec<Arc>,
+    in_at: Vec<u32>,
+    inn: Vec<Arc>,
+}
+
+impl Net {
+    fn new(graph: &Graph) -> Net {
         let slots = graph.node_slots();
-        self.geo = (0..slots)
-            .map(|i| {
-                let n = Node(i as u32);
+        let mut dense = vec![u32::MAX; slots];
+        let mut node = Vec::new();
+        for (i, d) in dense.iter_mut().enumerate() {
+            if graph.is_node(Node(i as u32)) {
+                *d = node.len() as u32;
+                node.push(Node(i as u32));
+            }
+        }
+        let geo = node
+            .iter()
+            .map(|&n| {
+                let i = n.0 as usize;
                 let c = graph.cell_of(n);
-                let turntable = graph.is_node(n)
-                    && (i % 4 != 0 || (i + 1 < slots && graph.is_node(Node(i as u32 + 1))));
+                let turntable = i % 4 != 0 || (i + 1 < slots && graph.is_node(Node(i as u32 + 1)));
                 let vertical = if turntable {
                     graph.port_of(n).is_vertical()
                 } else {
@@ -125,12 +174,64 @@ impl Planner {
                 }
             })
             .collect();
+        let arc = |from: Node, to: Node, cost: u32| {
+            debug_assert!(cost < LEAVES_CELL, "weights are at most 1,000,000");
+            let leaves = if graph.cell_of(from) != graph.cell_of(to) {
+                LEAVES_CELL
+            } else {
+                0
+            };
+            (cost | leaves, dense[to.0 as usize], dense[from.0 as usize])
+        };
+        let (mut out_at, mut out) = (vec![0u32], Vec::new());
+        let mut ins: Vec<Vec<Arc>> = vec![Vec::new(); node.len()];
+        for &n in &node {
+            for e in graph.edges(n) {
+                let (packed, to, from) = arc(n, e.to, e.cost);
+                out.push(Arc { node: to, packed });
+                ins[to as usize].push(Arc { node: from, packed });
+            }
+            out_at.push(out.len() as u32);
+        }
+        let (mut in_at, mut inn) = (vec![0u32], Vec::new());
+        for list in ins {
+            inn.extend(list);
+            in_at.push(inn.len() as u32);
+        }
+        Net {
+            slots,
+            dense,
+            node,
+            geo,
+            out_at,
+            out,
+            in_at,
+            inn,
+        }
     }
 
-    /// The heuristic of `n` towards `targets`.
     #[inline]
-    fn estimate_of(geo: &[Geo], targets: &[Target], gf: u64, gt: u64, n: Node) -> u64 {
-        let v = geo[n.0 as usize];
+    fn out(&self, d: u32) -> &[Arc] {
+        &self.out[self.out_at[d as usize] as usize..self.out_at[d as usize + 1] as usize]
+    }
+
+    #[inline]
+    fn inn(&self, d: u32) -> &[Arc] {
+        &self.inn[self.in_at[d as usize] as usize..self.in_at[d as usize + 1] as usize]
+    }
+
+    /// The dense id of a node.
+    #[inline]
+    pub(super) fn id(&self, n: Node) -> u32 {
+        self.dense[n.0 as usize]
+    }
+}
+
+impl Planner {
+    /// The heuristic of dense node `n` towards `targets`.
+    #[inline]
+    fn estimate_of(geo: &[Geo], targets: &[Target], gf: u64, gt: u64, n: u32) -> u64 {
+        let v = geo[n as usize];
         let mut best = u64::MAX;
         for t in targets {
             let (dx, dy) = (
@@ -149,12 +250,13 @@ impl Planner {
         best
     }
 
-    /// Counts a search and builds the cell-geometry table for `graph` if needed; returns the
-    /// weights the heuristics use, `(gf, gt)`.
+    /// Counts a search and builds the [`Net`] of `graph` if needed; returns the weights the
+    /// heuristics use, `(gf, gt)`.
     fn begin_geo_search(&mut self, graph: &Graph) -> (u64, u64) {
         self.searches += 1;
-        if self.geo.len() != graph.node_slots() {
-            self.build_geo(graph);
+        if self.net.slots != graph.node_slots() || self.net.node.is_empty() {
+            self.net = Net::new(graph);
+            self.astate = vec![AState::default(); self.net.node.len()];
         }
         let w = graph.weights();
         (w.gf as u64, w.gt as u64)
@@ -169,21 +271,25 @@ impl Planner {
         blocked: &impl Fn(Pos) -> bool,
     ) -> Option<(Node, u32)> {
         let (gf, gt) = self.begin_geo_search(graph);
+        let net = std::mem::take(&mut self.net);
         let mut targets = std::mem::take(&mut self.targets);
         targets.clear();
         for &g in goals {
+            let d = net.id(g);
+            if d == u32::MAX {
+                continue; // not a node: never reached
+            }
             targets.push(Target {
-                node: g,
-                geo: self.geo[g.0 as usize],
+                node: d,
+                geo: net.geo[d as usize],
             });
         }
-        let geo = std::mem::take(&mut self.geo);
         let found = {
-            let estimate = |n: Node| Planner::estimate_of(&geo, &targets, gf, gt, n);
-            let is_goal = |n: Node| targets.iter().any(|t| t.node == n);
-            self.astar_core(graph, &geo, start, estimate, is_goal, blocked)
+            let estimate = |n: u32| Planner::estimate_of(&net.geo, &targets, gf, gt, n);
+            let is_goal = |n: u32| targets.iter().any(|t| t.node == n);
+            self.astar_core(graph, &net, start, estimate, is_goal, blocked)
         };
-        self.geo = geo;
+        self.net = net;
         self.targets = targets;
         found
     }
@@ -227,10 +333,10 @@ impl Planner {
             }
             near[x] = if columns[x] { 0 } else { other[x] };
         }
-        let geo_owned = std::mem::take(&mut self.geo);
-        let (geo, near_r, other_r) = (&geo_owned, &near, &other);
-        let estimate = |n: Node| -> u64 {
-            let v = geo[n.0 as usize];
+        let net = std::mem::take(&mut self.net);
+        let (geo, near_r, other_r) = (&net.geo, &near, &other);
+        let estimate = |n: u32| -> u64 {
+            let v = geo[n as usize];
             let x = v.x as usize;
             if v.vertical {
                 let here = if columns[x] { 0 } else { u64::MAX };
@@ -239,42 +345,52 @@ impl Planner {
                 gt + gf * near_r[x]
             }
         };
-        let found = self.astar_core(graph, geo, start, estimate, is_goal, &blocked);
+        let nodes = &net.node;
+        let found = self.astar_core(
+            graph,
+            &net,
+            start,
+            estimate,
+            |n| is_goal(nodes[n as usize]),
+            &blocked,
+        );
         self.last_nearest = found.map(|(g, d)| (self.searches, start, g, d));
-        self.geo = geo_owned;
+        self.net = net;
         self.col_near = near;
         self.col_other = other;
         found
     }
 
-    /// A* proper: the goal Dijkstra would settle first and its distance. Keeps closing nodes until
-    /// the smallest estimate left exceeds that distance, so every node of every shortest path to
-    /// it is closed for [`Planner::walk_back`], and every goal as near as the first is seen.
-    /// `estimate` must be consistent and zero on goals.
+    /// A* proper over the dense ids of `net`: the goal Dijkstra would settle first and its
+    /// distance. Keeps closing nodes until the smallest estimate left exceeds that distance, so
+    /// every node of every shortest path to it is closed for [`Planner::walk_back`], and every
+    /// goal as near as the first is seen. `estimate` must be consistent and zero on goals.
     fn astar_core(
         &mut self,
         graph: &Graph,
-        geo: &[Geo],
+        net: &Net,
         start: Node,
-        estimate: impl Fn(Node) -> u64,
-        is_goal: impl Fn(Node) -> bool,
+        estimate: impl Fn(u32) -> u64,
+        is_goal: impl Fn(u32) -> bool,
         blocked: &impl Fn(Pos) -> bool,
     ) -> Option<(Node, u32)> {
         let gen = self.next_generation();
         let mut heap = std::mem::take(&mut self.aheap);
+        let astate = &mut self.astate;
         let w = graph.weights();
-        let s = start.0 as usize;
+        let s = net.id(start);
         // Clamped as every estimate is (the clamp keeps it consistent).
-        let h = estimate(start).min(u32::MAX as u64);
-        self.astate[s] = AState {
+        let h = estimate(s).min(u32::MAX as u64);
+        astate[s as usize] = AState {
             stamp: gen,
             closed: 0,
             dist: 0,
             estimate: h as u32,
         };
         heap.reset(w.gt.max(w.gs).max(w.gf) as u64, h);
-        heap.push(h, start.0);
-        let mut found: Option<(Node, u32)> = None;
+        heap.push(h, s);
+        let mut found: Option<(u32, u32)> = None;
+        let mut settled = 0u64;
         while let Some((f, n)) = heap.pop() {
             if let Some((_, d)) = found {
                 if f > d as u64 {
@@ -282,35 +398,32 @@ impl Planner {
                 }
             }
             let ni = n as usize;
-            if self.astate[ni].closed == gen {
+            if astate[ni].closed == gen {
                 continue;
             }
-            self.astate[ni].closed = gen;
-            self.settled += 1;
-            let d = self.astate[ni].dist;
-            let node = Node(n);
-            if is_goal(node) {
+            astate[ni].closed = gen;
+            settled += 1;
+            let d = astate[ni].dist;
+            if is_goal(n) {
                 match found {
-                    None => found = Some((node, d)),
-                    Some((g, gd)) if d == gd && node.0 < g.0 => found = Some((node, d)),
+                    None => found = Some((n, d)),
+                    Some((g, gd)) if d == gd && n < g => found = Some((n, d)),
                     _ => {}
                 }
             }
-            // A node's cell is its id / 4 (see `Graph::cell_of`); positions from the table.
-            let here = n >> 2;
-            for e in graph.edges(node) {
-                let ti = e.to.0 as usize;
-                let st = self.astate[ti];
+            for a in net.out(n) {
+                let ti = a.node as usize;
+                let st = astate[ti];
                 if st.closed == gen {
                     continue;
                 }
-                let nd = d + e.cost;
+                let nd = d + a.cost();
                 let seen = st.stamp == gen;
                 if seen && st.dist <= nd {
                     continue;
                 }
-                if e.to.0 >> 2 != here {
-                    let g = geo[ti];
+                if a.leaves_cell() {
+                    let g = net.geo[ti];
                     if blocked(Pos::new(g.x as u32, g.y as u32)) {
                         continue;
                     }
@@ -318,61 +431,127 @@ impl Planner {
                 let est = if seen {
                     st.estimate
                 } else {
-                    estimate(e.to).min(u32::MAX as u64) as u32
+                    estimate(a.node).min(u32::MAX as u64) as u32
                 };
-                self.astate[ti] = AState {
+                astate[ti] = AState {
                     stamp: gen,
                     closed: st.closed,
                     dist: nd,
                     estimate: est,
                 };
-                heap.push(nd as u64 + est as u64, e.to.0);
+                heap.push(nd as u64 + est as u64, a.node);
             }
         }
+        self.settled += settled;
         self.aheap = heap;
-        found
+        found.map(|(g, d)| (net.node[g as usize], d))
+    }
+
+    /// Whether node `n` was closed by the last A* search.
+    pub(super) fn closed_in_last(&self, n: Node) -> bool {
+        let d = self
+            .net
+            .dense
+            .get(n.0 as usize)
+            .copied()
+            .unwrap_or(u32::MAX);
+        d != u32::MAX && self.astate[d as usize].closed == self.generation
     }
 
     /// The path Dijkstra would return to `goal`, from the exact distances of the closed nodes:
-    /// from the goal back to `start`, each node's predecessor is its tight neighbour with the
-    /// smallest `(distance, id)`, as Dijkstra's first relaxation at the final distance.
+    /// from the goal back to `start`, each node's predecessor is the node of its edges in that is
+    /// tight and closed with the smallest `(distance, id)`, as Dijkstra's first relaxation at the
+    /// final distance. The nodes are gathered in a reused buffer; the path is one allocation.
     pub(super) fn walk_back(
-        &self,
-        graph: &Graph,
+        &mut self,
+        _graph: &Graph,
         start: Node,
         goal: Node,
         cost: u32,
         blocked: &impl Fn(Pos) -> bool,
     ) -> Path {
         let gen = self.generation;
-        let mut nodes = vec![goal];
-        let mut v = goal;
-        while v != start {
-            let dv = self.astate[v.0 as usize].dist;
-            let cv = graph.cell_of(v);
-            let enter_ok = !blocked(cv);
+        let net = &self.net;
+        let mut back = std::mem::take(&mut self.back);
+        back.clear();
+        let (s, mut v) = (net.id(start), net.id(goal));
+        back.push(v);
+        while v != s {
+            let sv = self.astate[v as usize];
+            let g = net.geo[v as usize];
+            let enter_ok = !blocked(Pos::new(g.x as u32, g.y as u32));
             let mut best: Option<(u32, u32)> = None;
-            for e in graph.edges(v) {
-                let u = e.to;
-                let ui = u.0 as usize;
-                let su = self.astate[ui];
-                if su.closed != gen || su.dist.checked_add(e.cost) != Some(dv) {
+            for a in net.inn(v) {
+                let su = self.astate[a.node as usize];
+                if su.closed != gen || su.dist.checked_add(a.cost()) != Some(sv.dist) {
                     continue;
                 }
-                if graph.cell_of(u) != cv && !enter_ok {
+                if a.leaves_cell() && !enter_ok {
                     continue;
                 }
-                let key = (su.dist, u.0);
+                let key = (su.dist, a.node);
                 if best.is_none_or(|b| key < b) {
                     best = Some(key);
                 }
             }
             let (_, u) =
                 best.expect("a closed node other than the start has a tight closed predecessor");
-            v = Node(u);
-            nodes.push(v);
+            v = u;
+            back.push(v);
         }
-        nodes.reverse();
+        let nodes = back.iter().rev().map(|&d| net.node[d as usize]).collect();
+        self.back = back;
         Path { cost, nodes }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::graph::Weights;
+    use crate::layout::named;
+
+    /// Dense ids follow node order (so ties broken by id are broken as by node), every real node
+    /// has one, and the arcs in are exactly the edges out, turned round, with their costs.
+    #[test]
+    fn net_ids_keep_node_order_and_arcs_in_mirror_the_edges_out() {
+        let l = named::get("paper-2").unwrap();
+        let g = Graph::new(
+            &l,
+            Weights {
+                gt: 7,
+                gs: 3,
+                ..Weights::default()
+            },
+        );
+        let net = Net::new(&g);
+        let real: Vec<Node> = (0..g.node_slots() as u32)
+            .map(Node)
+            .filter(|&n| g.is_node(n))
+            .collect();
+        assert_eq!(net.node, real);
+        assert!(real.iter().enumerate().all(|(d, &n)| net.id(n) == d as u32));
+        let mut out: Vec<(u32, u32, u32, bool)> = Vec::new();
+        for &n in &real {
+            for e in g.edges(n) {
+                out.push((
+                    net.id(n),
+                    net.id(e.to),
+                    e.cost,
+                    g.cell_of(n) != g.cell_of(e.to),
+                ));
+            }
+        }
+        let mut inn: Vec<(u32, u32, u32, bool)> = (0..real.len() as u32)
+            .flat_map(|v| {
+                net.inn(v)
+                    .iter()
+                    .map(move |a| (a.node, v, a.cost(), a.leaves_cell()))
+            })
+            .collect();
+        out.sort_unstable();
+        inn.sort_unstable();
+        assert!(out.len() > 100);
+        assert_eq!(out, inn);
     }
 }
