@@ -24,7 +24,7 @@ use crate::layout::Pos;
 use astar::{AState, MonotoneQueue, Net, Target};
 use std::cmp::Reverse;
 use std::collections::{BinaryHeap, HashMap};
-use std::hash::{Hash, Hasher};
+use std::hash::Hasher;
 
 /// Number of goal nodes up to which [`Planner::nearest`] runs A* towards every goal; above it,
 /// Dijkstra (many goals are usually near, and the heuristic costs one term per goal).
@@ -39,9 +39,30 @@ pub struct Path {
     pub nodes: Vec<Node>,
 }
 
-/// Paths a generation of [`PathCache`] holds before it becomes the old one, and the path nodes.
-const CACHE_ENTRIES: usize = 4096;
-const CACHE_NODES: usize = 1 << 19;
+/// Paths a generation of [`PathCache`] holds before it becomes the old one, and their nodes
+/// (at most about 15 MB per generation; large-100x50 with 50 robots peaks at about 33 MB).
+const CACHE_ENTRIES: usize = 1 << 15;
+const CACHE_NODES: usize = 1 << 21;
+
+/// The path cache's keys are hashes already ([`PathCache::key`]): its map uses them as they are.
+#[derive(Debug, Clone, Copy, Default)]
+struct KeyHasher(u64);
+
+impl Hasher for KeyHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 = (self.0 << 8) | b as u64;
+        }
+    }
+    fn write_u64(&mut self, v: u64) {
+        self.0 = v;
+    }
+}
+
+type KeyHash = std::hash::BuildHasherDefault<KeyHasher>;
 
 /// One answer of [`Planner::astar_avoiding`]: the question (to check the key's hash), the path (or
 /// none) and the nodes its search settled.
@@ -61,18 +82,27 @@ struct CacheEntry {
 /// for again and again stay.
 #[derive(Debug, Clone, Default)]
 struct PathCache {
-    cur: HashMap<u64, CacheEntry>,
-    old: HashMap<u64, CacheEntry>,
+    cur: HashMap<u64, CacheEntry, KeyHash>,
+    old: HashMap<u64, CacheEntry, KeyHash>,
     cur_nodes: usize,
     /// The graph the paths are of (its node slots and weights); another graph clears the cache.
     graph: Option<(usize, super::Weights)>,
 }
 
 impl PathCache {
+    /// The question's hash (FxHash's mixing step per word, then a finalizer that spreads every
+    /// bit, as the map uses it unhashed: see [`KeyHasher`]).
     fn key(start: Node, goals: &[Node], avoid: Option<Pos>) -> u64 {
-        let mut h = std::collections::hash_map::DefaultHasher::new();
-        (start, goals, avoid).hash(&mut h);
-        h.finish()
+        let mut h = 0u64;
+        let mut mix = |v: u64| h = (h.rotate_left(5) ^ v).wrapping_mul(0x517c_c1b7_2722_0a95);
+        mix(start.0 as u64);
+        mix(avoid.map_or(0, |p| (1 << 63) | ((p.x as u64) << 32) | p.y as u64));
+        for g in goals {
+            mix(g.0 as u64);
+        }
+        h ^= h >> 33;
+        h = h.wrapping_mul(0xff51_afd7_ed55_8ccd);
+        h ^ (h >> 33)
     }
 
     fn get(
@@ -92,7 +122,8 @@ impl PathCache {
 
     fn insert(&mut self, key: u64, e: CacheEntry) {
         if self.cur.len() >= CACHE_ENTRIES || self.cur_nodes >= CACHE_NODES {
-            self.old = std::mem::take(&mut self.cur);
+            let fresh = HashMap::with_capacity_and_hasher(self.cur.len(), KeyHash::default());
+            self.old = std::mem::replace(&mut self.cur, fresh);
             self.cur_nodes = 0;
         }
         self.cur_nodes += e.path.as_ref().map_or(0, |p| p.nodes.len()) + e.goals.len();
@@ -390,7 +421,7 @@ impl Planner {
     /// settled in [`Planner::searches`] and [`Planner::settled`] whether cached or not; a cached
     /// answer does not change [`Planner::closed_in_last_search`].
     /// Complexity: O(|goals|) for a cached path plus copying it; else that of [`Planner::astar`].
-    /// Memory: at most 2 x 4096 paths and 2 x 2^19 of their nodes.
+    /// Memory: at most 2 x 2^15 paths and 2 x 2^21 of their nodes.
     ///
     /// Example:
     /// ```

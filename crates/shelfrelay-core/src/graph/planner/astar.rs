@@ -345,15 +345,14 @@ impl Planner {
                 gt + gf * near_r[x]
             }
         };
+        // Goals face along y in goal columns (the contract): test those only, the caller's test
+        // is the dearer one.
         let nodes = &net.node;
-        let found = self.astar_core(
-            graph,
-            &net,
-            start,
-            estimate,
-            |n| is_goal(nodes[n as usize]),
-            &blocked,
-        );
+        let goal = |n: u32| {
+            let v = geo[n as usize];
+            v.vertical && columns[v.x as usize] && is_goal(nodes[n as usize])
+        };
+        let found = self.astar_core(graph, &net, start, estimate, goal, &blocked);
         self.last_nearest = found.map(|(g, d)| (self.searches, start, g, d));
         self.net = net;
         self.col_near = near;
