@@ -14,8 +14,7 @@
 //! id. Its goal is the smallest `(d(g), g)`. A* with a consistent heuristic knows the exact distance
 //! of every node it closes; it keeps going until the smallest estimate left exceeds the goal's
 //! distance, which closes every node on every shortest path, and then walks back from the goal
-//! choosing predecessors by that same rule (edges are symmetric, so a node's edges out are its
-//! edges in).
+//! choosing predecessors by that same rule among the edges into each node.
 
 mod astar;
 
