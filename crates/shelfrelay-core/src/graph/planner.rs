@@ -14,16 +14,16 @@
 //! id. Its goal is the smallest `(d(g), g)`. A* with a consistent heuristic knows the exact distance
 //! of every node it closes; it keeps going until the smallest estimate left exceeds the goal's
 //! distance, which closes every node on every shortest path, and then walks back from the goal
-//! choosing predecessors by that same rule among its edges in ([`Graph::edges_in`]; on a layout
-//! without one-way tracks, its edges out).
+//! choosing predecessors by that same rule among the edges into each node.
 
 mod astar;
 
 use super::{Graph, Node};
 use crate::layout::Pos;
-use astar::{AState, Geo, MonotoneQueue, Target};
+use astar::{AState, MonotoneQueue, Net, Target};
 use std::cmp::Reverse;
-use std::collections::BinaryHeap;
+use std::collections::{BinaryHeap, HashMap};
+use std::hash::Hasher;
 
 /// Number of goal nodes up to which [`Planner::nearest`] runs A* towards every goal; above it,
 /// Dijkstra (many goals are usually near, and the heuristic costs one term per goal).
@@ -36,6 +36,100 @@ pub struct Path {
     pub cost: u32,
     /// The nodes, start first, goal last.
     pub nodes: Vec<Node>,
+}
+
+/// Paths a generation of [`PathCache`] holds before it becomes the old one, and their nodes
+/// (at most about 15 MB per generation; large-100x50 with 50 robots peaks at about 33 MB).
+const CACHE_ENTRIES: usize = 1 << 15;
+const CACHE_NODES: usize = 1 << 21;
+
+/// The path cache's keys are hashes already ([`PathCache::key`]): its map uses them as they are.
+#[derive(Debug, Clone, Copy, Default)]
+struct KeyHasher(u64);
+
+impl Hasher for KeyHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 = (self.0 << 8) | b as u64;
+        }
+    }
+    fn write_u64(&mut self, v: u64) {
+        self.0 = v;
+    }
+}
+
+type KeyHash = std::hash::BuildHasherDefault<KeyHasher>;
+
+/// One answer of [`Planner::astar_avoiding`]: the question (to check the key's hash), the path (or
+/// none) and the nodes its search settled.
+#[derive(Debug, Clone)]
+struct CacheEntry {
+    start: Node,
+    avoid: Option<Pos>,
+    goals: Box<[Node]>,
+    path: Option<Path>,
+    settled: u64,
+}
+
+/// A bounded cache of the paths [`Planner::astar_avoiding`] found, close to least-recently-used:
+/// two generations of at most [`CACHE_ENTRIES`] paths (and [`CACHE_NODES`] nodes); when the
+/// current one is full it becomes the old one and the old one is dropped, and a path found in the
+/// old one moves to the current one. So memory stays bounded (two generations) and paths asked
+/// for again and again stay.
+#[derive(Debug, Clone, Default)]
+struct PathCache {
+    cur: HashMap<u64, CacheEntry, KeyHash>,
+    old: HashMap<u64, CacheEntry, KeyHash>,
+    cur_nodes: usize,
+    /// The graph the paths are of (its node slots and weights); another graph clears the cache.
+    graph: Option<(usize, super::Weights)>,
+}
+
+impl PathCache {
+    /// The question's hash (FxHash's mixing step per word, then a finalizer that spreads every
+    /// bit, as the map uses it unhashed: see [`KeyHasher`]).
+    fn key(start: Node, goals: &[Node], avoid: Option<Pos>) -> u64 {
+        let mut h = 0u64;
+        let mut mix = |v: u64| h = (h.rotate_left(5) ^ v).wrapping_mul(0x517c_c1b7_2722_0a95);
+        mix(start.0 as u64);
+        mix(avoid.map_or(0, |p| (1 << 63) | ((p.x as u64) << 32) | p.y as u64));
+        for g in goals {
+            mix(g.0 as u64);
+        }
+        h ^= h >> 33;
+        h = h.wrapping_mul(0xff51_afd7_ed55_8ccd);
+        h ^ (h >> 33)
+    }
+
+    fn get(
+        &mut self,
+        key: u64,
+        start: Node,
+        goals: &[Node],
+        avoid: Option<Pos>,
+    ) -> Option<&CacheEntry> {
+        let same = |e: &CacheEntry| e.start == start && e.avoid == avoid && *e.goals == *goals;
+        if !self.cur.get(&key).is_some_and(same) {
+            let e = self.old.remove(&key).filter(same)?;
+            self.insert(key, e);
+        }
+        self.cur.get(&key)
+    }
+
+    fn insert(&mut self, key: u64, e: CacheEntry) {
+        if self.cur.len() >= CACHE_ENTRIES || self.cur_nodes >= CACHE_NODES {
+            let fresh = HashMap::with_capacity_and_hasher(self.cur.len(), KeyHash::default());
+            self.old = std::mem::replace(&mut self.cur, fresh);
+            self.cur_nodes = 0;
+        }
+        self.cur_nodes += e.path.as_ref().map_or(0, |p| p.nodes.len()) + e.goals.len();
+        if let Some(prev) = self.cur.insert(key, e) {
+            self.cur_nodes -= prev.path.as_ref().map_or(0, |p| p.nodes.len()) + prev.goals.len();
+        }
+    }
 }
 
 /// Reusable search buffers, so a run plans thousands of paths without allocating each time.
@@ -53,8 +147,11 @@ pub struct Planner {
     astate: Vec<AState>,
     /// Goal marks of [`Planner::nearest`]'s many-goal search.
     marks: Vec<u32>,
-    /// Grid place and axis of every node slot, built on the first A* search over a graph.
-    geo: Vec<Geo>,
+    /// The graph as A* reads it (dense node ids, grid places, arcs out and in), built on the first
+    /// A* search over a graph.
+    net: Net,
+    /// The walk back's buffer of dense ids.
+    back: Vec<u32>,
     targets: Vec<Target>,
     /// Per column, for [`Planner::nearest_in_columns`]: distance to the nearest goal column, and
     /// to the nearest other than itself.
@@ -67,9 +164,17 @@ pub struct Planner {
     fill: Vec<u32>,
     fill_gen: u32,
     fill_stack: Vec<u32>,
-    /// Number of searches made (a metric of the planner's work).
+    /// The paths of [`Planner::astar_avoiding`], when `cache_on`.
+    cache: PathCache,
+    /// Whether [`Planner::astar_avoiding`] answers from its cache (on by default; off searches
+    /// every time: the same paths, for tests).
+    pub cache_on: bool,
+    /// Number of [`Planner::astar_avoiding`] questions answered from the cache.
+    pub cache_hits: u64,
+    /// Number of searches made (a metric of the planner's work; a path answered from the cache
+    /// counts as the search that found it, so the count does not depend on `cache_on`).
     pub searches: u64,
-    /// Number of nodes settled (closed) over all searches.
+    /// Number of nodes settled (closed) over all searches (a cached path: its search's nodes).
     pub settled: u64,
     /// Whether to time searches (see [`Planner::time_ns`]); off by default.
     pub timing: bool,
@@ -87,9 +192,10 @@ impl Planner {
             generation: 0,
             heap: BinaryHeap::new(),
             aheap: MonotoneQueue::default(),
-            astate: vec![AState::default(); slots],
+            astate: Vec::new(),
             marks: vec![0; slots],
-            geo: Vec::new(),
+            net: Net::default(),
+            back: Vec::new(),
             targets: Vec::new(),
             col_near: Vec::new(),
             col_other: Vec::new(),
@@ -97,6 +203,9 @@ impl Planner {
             fill: Vec::new(),
             fill_gen: 0,
             fill_stack: Vec::new(),
+            cache: PathCache::default(),
+            cache_on: true,
+            cache_hits: 0,
             searches: 0,
             settled: 0,
             timing: false,
@@ -299,6 +408,76 @@ impl Planner {
         })
     }
 
+    /// [`Planner::astar`] around one cell at most, `avoid`: the path is a function of `start`,
+    /// `goals` and `avoid` alone (the graph never changes), so with [`Planner::cache_on`] a
+    /// question asked before is answered with the path found then, without searching. Call it
+    /// only where the path may depend on nothing else (not where it keeps out of the cells other
+    /// robots are on), and with one graph (another graph clears the cache).
+    ///
+    /// Arguments: `goals` as [`Planner::astar`] (the same goals in another order are another
+    /// question); `avoid`: the one cell the path may not enter (the start's cell is allowed).
+    /// Returns: what [`Planner::astar`] returns. It counts as one search of the nodes that search
+    /// settled in [`Planner::searches`] and [`Planner::settled`] whether cached or not; a cached
+    /// answer does not change [`Planner::closed_in_last_search`].
+    /// Complexity: O(|goals|) for a cached path plus copying it; else that of [`Planner::astar`].
+    /// Memory: at most 2 x 2^15 paths and 2 x 2^21 of their nodes.
+    ///
+    /// Example:
+    /// ```
+    /// use shelfrelay_core::{graph::{Graph, Weights, Port, planner::Planner}, layout::{named, Pos}};
+    /// let layout = named::get("paper-1").unwrap();
+    /// let g = Graph::new(&layout, Weights::default());
+    /// let mut planner = Planner::new(g.node_slots());
+    /// let a = g.node(&layout, Pos::new(0, 11), Port::E);
+    /// let b = g.node(&layout, Pos::new(6, 5), Port::N);
+    /// let first = planner.astar_avoiding(&g, a, &[b], None);
+    /// assert_eq!(planner.astar_avoiding(&g, a, &[b], None), first);
+    /// assert_eq!((planner.searches, planner.cache_hits), (2, 1));
+    /// assert_eq!(first, planner.astar(&g, a, &[b], |_| false));
+    /// ```
+    pub fn astar_avoiding(
+        &mut self,
+        graph: &Graph,
+        start: Node,
+        goals: &[Node],
+        avoid: Option<Pos>,
+    ) -> Option<Path> {
+        if !self.cache_on {
+            return self.astar(graph, start, goals, |c| Some(c) == avoid);
+        }
+        self.timed(|p| {
+            let id = (graph.node_slots(), graph.weights());
+            if p.cache.graph != Some(id) {
+                p.cache = PathCache {
+                    graph: Some(id),
+                    ..PathCache::default()
+                };
+            }
+            let key = PathCache::key(start, goals, avoid);
+            if let Some(e) = p.cache.get(key, start, goals, avoid) {
+                let (path, settled) = (e.path.clone(), e.settled);
+                p.searches += 1;
+                p.settled += settled;
+                p.cache_hits += 1;
+                return path;
+            }
+            let settled0 = p.settled;
+            let blocked = |c: Pos| Some(c) == avoid;
+            let path = p
+                .astar_search(graph, start, goals, &blocked)
+                .map(|(g, d)| p.walk_back(graph, start, g, d, &blocked));
+            let e = CacheEntry {
+                start,
+                avoid,
+                goals: goals.into(),
+                path: path.clone(),
+                settled: p.settled - settled0,
+            };
+            p.cache.insert(key, e);
+            path
+        })
+    }
+
     /// The goal [`Planner::first_goal`] would find among `goals` (the nearest, ties to the smallest
     /// node id) and its distance: by A* towards every goal when there are at most
     /// [`NEAREST_ASTAR_MAX_GOALS`], by Dijkstra otherwise.
@@ -370,7 +549,7 @@ impl Planner {
     /// Returns: the path, or `None` when the last search cannot answer.
     /// Complexity: O(path length x degree).
     pub fn path_of_last_nearest(
-        &self,
+        &mut self,
         graph: &Graph,
         start: Node,
         goals: &[Node],
@@ -454,8 +633,7 @@ impl Planner {
     /// A test of which nodes the last [`Planner::astar`] or [`Planner::nearest`] search closed (its
     /// exact distance known); after a search that found no goal, which nodes `start` reaches.
     pub fn closed_in_last_search(&self) -> impl Fn(Node) -> bool + '_ {
-        let generation = self.generation;
-        move |n: Node| self.astate[n.0 as usize].closed == generation
+        move |n: Node| self.closed_in_last(n)
     }
 
     fn path_to(&self, goal: Node, cost: u32) -> Path {

@@ -224,17 +224,18 @@ pub fn family(file: &LayoutFile) -> Result<Params> {
     let tables = count("tables", file.tables, None, 1, BIG)?;
     let places = count("places", file.places, None, 1, BIG)?;
     let corridor_every = count("corridor_every", file.corridor_every, Some(0), 0, BIG)?;
-    let one_way =
-        match file.flow.as_deref() {
-            None | Some("two-way") => false,
-            Some("one-way") => true,
-            Some(other) => return Err(Error::param(
+    let one_way = match file.flow.as_deref() {
+        None | Some("two-way") => false,
+        Some("one-way") => true,
+        Some(other) => {
+            return Err(Error::param(
                 "flow",
                 format!(
                     "{other:?} is not a flow; allowed: \"two-way\" (the default) or \"one-way\""
                 ),
-            )),
-        };
+            ))
+        }
+    };
     let mut p = Params {
         tables,
         places,
