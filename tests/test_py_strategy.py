@@ -349,3 +349,46 @@ def test_a_sweep_file_reads_a_relative_strategy_file_from_its_folder(tmp_path, m
     (d / "bad.toml").write_text('strategies = ["nothere.py:X"]\n', encoding="utf-8")
     with pytest.raises(ShelfrelayError, match=r"bad.toml: strategies: unknown strategy .*nothere.py:X"):
         load_sweep_file(d / "bad.toml")
+
+
+def test_a_run_with_a_python_strategy_records_its_trace_in_memory_and_to_a_file(tmp_path):
+    from shelfrelay.viewer import check_trace, read_stream
+
+    builtin = shelfrelay.simulate("paper-1", "individual,cooperative", 2, 2, trace=True).trace
+    mixed = shelfrelay.simulate("paper-1", [Individual(), "cooperative"], 2, 2, trace=True)
+    t = mixed.trace
+    assert t["events"] == builtin["events"] and t["result"]["metrics"] == builtin["result"]["metrics"]
+    assert [r["strategy"] for r in t["robots"]] == ["individual.py", "cooperative"]
+    check_trace(t)  # the viewer takes a Python strategy's name
+    path = tmp_path / "named.trace.gz"
+    r = shelfrelay.simulate("paper-1", f"{SPEC},cooperative", 2, 2, trace=path)
+    assert r.trace_json is None
+    back = read_stream(path)
+    assert back["events"] == builtin["events"]
+    assert back["robots"][0]["strategy"] == SPEC
+    # A World traces as it steps; the trace ends with the run (and is there only then).
+    w = World("paper-1", [Individual(), "cooperative"], 2, 2, trace=True)
+    w.step(100)
+    assert w.result().trace_json is None
+    assert w.run().trace["events"] == builtin["events"]
+    with pytest.raises(ParameterError, match="invalid parameter trace"):
+        World("paper-1", Individual(), 1, 1, trace="x.json")
+
+
+def test_a_trace_of_a_failing_python_strategy_ends_with_the_failure(tmp_path):
+    class Fails:
+        def choose_pick(self, view):
+            if view.step > 50:
+                raise RuntimeError("stop here")
+            return view.nearest_free_cargo()
+
+        def choose_drop(self, view, cargo):
+            return view.destination_of(cargo)
+
+    from shelfrelay.viewer import read_stream
+
+    path = tmp_path / "fail.trace.gz"
+    with pytest.raises(StrategyError, match="stop here"):
+        shelfrelay.simulate("paper-1", Fails(), 2, 1, trace=path)
+    back = read_stream(path)  # a whole file, not one cut off
+    assert back["events"] and back["result"]["steps"] < 200

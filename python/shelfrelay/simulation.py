@@ -376,6 +376,21 @@ def require_pandas(what: str) -> Any:
     return require_extra("pandas", "frames", f"{what} needs")
 
 
+def check_trace(trace: Any, trace_flush: Any) -> int:
+    """Checks ``trace`` (``True``/``False`` or the path of a ``.gz`` file) and ``trace_flush``
+    (seconds, 0 to 3600); returns the flush interval in milliseconds (0: none)."""
+    if not isinstance(trace, bool) and (
+        not isinstance(trace, (str, os.PathLike)) or not os.fspath(trace).lower().endswith(".gz")
+    ):
+        raise ParameterError(
+            f"invalid parameter trace: {shown(trace)}; allowed: True, False or the path of a .gz "
+            "file to write (e.g. \"run.trace.gz\")"
+        )
+    if isinstance(trace_flush, bool) or not isinstance(trace_flush, (int, float)) or not 0 <= trace_flush <= 3600:
+        raise ParameterError(f"invalid parameter trace_flush: {shown(trace_flush)}; allowed: seconds from 0 to 3600")
+    return max(1, round(trace_flush * 1000)) if trace_flush and not isinstance(trace, bool) else 0
+
+
 def simulate(
     layout: str | os.PathLike[str] | Layout = "paper-1",
     strategy: str | Sequence[str] = "cooperative",
@@ -427,20 +442,13 @@ def simulate(
         not isinstance(strategy, str)
         and (not isinstance(strategy, Sequence) or any(is_strategy_object(s) or is_spec(s) for s in strategy))
     ):
-        if trace:
-            raise ParameterError("invalid parameter trace: a run with Python strategies records no trace yet")
         from shelfrelay.world import World
 
-        return World(lay, strategy, robots, seed, series_every=series, **params).run()
+        return World(lay, strategy, robots, seed, series_every=series, trace=trace, trace_flush=trace_flush,
+                     **params).run()
     tags = resolve_strategies(strategy, robots)
     check_seed(seed)
-    if not isinstance(trace, bool) and (
-        not isinstance(trace, (str, os.PathLike)) or not os.fspath(trace).lower().endswith(".gz")
-    ):
-        raise ParameterError(
-            f"invalid parameter trace: {shown(trace)}; allowed: True, False or the path of a .gz "
-            "file to write (e.g. \"run.trace.gz\")"
-        )
+    live_ms = check_trace(trace, trace_flush)
     if isinstance(series, bool) or not isinstance(series, int) or series < 0:
         raise ParameterError(
             f"invalid parameter series: {shown(series)}; allowed: a whole number, 0 (none) or more"
@@ -448,11 +456,6 @@ def simulate(
     if series and trace:
         raise ParameterError("invalid parameters: series and trace cannot be recorded in one run; run twice")
     if not isinstance(trace, bool):
-        if isinstance(trace_flush, bool) or not isinstance(trace_flush, (int, float)) or not 0 <= trace_flush <= 3600:
-            raise ParameterError(
-                f"invalid parameter trace_flush: {shown(trace_flush)}; allowed: seconds from 0 to 3600"
-            )
-        live_ms = max(1, round(trace_flush * 1000)) if trace_flush else 0
         result = _core.simulate_to_file(lay, tags, seed, param_pairs(params), trace, live_ms)
         return RunResult.from_json(result)
     result, trace_text = _core.simulate(lay, tags, seed, param_pairs(params), trace, series)

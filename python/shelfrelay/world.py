@@ -30,6 +30,7 @@ from shelfrelay.simulation import (
     RunResult,
     check_robots,
     check_seed,
+    check_trace,
     param_pairs,
     require_pandas,
     resolve_fleet,
@@ -120,6 +121,11 @@ class World:
             be one written in Python (``docs/stepping.md``), wherever a tag goes.
         series_every: record the time series every this many steps (0: not at all). Recording
             costs a few counters per sampled step and changes nothing in the run.
+        trace, trace_flush: record the event trace for the viewer, as :func:`shelfrelay.simulate`
+            does: ``True`` keeps it in memory (the :class:`RunResult` of :meth:`run` or
+            :meth:`result` carries it once the run is over), the path of a ``.gz`` file streams it
+            there as the world steps (version 2), flushed at least every ``trace_flush`` seconds
+            if not 0. The trace ends when the run does.
 
     Raises:
         UnknownNameError, ParameterError, LayoutError: bad input, as :func:`shelfrelay.simulate`.
@@ -133,18 +139,21 @@ class World:
         seed: int = 1,
         *,
         series_every: int = 1,
+        trace: bool | str | os.PathLike[str] = False,
+        trace_flush: float = 0,
         **params: Any,
     ) -> None:
         lay = resolve_layout(layout)
         items, labels = resolve_fleet(strategy, check_robots(robots, lay))
         check_seed(seed)
+        live_ms = check_trace(trace, trace_flush)
         if isinstance(series_every, bool) or not isinstance(series_every, int) or series_every < 0:
             raise ParameterError(
                 f"invalid parameter series_every: {shown(series_every)}; allowed: a whole number, "
                 "0 (no series) or more"
             )
         self.layout = lay
-        self._w = _core.World(lay, items, seed, param_pairs(params), series_every, labels)
+        self._w = _core.World(lay, items, seed, param_pairs(params), series_every, labels, trace or None, live_ms)
 
     def step(self, n: int = 1) -> int:
         """Advances the world by up to ``n`` steps (one call into the core, however large ``n``),
@@ -183,8 +192,9 @@ class World:
         return self._w.t
 
     def result(self) -> RunResult:
-        """The :class:`RunResult` as it stands (the final one once :attr:`done`)."""
-        return RunResult.from_json(self._w.result())
+        """The :class:`RunResult` as it stands (the final one once :attr:`done`, with the trace
+        if one is kept in memory)."""
+        return RunResult.from_json(self._w.result(), self._w.trace_json())
 
     def metrics(self) -> dict[str, Any]:
         """The paper's metrics so far (``RunResult.metrics``: ``t_total``, ``tr``, ``eu``, ...)."""

@@ -135,62 +135,115 @@ pub fn result_of(w: &world::World, config: &world::RunConfig) -> RunResult {
     }
 }
 
+/// Where a run's trace goes: kept in memory and given as version-1 JSON at the end, or
+/// streamed to a file as version 2 (gzip-compressed lines) as the run produces it, flushed every
+/// `live` if given (so the file can be read while it grows).
+#[derive(Debug, Clone)]
+pub enum TraceTo {
+    /// Version 1, in memory (at most [`trace::MAX_EVENTS`] events).
+    Memory,
+    /// Version 2, written to this file as the run goes.
+    File(std::path::PathBuf, Option<std::time::Duration>),
+}
+
+/// A trace being recorded: what [`start_trace`] began and [`finish_trace`] ends.
+pub struct Tracing {
+    head: serde_json::Map<String, serde_json::Value>,
+    to: TraceTo,
+}
+
+fn write_error(path: &std::path::Path) -> impl Fn(std::io::Error) -> Error + '_ {
+    move |e| Error::Write {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    }
+}
+
+/// Starts recording the trace of `w`, a world at step 0 (its header is the start state): any
+/// world, whatever its strategies (a binding's own included). Changes nothing in the run.
+///
+/// Errors: [`Error::Write`] when the file cannot be created (a missing folder), naming it.
+pub fn start_trace(w: &mut world::World, cfg: &world::RunConfig, to: TraceTo) -> Result<Tracing> {
+    let head = trace_head(w, cfg);
+    match &to {
+        TraceTo::Memory => w.record_trace(),
+        TraceTo::File(path, live) => {
+            let file = std::fs::File::create(path).map_err(write_error(path))?;
+            let mut writer =
+                trace::StreamWriter::new(std::io::BufWriter::with_capacity(1 << 16, file), &head)
+                    .map_err(write_error(path))?;
+            if let Some(every) = live {
+                writer = writer.live(*every);
+            }
+            w.stream_trace(Box::new(writer));
+        }
+    }
+    Ok(Tracing { head, to })
+}
+
+/// Ends the trace [`start_trace`] began on `w` with the run's `result` (the world's result as it
+/// stands): the version-1 JSON text for [`TraceTo::Memory`] (with `truncated_at` when the events
+/// were over the cap), `None` for a file, whose last line it writes.
+///
+/// Errors: [`Error::Write`] when the file's last part cannot be written (a full disk).
+pub fn finish_trace(
+    w: &mut world::World,
+    tracing: Tracing,
+    result: &RunResult,
+) -> Result<Option<String>> {
+    let Tracing { mut head, to } = tracing;
+    let result = serde_json::to_value(result).expect("a result is plain data");
+    match (to, w.take_trace()) {
+        (TraceTo::Memory, Some(trace::Recorder::Memory(events))) => {
+            let (events, truncated_at) = trace::split_truncated(&events);
+            head.insert("format".into(), trace::FORMAT.into());
+            head.insert("version".into(), trace::VERSION.into());
+            head.insert("result".into(), result);
+            if let Some(step) = truncated_at {
+                head.insert("truncated_at".into(), step.into());
+            }
+            Ok(Some(trace::to_json(&head, events)))
+        }
+        (TraceTo::File(path, _), Some(trace::Recorder::Stream(sink))) => {
+            sink.end(&result).map_err(write_error(&path))?;
+            Ok(None)
+        }
+        _ => unreachable!("finish_trace ends the recording start_trace began"),
+    }
+}
+
 /// Runs one simulation with its trace and returns the result and the trace as JSON text
 /// (format [`trace::FORMAT`], version [`trace::VERSION`]). A trace over [`trace::MAX_EVENTS`]
 /// events stops there and has a `truncated_at` field (the run itself goes on to its end).
 pub fn simulate_traced(config: &world::RunConfig) -> Result<(RunResult, String)> {
     let mut cfg = config.clone();
-    cfg.trace = true;
+    cfg.trace = false;
     let mut w = world::World::new(&cfg)?;
-    let mut head = trace_head(&w, &cfg);
+    let tracing = start_trace(&mut w, &cfg, TraceTo::Memory)?;
     w.run();
     let result = result_of(&w, &cfg);
-    let (events, truncated_at) = trace::split_truncated(w.events());
-    head.insert("format".into(), trace::FORMAT.into());
-    head.insert("version".into(), trace::VERSION.into());
-    head.insert(
-        "result".into(),
-        serde_json::to_value(&result).expect("a result is plain data"),
-    );
-    if let Some(step) = truncated_at {
-        head.insert("truncated_at".into(), step.into());
-    }
-    Ok((result, trace::to_json(&head, events)))
+    let text = finish_trace(&mut w, tracing, &result)?.expect("an in-memory trace");
+    Ok((result, text))
 }
 
 /// Runs one simulation and writes its trace, version 2 ([`trace::StreamWriter`]), to the file
 /// at `path` as the run produces it: memory stays constant however long the run, and no event
 /// is left out. With `live`, the file is flushed that often, so it can be read while it grows.
 ///
-/// Errors: the set-up errors of [`world::World::new`]; [`Error::Io`] when the file cannot be
-/// created or written (a missing folder, a full disk): [`Error::Write`], naming it.
+/// Errors: the set-up errors of [`world::World::new`]; [`Error::Write`] when the file cannot be
+/// created or written (a missing folder, a full disk), naming it.
 pub fn simulate_to_file(
     config: &world::RunConfig,
     path: &std::path::Path,
     live: Option<std::time::Duration>,
 ) -> Result<RunResult> {
-    let io_error = |e: std::io::Error| Error::Write {
-        path: path.display().to_string(),
-        message: e.to_string(),
-    };
     let mut cfg = config.clone();
     cfg.trace = false;
     let mut w = world::World::new(&cfg)?;
-    let head = trace_head(&w, &cfg);
-    let file = std::fs::File::create(path).map_err(io_error)?;
-    let mut writer =
-        trace::StreamWriter::new(std::io::BufWriter::with_capacity(1 << 16, file), &head)
-            .map_err(io_error)?;
-    if let Some(every) = live {
-        writer = writer.live(every);
-    }
-    w.stream_trace(Box::new(writer));
+    let tracing = start_trace(&mut w, &cfg, TraceTo::File(path.to_path_buf(), live))?;
     w.run();
     let result = result_of(&w, &cfg);
-    if let Some(trace::Recorder::Stream(sink)) = w.take_trace() {
-        sink.end(&serde_json::to_value(&result).expect("a result is plain data"))
-            .map_err(io_error)?;
-    }
+    finish_trace(&mut w, tracing, &result)?;
     Ok(result)
 }
 

@@ -505,6 +505,12 @@ impl World {
         }
     }
 
+    /// From now on, keeps every event in memory (a version-1 trace, up to the event cap), as
+    /// `RunConfig::trace` does from the start. Changes nothing in the run.
+    pub fn record_trace(&mut self) {
+        self.trace = Some(Recorder::Memory(Vec::new()));
+    }
+
     /// From now on, hands every event to `sink` as it happens instead of keeping it (a
     /// streamed, version-2 trace: [`crate::trace::StreamWriter`]). Changes nothing in the run.
     pub fn stream_trace(&mut self, sink: Box<dyn EventSink>) {

@@ -450,6 +450,10 @@ struct WorldInner {
     cfg: core::world::RunConfig,
     /// Where its Python strategies report a failure; the step loop stops on one.
     shared: Arc<pystrategy::Shared>,
+    /// The trace being recorded, until the run is over.
+    tracing: Option<core::Tracing>,
+    /// The version-1 trace JSON, once the run is over (a trace kept in memory).
+    trace_text: Option<String>,
 }
 
 impl World {
@@ -491,13 +495,22 @@ impl WorldInner {
 
     /// Steps up to `n` times with the GIL released, stopping at the end of the run or after the
     /// step in which a Python strategy failed.
+    /// Once the run is over, a trace being recorded ends with its result.
     fn advance(&mut self, py: Python<'_>, n: u64) -> PyResult<u64> {
-        let (w, shared) = (&mut self.w, &self.shared);
+        let (w, shared, cfg) = (&mut self.w, &self.shared, &self.cfg);
+        let tracing = &mut self.tracing;
+        let trace_text = &mut self.trace_text;
         enter(py, move || {
             let mut made = 0;
             while made < n && !w.is_over() && !shared.failed() {
                 w.step();
                 made += 1;
+            }
+            if w.is_over() || shared.failed() {
+                if let Some(t) = tracing.take() {
+                    let result = core::result_of(w, cfg);
+                    *trace_text = core::finish_trace(w, t, &result)?;
+                }
             }
             Ok(made)
         })
@@ -521,9 +534,12 @@ impl World {
     /// A world at step 0: `strategies` one per robot, a tag or a Python strategy object (with
     /// `choose_pick(view)` and `choose_drop(view, cargo)`, optionally `stay(view)`, checked by
     /// the caller), labelled by `labels`; `params` `(name, text value)` pairs; with
-    /// `series_every > 0` it records the time series every that many steps.
+    /// `series_every > 0` it records the time series every that many steps; `trace`: `True`
+    /// keeps the event trace in memory (`trace_json()` once the run is over), a path streams it
+    /// to that file (version 2; flushed every `trace_flush_ms` if not 0).
     #[new]
-    #[pyo3(signature = (layout, strategies, seed, params, series_every = 1, labels = None))]
+    #[pyo3(signature = (layout, strategies, seed, params, series_every = 1, labels = None, trace = None, trace_flush_ms = 0))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
         layout: &Layout,
@@ -532,7 +548,19 @@ impl World {
         params: Vec<(String, String)>,
         series_every: u64,
         labels: Option<Vec<String>>,
+        trace: Option<Bound<'_, PyAny>>,
+        trace_flush_ms: u64,
     ) -> PyResult<World> {
+        let trace_to = match &trace {
+            None => None,
+            Some(t) if t.extract::<bool>().is_ok() => {
+                t.extract::<bool>()?.then_some(core::TraceTo::Memory)
+            }
+            Some(t) => Some(core::TraceTo::File(
+                path_arg(t)?,
+                (trace_flush_ms > 0).then(|| std::time::Duration::from_millis(trace_flush_ms)),
+            )),
+        };
         enum Given {
             Tag(String),
             Object(Py<PyAny>, bool),
@@ -579,12 +607,19 @@ impl World {
             if series_every > 0 {
                 w.record_series(series_every);
             }
-            Ok(World(std::sync::Mutex::new(WorldInner { w, cfg, shared })))
+            let tracing = trace_to
+                .map(|to| core::start_trace(&mut w, &cfg, to))
+                .transpose()?;
+            Ok(World(std::sync::Mutex::new(WorldInner {
+                w,
+                cfg,
+                shared,
+                tracing,
+                trace_text: None,
+            })))
         })
     }
 
-    /// Steps up to `n` times, stopping early when the run ends; returns the steps made. Stepping a
-    /// world that is already over is an error.
     /// Steps up to `n` times, stopping early when the run ends; returns the steps made. Stepping a
     /// world that is already over is an error; a Python strategy's failure ends the step it
     /// happened in and raises `StrategyError`.
@@ -631,6 +666,12 @@ impl World {
     #[getter]
     fn t(&self) -> PyResult<u64> {
         Ok(self.inner()?.w.state.t)
+    }
+
+    /// The version-1 trace (JSON) of a world made with `trace=True`, once its run is over; else
+    /// `None`.
+    fn trace_json(&self) -> PyResult<Option<String>> {
+        Ok(self.inner()?.trace_text.clone())
     }
 
     /// The result so far, as `simulate` returns it (JSON).

@@ -68,6 +68,7 @@ MAX_STEP = 10**15
 MAX_CELLS = 4_000_000
 #: The strategies a robot of a trace may have: the simulator's (trace.js lists the same).
 STRATEGIES = tuple(_core.strategy_names())
+_MAX_LABEL = 4096
 
 _LONG_DIGITS = re.compile(r"[0-9]{4001}")
 _MAP_ROW = re.compile(r"[-|+<>^vSsDP. ]*")
@@ -282,9 +283,12 @@ def check_trace(data: Any, source: str = "the trace", stream: bool = False) -> d
             raise bad(f"robots[{i}].port must be N, E, S, W or null, found {_show(r['port'])}")
         if r.get("depot") is not None and not isinstance(r["depot"], bool):
             raise bad(f"robots[{i}].depot must be true or false, found {_show(r['depot'])}")
-        if r.get("strategy") is not None and r["strategy"] not in STRATEGIES:
+        label = r.get("strategy")
+        # A built-in tag, or a strategy written in Python by its name (shown as text only).
+        if label is not None and not (isinstance(label, str) and 1 <= len(label) <= _MAX_LABEL):
             raise bad(
-                f"robots[{i}].strategy must be one of {', '.join(STRATEGIES)}, found {_show(r['strategy'])}"
+                f"robots[{i}].strategy must be a strategy's name ({', '.join(STRATEGIES)}, or a Python "
+                f"strategy's, at most {_MAX_LABEL} characters), found {_show(label)}"
             )
     nr, nd = len(robots), len(dests)
     for i, c in enumerate(cargo):

@@ -31,6 +31,7 @@
   const MAX_CARGO = 4294967296;
   const SEED_MAX = 18446744073709551615;
   const STRATEGIES = ["individual", "cooperative", "adaptive"];
+  const MAX_LABEL = 4096;
   const MAP_ROW = /^[-|+<>^vSsDP. ]*$/;
   const TASK_NAME = /^[A-Z][A-Z0-9_]{0,39}$/;
   const PORTS = new Map([["N", 0], ["E", 1], ["S", 2], ["W", 3]]);
@@ -175,8 +176,10 @@
       if (!isObj(r) || !cell(r.x, r.y)) throw bad("robots[" + i + "] has no start cell inside the layout: " + show(r));
       if (r.port != null && portCode(r.port) < 0) throw bad("robots[" + i + "].port must be N, E, S, W or null, found " + show(r.port));
       if (r.depot != null && typeof r.depot !== "boolean") throw bad("robots[" + i + "].depot must be true or false, found " + show(r.depot));
-      if (r.strategy != null && !STRATEGIES.includes(r.strategy)) {
-        throw bad("robots[" + i + "].strategy must be one of " + STRATEGIES.join(", ") + ", found " + show(r.strategy));
+      // A built-in tag, or a strategy written in Python by its name (shown as text, never markup).
+      if (r.strategy != null && !(typeof r.strategy === "string" && r.strategy.length >= 1 && r.strategy.length <= MAX_LABEL)) {
+        throw bad("robots[" + i + "].strategy must be a strategy's name (" + STRATEGIES.join(", ") +
+          ", or a Python strategy's, at most " + MAX_LABEL + " characters), found " + show(r.strategy));
       }
     });
     const nd = L.destinations.length;
