@@ -482,14 +482,59 @@ impl World {
         }
         self.robots[i].stats.withdrawals += 1;
         if ops.is_empty() {
-            // Boxed in: nothing to drive away on. Wait, then plan again.
+            // Boxed in: nothing to drive away on. Wait, then plan again; wait for a cell it
+            // would drive away onto (one a robot with nothing to do is on first), so that robot
+            // is asked to give way in turn and, deciding, sees it still waiting (a line of
+            // robots clears from its far end); with none, for the blocked cell.
+            let onto = self.away_cells(self.robots[i].node, blocked);
+            let onto = onto
+                .iter()
+                .find(|&&c| {
+                    self.state
+                        .occupant(&self.env, c)
+                        .is_some_and(|o| self.robots[o.0 as usize].is_idle())
+                })
+                .or(onto.first())
+                .copied()
+                .unwrap_or(blocked);
             self.robots[i].moves.clear();
             self.robots[i].task = Task::Withdraw;
-            self.start_wait(i, blocked);
+            self.start_wait(i, onto);
             return;
         }
         self.robots[i].moves = ops.into();
         self.robots[i].task = Task::Withdraw;
         self.note_task(i, "WITHDRAWAL_MOVE", Some(blocked), true);
+    }
+}
+
+impl World {
+    /// The cells a robot on node `n` could drive onto with its first move of a withdrawal away
+    /// from `blocked`: ahead, straight across a turntable and on, or turned to a side and on, in
+    /// the order [`World::withdraw`] tries them (not `blocked` nor its own cell).
+    fn away_cells(&self, n: Node, blocked: Pos) -> Vec<Pos> {
+        let g = &self.env.graph;
+        let here = g.cell_of(n);
+        let out = |m: Node| {
+            g.edges(m)
+                .iter()
+                .filter(|e| e.kind == EdgeKind::Forward)
+                .map(|e| g.cell_of(e.to))
+                .collect::<Vec<_>>()
+        };
+        let mut cells = out(n);
+        for e in g.edges(n) {
+            if matches!(e.kind, EdgeKind::Straight) {
+                cells.extend(out(e.to));
+            }
+        }
+        for e in g.edges(n) {
+            if matches!(e.kind, EdgeKind::Turn) {
+                cells.extend(out(e.to));
+            }
+        }
+        cells.retain(|&c| c != blocked && c != here);
+        cells.dedup();
+        cells
     }
 }

@@ -200,10 +200,17 @@ impl World {
         let here = self.env.graph.cell_of(at);
         let parking = self.env.layout.parking();
         let mine = parking.iter().position(|&p| p == here);
-        let (env, state) = (&self.env, &self.state);
+        let (env, state, robots) = (&self.env, &self.state, &self.robots);
+        // A place another robot is on is taken; only a robot resting there (nothing to do) walls
+        // it off: one driving over the parking corridor is gone in a step, and taking it for
+        // parked made a robot behind it park on the corridor's far end or strand there.
+        let taken = |c: Pos| state.occupant(env, c).is_some_and(|o| o != rid);
         let parked_cell = |c: Pos| {
             Some(c) == avoid
-                || (env.is_parking(c) && state.occupant(env, c).is_some_and(|o| o != rid))
+                || (env.is_parking(c)
+                    && state
+                        .occupant(env, c)
+                        .is_some_and(|o| o != rid && robots[o.0 as usize].is_idle()))
         };
         // The free places in order, each tried with an A* search that also gives the path; the
         // first search that fails has closed everything the robot can reach, which answers the
@@ -215,7 +222,7 @@ impl World {
             if mine.is_some_and(|m| f >= m) {
                 break;
             }
-            if parked_cell(p) {
+            if Some(p) == avoid || taken(p) {
                 continue;
             }
             if exhausted {
@@ -248,7 +255,26 @@ impl World {
             (Some(_), None) => (None, None),
             (_, Some((f, path))) => (Some(parking[f]), path),
             (None, None) => {
-                // Stranded: every free parking place is cut off by parked robots.
+                // Every free parking place is cut off by robots resting on the corridor: it
+                // drives to the nearest one through them, and the one in its way gives way (as
+                // a robot with nothing to do in another's way does). Left where it stood, it
+                // walled in whatever came behind it (the destinations' alley of a one-way
+                // family ends on the parking corridor).
+                let free = |n: Node| {
+                    let c = env.graph.cell_of(n);
+                    env.is_parking(c) && Some(c) != avoid && !taken(c)
+                };
+                let path = self
+                    .planner
+                    .shortest_path(&env.graph, at, free, |c| Some(c) == avoid);
+                if let Some(path) = path {
+                    let p = env.graph.cell_of(*path.nodes.last().expect("a path ends"));
+                    self.queue_path(i, &path);
+                    self.robots[i].task = Task::ReturnToOrigin;
+                    self.note_task(i, "RETURN_TO_ORIGIN", Some(p), avoid.is_some());
+                    return;
+                }
+                // Stranded: no free parking place is reachable at all.
                 if self.robots[i].task != Task::Stranded {
                     self.robots[i].task = Task::Stranded;
                     self.note_task(i, "STRANDED", Some(here), false);
@@ -267,13 +293,9 @@ impl World {
             .iter()
             .map(|&s| self.env.graph.node(&self.env.layout, target, s))
             .collect();
-        let (env, state) = (&self.env, &self.state);
-        let path = found_path.take().or_else(|| {
-            self.planner.astar(&env.graph, at, &goals, |c| {
-                Some(c) == avoid
-                    || (env.is_parking(c) && state.occupant(env, c).is_some_and(|o| o != rid))
-            })
-        });
+        let path = found_path
+            .take()
+            .or_else(|| self.planner.astar(&env.graph, at, &goals, parked_cell));
         match path {
             Some(path) => {
                 self.queue_path(i, &path);
