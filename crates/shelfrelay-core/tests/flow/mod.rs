@@ -297,3 +297,31 @@ fn one_way_flow_removes_the_head_on_deadlocks_of_two_way_tracks() {
     assert!(deadlocks("two-way") > 0);
     assert_eq!(deadlocks("one-way"), 0);
 }
+
+#[test]
+fn a_full_one_way_fleet_does_not_wall_itself_in_at_the_destinations_alley() {
+    // The destinations' alley of a one-way family runs down and its last block ends on the
+    // parking corridor's far end: every delivery leaves through that corner. Ten individual
+    // robots on five tables, seeds 1-10: before the rules of docs/model.md ("Fleets that fill
+    // an alley") seed 5 jammed at 39 of 40 cargo: robots resting on the corner's parking
+    // places walled in stranded robots in the alley's last block, and a boxed-in robot giving
+    // way waited for the asker's cell, so the idle robot below it was never asked. Now every
+    // seed delivers everything and parks.
+    let text = "tables = 5\nplaces = 8\ncorridor_every = 4\ndestinations = 8\nparking = 11\nflow = \"one-way\"\n";
+    let layout = params::parse_toml("m", "<test>", text).unwrap();
+    for seed in 1..=10 {
+        let mut p = Params::default();
+        p.set("replan_avoid", "blocked").unwrap();
+        p.set("jam_steps", "5000").unwrap();
+        let r = simulate(&RunConfig {
+            layout: layout.clone(),
+            strategies: vec!["individual".into(); 10],
+            seed,
+            params: p,
+            trace: false,
+        })
+        .unwrap();
+        assert!(r.finished, "seed {seed}: {}", r.reason);
+        assert_eq!(r.delivered, 40);
+    }
+}
