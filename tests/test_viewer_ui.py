@@ -338,8 +338,12 @@ def test_click_a_robot_to_follow_it_and_hover_a_cell(serve: Any, viewer_page: An
     ring = canvas_pixel(page, r["px"], r["py"] - max(9, scale * 0.42 + max(2.5, scale * 0.14) * 1.6))
     assert close(ring, (0x00, 0xA8, 0x6B)), ring
     gx, gy = page.evaluate(f"window.shelfrelay.cellCenter({goal[0]}, {goal[1]})")
-    frame = canvas_pixel(page, gx - scale / 2 - max(1, scale * 0.04), gy)
-    assert close(frame, (0x00, 0xA8, 0x6B)), frame
+    # Its left and top edges: the line along the next cells may enter the goal over one of them.
+    edges = [
+        canvas_pixel(page, gx - scale / 2 - max(1, scale * 0.04), gy),
+        canvas_pixel(page, gx, gy - scale / 2 - max(1, scale * 0.04)),
+    ]
+    assert any(close(frame, (0x00, 0xA8, 0x6B)) for frame in edges), edges
     page.screenshot(path=str(shot_dir / "viewer-follow.png"))
     # The table selects too; Esc and a click on an empty spot stop following.
     page.click("#robot-table tbody tr:nth-child(3)")
@@ -383,7 +387,8 @@ def test_moves_slide_and_turns_rotate_between_steps(serve: Any, viewer_page: Any
     page, console = viewer_page
     open_page(page, serve(p1))
     ev = p1["events"]
-    move = next(e for e in ev if e["e"] == "move" and e["t"] > 50 and e["d"] == 1)
+    # A move of the first robot, drawn in BLUE.
+    move = next(e for e in ev if e["e"] == "move" and e["r"] == 0 and e["t"] > 50 and e["d"] == 1)
     start = replay_robots(p1, move["t"] - 1)[move["r"]][:2]
     assert list(start) != [move["x"], move["y"]]
     page.evaluate(f"window.shelfrelay.seekTime({move['t'] - 0.5})")
