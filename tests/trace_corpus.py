@@ -75,8 +75,8 @@ def _nested(depth: int) -> Any:
 
 def evil_but_valid(base: dict[str, Any]) -> dict[str, Any]:
     """``base`` with :data:`PAYLOAD` in every string field the checkers leave free (the layout's
-    name, the result's reason and outcome, parameter names and values, unknown keys, unknown
-    event kinds): the page must show them as text."""
+    name, the result's reason and outcome, parameter names and values, a robot's strategy name,
+    unknown keys, unknown event kinds): the page must show them as text."""
     t = copy.deepcopy(base)
     t["layout"]["name"] = PAYLOAD
     t["result"]["reason"] = PAYLOAD
@@ -85,6 +85,7 @@ def evil_but_valid(base: dict[str, Any]) -> dict[str, Any]:
     t["params"]["after_wait"] = PAYLOAD
     t[PAYLOAD] = PAYLOAD
     t["robots"][0]["id"] = PAYLOAD
+    t["robots"][0]["strategy"] = PAYLOAD  # a strategy written in Python may be named anything
     t["cargo"][0]["note"] = PAYLOAD
     t["events"][0]["note"] = PAYLOAD
     t["events"].append({"e": PAYLOAD, "t": t["events"][-1]["t"], "r": 0, PAYLOAD: PAYLOAD})
@@ -93,7 +94,6 @@ def evil_but_valid(base: dict[str, Any]) -> dict[str, Any]:
 
 #: Changes that put :data:`PAYLOAD` where only known names are allowed: each must be refused.
 EVIL_REFUSED: dict[str, Callable[[dict[str, Any]], None]] = {
-    "strategy": _set("robots.0.strategy", PAYLOAD),
     "robot port": _set("robots.0.port", PAYLOAD),
     "task": _event("task", task=PAYLOAD),
     "drop into": _event("drop", into=PAYLOAD),
@@ -177,9 +177,14 @@ def corpus(base: dict[str, Any]) -> list[Case]:
         ("a robot at x 0.5", _set("robots.0.x", 0.5), False),
         ("a robot without a cell", lambda t: t["robots"][0].pop("y"), False),
         ("a robot that is a list", _set("robots.0", [0, 0]), False),
-        ("an unknown strategy", _set("robots.0.strategy", "greedy"), False),
-        ("strategy in capitals", _set("robots.0.strategy", "Cooperative"), False),
-        ("strategy toString", _set("robots.0.strategy", "toString"), False),
+        # A robot's strategy is any name (a strategy written in Python has its own), shown as text.
+        ("a Python strategy's name", _set("robots.0.strategy", "rules.py:Greedy"), True),
+        ("strategy in capitals", _set("robots.0.strategy", "Cooperative"), True),
+        ("strategy toString", _set("robots.0.strategy", "toString"), True),
+        ("strategy of 4096 characters", _set("robots.0.strategy", "x" * 4096), True),
+        ("strategy of 4097 characters", _set("robots.0.strategy", "x" * 4097), False),
+        ("strategy empty", _set("robots.0.strategy", ""), False),
+        ("strategy a number", _set("robots.0.strategy", 5), False),
         ("robot port toString", _set("robots.0.port", "toString"), False),
         ("robot port Q", _set("robots.0.port", "Q"), False),
         ("depot as a string", _set("robots.0.depot", "yes"), False),
