@@ -339,6 +339,7 @@ fn a_full_one_way_fleet_does_not_wall_itself_in_at_the_destinations_alley() {
             seed,
             params: p,
             trace: false,
+            orders: Default::default(),
         })
         .unwrap();
         assert!(r.finished, "seed {seed}: {}", r.reason);
