@@ -5,6 +5,24 @@ use crate::error::{Error, Result};
 use crate::graph::Weights;
 use serde::{Deserialize, Serialize};
 
+/// The whole number `value` of parameter `name`, from `lo` to `hi`; else a parameter error
+/// saying what was wrong and what is allowed.
+pub(crate) fn whole(name: &str, value: &str, lo: u64, hi: u64) -> Result<u64> {
+    let v: i128 = value.parse().map_err(|_| {
+        Error::param(
+            name,
+            format!("{value:?} is not a whole number; allowed: {lo} to {hi}"),
+        )
+    })?;
+    if v < lo as i128 || v > hi as i128 {
+        return Err(Error::param(
+            name,
+            format!("{v} is out of range; allowed: {lo} to {hi}"),
+        ));
+    }
+    Ok(v as u64)
+}
+
 /// What a robot does when the track it waited for is still occupied after the wait.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -193,21 +211,7 @@ impl Params {
     /// Errors: [`Error::UnknownName`] listing the names, [`Error::Parameter`] for a bad value.
     pub fn set(&mut self, name: &str, value: &str) -> Result<()> {
         let value = value.trim();
-        let int = |lo: u64, hi: u64| -> Result<u64> {
-            let v: i128 = value.parse().map_err(|_| {
-                Error::param(
-                    name,
-                    format!("{value:?} is not a whole number; allowed: {lo} to {hi}"),
-                )
-            })?;
-            if v < lo as i128 || v > hi as i128 {
-                return Err(Error::param(
-                    name,
-                    format!("{v} is out of range; allowed: {lo} to {hi}"),
-                ));
-            }
-            Ok(v as u64)
-        };
+        let int = |lo: u64, hi: u64| whole(name, value, lo, hi);
         const W: u64 = 1_000_000;
         match name {
             "gt" => self.weights.gt = int(1, W)? as u32,

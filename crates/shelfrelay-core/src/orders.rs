@@ -11,7 +11,7 @@
 //! their own random stream (stream 1 of the run seed's ChaCha8), so the robots' waits (stream 0)
 //! are those of a run with the same seed and the same arrivals.
 
-use crate::config::Params;
+use crate::config::{whole, Params};
 use crate::env::Env;
 use crate::error::{Error, Result};
 use crate::layout::{Cell, Pos};
@@ -129,22 +129,6 @@ fn number(name: &str, value: &str, lo: f64, hi: f64) -> Result<f64> {
         ));
     }
     Ok(v)
-}
-
-fn whole(name: &str, value: &str, lo: u64, hi: u64) -> Result<u64> {
-    let v: i128 = value.parse().map_err(|_| {
-        Error::param(
-            name,
-            format!("{value:?} is not a whole number; allowed: {lo} to {hi}"),
-        )
-    })?;
-    if v < lo as i128 || v > hi as i128 {
-        return Err(Error::param(
-            name,
-            format!("{v} is out of range; allowed: {lo} to {hi}"),
-        ));
-    }
-    Ok(v as u64)
 }
 
 /// A cell written `x:y`.
