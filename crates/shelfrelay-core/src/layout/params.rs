@@ -99,9 +99,12 @@ impl Params {
         };
         let mut corridor_track = vec!['-'; yw as usize];
         if self.one_way {
-            let rows = (0..yw as usize).filter(|&y| corridor[y]);
-            for (j, y) in rows.enumerate() {
-                corridor_track[y] = if y == yw as usize - 1 || j % 2 == 1 {
+            // Counted from the bottom (the bottom corridor 0): the last cross-corridor (1) runs
+            // left, away from the destinations' alley, and the ones above alternate; the top one
+            // runs right (the ring).
+            let rows: Vec<usize> = (0..yw as usize).filter(|&y| corridor[y]).collect();
+            for (k, &y) in rows.iter().rev().enumerate() {
+                corridor_track[y] = if k == 0 || (y != 0 && k % 2 == 1) {
                     '<'
                 } else {
                     '>'
