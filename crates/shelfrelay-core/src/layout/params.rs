@@ -38,13 +38,15 @@ pub struct LayoutFile {
 /// beside the right-most alley, parking along the bottom corridor from the left.
 ///
 /// With `one_way` (`flow = "one-way"`, beyond the paper) the tracks are one-way: alleys alternate
-/// up and down from the left (alley 1 up, alley 2 down, ...) and corridors right and left from
-/// the top, except that the last alley runs down and the bottom corridor left, so that the outer
-/// ring (left alley up, top corridor right, right alley down, bottom corridor left) is a cycle.
-/// Every alley and corridor runs from one side of that ring to the other, so every cell is
-/// reachable and can get back. Turntables, parking places and the alleys' last block (below the
-/// last cross-corridor, or all of them without one) stay two-way: a one-way alley ending on the
-/// parking corridor would trap every robot in it behind a parked robot.
+/// up and down from the left (alley 1 up, alley 2 down, ...), except that the last alley runs
+/// down; the bottom corridor runs left, the top one right, so that the outer ring (left alley up,
+/// top corridor right, right alley down, bottom corridor left) is a cycle. The cross-corridors
+/// alternate from the bottom up, the last one left: the destinations' alley's last block then
+/// has a way out besides the parking corner. Every alley and corridor runs from one side of the
+/// ring to the other, so every cell is reachable and can get back. Turntables, parking places and
+/// the alleys' last block (below the last cross-corridor, or all of them without one) stay
+/// two-way: a one-way alley ending on the parking corridor would trap every robot in it behind a
+/// parked robot.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Params {
     pub tables: u32,

@@ -346,3 +346,58 @@ fn a_full_one_way_fleet_does_not_wall_itself_in_at_the_destinations_alley() {
         assert_eq!(r.delivered, 40);
     }
 }
+
+#[test]
+fn the_destinations_alleys_last_block_has_a_way_out_besides_the_parking_corner() {
+    // With an even number of cross-corridors the one-way family's last cross-corridor ran right,
+    // into the destinations' alley, so that alley's two-way last block had one way out: the
+    // parking corner, itself a parking place. large-50x50 (four cross-corridors) jammed there
+    // with 100 individual robots at 2,447 of 2,500 cargo. Now the last cross-corridor runs left
+    // whatever their number. Here ten tables with two cross-corridors, 20 robots on 21 parking
+    // places: drawn the old way, seed 10 jams with cargo left; the family delivers every seed.
+    let text = "tables = 10\nplaces = 12\ncorridor_every = 4\ndestinations = 12\nparking = 21\nflow = \"one-way\"\n";
+    let layout = params::parse_toml("m", "<test>", text).unwrap();
+    let rows: Vec<String> = layout.to_map().lines().map(str::to_string).collect();
+    let crosses: Vec<&String> = rows[1..rows.len() - 1]
+        .iter()
+        .filter(|r| r.starts_with('+'))
+        .collect();
+    assert_eq!(crosses.len(), 2);
+    assert!(crosses[1].starts_with("+<+<"), "{}", crosses[1]);
+    // The old drawing: the cross-corridors alternated from the top (right, left, ...).
+    let old: String = rows
+        .iter()
+        .enumerate()
+        .map(|(y, r)| {
+            let cross = y > 0 && y < rows.len() - 1 && r.starts_with('+');
+            let swap = |c| match c {
+                '<' if cross => '>',
+                '>' if cross => '<',
+                c => c,
+            };
+            r.chars().map(swap).collect::<String>() + "\n"
+        })
+        .collect();
+    let old = map::parse_map("old", "<test>", &old).unwrap();
+    let run = |layout: &Layout, seed| {
+        let mut p = Params::default();
+        p.set("replan_avoid", "blocked").unwrap();
+        p.set("jam_steps", "5000").unwrap();
+        simulate(&RunConfig {
+            layout: layout.clone(),
+            strategies: vec!["individual".into(); 20],
+            seed,
+            params: p,
+            trace: false,
+            orders: Default::default(),
+        })
+        .unwrap()
+    };
+    let r = run(&old, 10);
+    assert!(!r.finished && r.delivered < r.cargo, "{}", r.reason);
+    for seed in 1..=10 {
+        let r = run(&layout, seed);
+        assert!(r.finished, "seed {seed}: {}", r.reason);
+        assert_eq!(r.delivered, 120);
+    }
+}
