@@ -39,8 +39,12 @@ fn main() {
         .1;
     let layout = parse_toml(&name, &name, &format!("{text}\nflow = \"{flow}\"\n")).unwrap();
     let mut params = Params::default();
-    params.set("replan_avoid", &arg(&args, "--avoid", "blocked")).unwrap();
-    params.set("jam_steps", &arg(&args, "--jam-steps", "50000")).unwrap();
+    params
+        .set("replan_avoid", &arg(&args, "--avoid", "blocked"))
+        .unwrap();
+    params
+        .set("jam_steps", &arg(&args, "--jam-steps", "50000"))
+        .unwrap();
     let cfg = RunConfig {
         layout,
         strategies: vec![strategy; n],
