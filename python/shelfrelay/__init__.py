@@ -31,7 +31,6 @@ from shelfrelay.world import TimeSeries, World
 __version__: str = _core.__version__
 
 __all__ = [
-    "capacity",
     "InternalError",
     "Layout",
     "LayoutError",
@@ -43,6 +42,7 @@ __all__ = [
     "UnknownNameError",
     "World",
     "__version__",
+    "capacity",
     "layouts",
     "params",
     "simulate",

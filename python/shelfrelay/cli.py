@@ -19,7 +19,14 @@ from pathlib import Path
 from typing import Any
 
 from shelfrelay import _core
-from shelfrelay._options import add_orders, add_param, order_params, params_help, parse_params, whole_number
+from shelfrelay._options import (
+    add_orders,
+    add_param,
+    order_params,
+    params_help,
+    parse_params,
+    whole_number,
+)
 from shelfrelay.exceptions import ParameterError, ShelfrelayError
 from shelfrelay.simulation import RunResult, resolve_layout, simulate
 

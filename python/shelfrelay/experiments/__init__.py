@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from shelfrelay import _core
+from shelfrelay.exceptions import ParameterError
 from shelfrelay.experiments.grid import (
     DEFAULT_LAYOUTS,
     DEFAULT_ROBOTS,
@@ -37,7 +38,6 @@ from shelfrelay.experiments.runner import (
     read_results,
     run_grid,
 )
-from shelfrelay.exceptions import ParameterError
 from shelfrelay.simulation import require_pandas
 
 __all__ = [

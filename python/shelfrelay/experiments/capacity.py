@@ -29,17 +29,17 @@ from shelfrelay.exceptions import ParameterError
 from shelfrelay.experiments.grid import Grid, make_grid, short_strategy
 from shelfrelay.experiments.runner import (
     ResultsFile,
-    core_default,
     atomic_write,
     check_backend,
     check_output_dir,
     columns_for,
+    core_default,
     output_lock,
     run_grid,
 )
 from shelfrelay.simulation import require_extra, shown
 
-__all__ = ["Answer", "Capacity", "CAPACITY_COLUMNS", "answers", "capacity", "summarize", "write_outputs"]
+__all__ = ["CAPACITY_COLUMNS", "Answer", "Capacity", "answers", "capacity", "summarize", "write_outputs"]
 
 #: The columns of ``capacity.csv``: one row per strategy, rate and robot count, means over seeds.
 CAPACITY_COLUMNS = [

@@ -15,13 +15,13 @@ from pathlib import Path
 from typing import Any
 
 from shelfrelay._options import (
-    whole_number,
     add_jobs,
     add_out,
     add_param,
     add_seeds,
     params_help,
     parse_params,
+    whole_number,
 )
 from shelfrelay.exceptions import ParameterError, UnknownNameError
 from shelfrelay.experiments.grid import (

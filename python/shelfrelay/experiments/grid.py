@@ -39,7 +39,13 @@ from shelfrelay.exceptions import (
     UnknownNameError,
 )
 from shelfrelay.plugins import SPEC_FORMS, is_spec, load_strategy, rebase
-from shelfrelay.simulation import FLOAT_PARAMS, MAX_SEED, check_strategy_object, param_pairs, shown
+from shelfrelay.simulation import (
+    FLOAT_PARAMS,
+    MAX_SEED,
+    check_strategy_object,
+    param_pairs,
+    shown,
+)
 
 __all__ = [
     "DEFAULT_LAYOUTS",

@@ -20,7 +20,12 @@ from shelfrelay.report.paper import (
     paper_values,
     targets,
 )
-from shelfrelay.report.plots import PAPER_FIGURES, SWEEP_FIGURES, series_figure, write_figures
+from shelfrelay.report.plots import (
+    PAPER_FIGURES,
+    SWEEP_FIGURES,
+    series_figure,
+    write_figures,
+)
 from shelfrelay.report.table import (
     Section,
     comparison_sections,

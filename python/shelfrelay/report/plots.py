@@ -15,10 +15,10 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from shelfrelay.simulation import require_extra
 from shelfrelay.experiments.grid import display_name, short_strategy
 from shelfrelay.report.stats import mean_ci
 from shelfrelay.report.table import METRICS, Metric, param_columns_of
+from shelfrelay.simulation import require_extra
 
 __all__ = ["DPI", "HEIGHT", "PANEL_WIDTH", "PAPER_FIGURES", "SWEEP_FIGURES", "draw", "figure_size", "metric_figure",
            "write_figures"]

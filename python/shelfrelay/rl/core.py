@@ -13,9 +13,15 @@ import numpy as np
 from shelfrelay import _core
 from shelfrelay._core import Layout
 from shelfrelay.exceptions import ParameterError
-from shelfrelay.simulation import check_robots, check_seed, param_pairs, resolve_layout, shown
+from shelfrelay.simulation import (
+    check_robots,
+    check_seed,
+    param_pairs,
+    resolve_layout,
+    shown,
+)
 
-__all__ = ["OBSERVATION_FIELDS", "Decision", "Episode", "End", "REWARDS"]
+__all__ = ["OBSERVATION_FIELDS", "REWARDS", "Decision", "End", "Episode"]
 
 #: What each value of the observation is, in order, for ``k`` candidates (see ``docs/rl.md``).
 OBSERVATION_FIELDS = (

@@ -183,7 +183,7 @@ class ShelfrelayAEC(AECEnv):
 
     def render(self) -> None:
         """No rendering here: record a trace with ``shelfrelay run --trace`` and ``shelfrelay view``."""
-        return None
+        return
 
     def close(self) -> None:
         """Ends a running episode (its world is dropped)."""

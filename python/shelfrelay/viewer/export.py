@@ -16,7 +16,14 @@ from pathlib import Path
 from typing import Any
 
 from shelfrelay.exceptions import ShelfrelayError
-from shelfrelay.viewer import SCRIPTS, STATIC_DIR, check_stream, is_stream, load_trace, parse_trace
+from shelfrelay.viewer import (
+    SCRIPTS,
+    STATIC_DIR,
+    check_stream,
+    is_stream,
+    load_trace,
+    parse_trace,
+)
 
 __all__ = ["MAX_EMBED", "build_html", "export_html"]
 
