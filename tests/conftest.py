@@ -145,3 +145,28 @@ def shot_dir(tmp_path: Path) -> Path:
     d = Path(os.environ.get("SHELFRELAY_SHOTS", tmp_path))
     d.mkdir(parents=True, exist_ok=True)
     return d
+
+
+@pytest.fixture
+def serve() -> Iterator[Any]:
+    """``serve(trace=None, **kw)``: an in-process viewer server (``make_server(port=0, **kw)``,
+    with ``trace``, a trace dict, as its loaded trace ``t.json``); stopped after the test."""
+    import json
+    import threading
+
+    from shelfrelay.viewer.server import ViewerServer, make_server
+
+    started: list[ViewerServer] = []
+
+    def start(trace: dict[str, Any] | None = None, **kw: Any) -> ViewerServer:
+        if trace is not None:
+            kw.update(trace_text=json.dumps(trace), trace_name="t.json")
+        srv = make_server(port=0, **kw)
+        threading.Thread(target=srv.serve_forever, daemon=True).start()
+        started.append(srv)
+        return srv
+
+    yield start
+    for srv in started:
+        srv.shutdown()
+        srv.server_close()

@@ -8,8 +8,6 @@ from __future__ import annotations
 import gzip
 import http.client
 import json
-import threading
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -19,7 +17,7 @@ from shelfrelay import cli
 from shelfrelay.viewer import check_stream, iter_stream, read_stream, read_stream_header
 from shelfrelay.viewer import export as export_mod
 from shelfrelay.viewer import server as srv_mod
-from shelfrelay.viewer.server import ViewerServer, make_server
+from shelfrelay.viewer.server import ViewerServer
 from test_viewer import BLUE, PINK, close
 
 RUN = {"layout": "figure-4", "strategy": "cooperative", "robots": 2, "seed": 3}
@@ -108,23 +106,6 @@ def test_export_html_embeds_a_compressed_trace_or_says_it_is_too_large(
 
 
 # ---------------------------------------------------------------- the server
-
-
-@pytest.fixture
-def serve() -> Iterator[Any]:
-    """``serve(**kw)``: an in-process viewer server; stopped after the test."""
-    started: list[ViewerServer] = []
-
-    def start(**kw: Any) -> ViewerServer:
-        srv = make_server(port=0, **kw)
-        threading.Thread(target=srv.serve_forever, daemon=True).start()
-        started.append(srv)
-        return srv
-
-    yield start
-    for srv in started:
-        srv.shutdown()
-        srv.server_close()
 
 
 def fetch(srv: ViewerServer, method: str, path: str, body: Any = None) -> tuple[int, dict[str, str], bytes]:

@@ -7,14 +7,12 @@ from __future__ import annotations
 
 import json
 import math
-import threading
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 import pytest
 import shelfrelay
-from shelfrelay.viewer.server import ViewerServer, make_server
+from shelfrelay.viewer.server import ViewerServer
 from test_viewer import BLUE, close, replay_robots, wait_loaded
 
 # ---------------------------------------------------------------- fixtures and helpers
@@ -24,23 +22,6 @@ from test_viewer import BLUE, close, replay_robots, wait_loaded
 def p1() -> dict[str, Any]:
     """paper-1, cooperative, 3 robots, seed 1: a finished run."""
     return shelfrelay.simulate(layout="paper-1", strategy="cooperative", robots=3, seed=1, trace=True).trace
-
-
-@pytest.fixture
-def serve() -> Iterator[Any]:
-    """``serve(trace=None)``: an in-process viewer server (with that trace); stopped after the test."""
-    started: list[ViewerServer] = []
-
-    def start(trace: dict[str, Any] | None = None) -> ViewerServer:
-        srv = make_server(port=0, trace_text=None if trace is None else json.dumps(trace), trace_name="t.json")
-        threading.Thread(target=srv.serve_forever, daemon=True).start()
-        started.append(srv)
-        return srv
-
-    yield start
-    for srv in started:
-        srv.shutdown()
-        srv.server_close()
 
 
 def open_page(page: Any, srv: ViewerServer, loaded: bool = True) -> None:
