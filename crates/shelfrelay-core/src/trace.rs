@@ -507,17 +507,23 @@ mod tests {
         }
     }
 
-    #[test]
-    fn recording_stops_at_the_cap_and_says_where() {
+    /// The events kept when waits of steps 1..=n are recorded in memory under a cap of `cap`.
+    fn recorded(cap: usize, n: u64) -> Vec<Event> {
         let mut trace = Some(Recorder::Memory(Vec::new()));
-        with_max_events(3, || {
-            for t in 1..=10 {
+        with_max_events(cap, || {
+            for t in 1..=n {
                 record(&mut trace, wait(t));
             }
         });
         let Some(Recorder::Memory(events)) = trace else {
             unreachable!()
         };
+        events
+    }
+
+    #[test]
+    fn recording_stops_at_the_cap_and_says_where() {
+        let events = recorded(3, 10);
         assert_eq!(
             events.len(),
             4,
@@ -544,15 +550,7 @@ mod tests {
 
     #[test]
     fn under_the_cap_nothing_is_marked_and_no_trace_records_nothing() {
-        let mut trace = Some(Recorder::Memory(Vec::new()));
-        with_max_events(3, || {
-            for t in 1..=3 {
-                record(&mut trace, wait(t));
-            }
-        });
-        let Some(Recorder::Memory(events)) = trace else {
-            unreachable!()
-        };
+        let events = recorded(3, 3);
         assert_eq!(split_truncated(&events), (&events[..], None));
         let mut none = None;
         record(&mut none, wait(1));

@@ -492,40 +492,68 @@ fn random_family(rng: &mut rand_chacha::ChaCha8Rng) -> shelfrelay_core::layout::
     params::parse_toml("random", "<test>", &text).unwrap()
 }
 
+/// Random weights for the planner properties: small ones (many ties) and the paper's `gt`.
+fn random_weights(rng: &mut rand_chacha::ChaCha8Rng) -> Weights {
+    use rand::Rng;
+    let mut pick = || [1u32, 1, 2, 3, 22][rng.random_range(0..5)];
+    Weights {
+        gt: pick(),
+        gs: pick(),
+        gf: pick(),
+        gp: 5,
+        gm: 4,
+    }
+}
+
+/// The real nodes of a graph, in id order.
+fn real_nodes(g: &Graph) -> Vec<shelfrelay_core::graph::Node> {
+    (0..g.node_slots() as u32)
+        .map(shelfrelay_core::graph::Node)
+        .filter(|&n| g.is_node(n))
+        .collect()
+}
+
+/// A random planner query among `nodes`: a start, goals (as many as one of `goal_counts`) and
+/// up to 3 blocked cells.
+fn random_query(
+    rng: &mut rand_chacha::ChaCha8Rng,
+    g: &Graph,
+    nodes: &[shelfrelay_core::graph::Node],
+    goal_counts: &[usize],
+) -> (
+    shelfrelay_core::graph::Node,
+    Vec<shelfrelay_core::graph::Node>,
+    Vec<Pos>,
+) {
+    use rand::Rng;
+    let start = nodes[rng.random_range(0..nodes.len())];
+    let k = goal_counts[rng.random_range(0..goal_counts.len())];
+    let goals = (0..k)
+        .map(|_| nodes[rng.random_range(0..nodes.len())])
+        .collect();
+    let blocked = (0..rng.random_range(0..4))
+        .map(|_| g.cell_of(nodes[rng.random_range(0..nodes.len())]))
+        .collect();
+    (start, goals, blocked)
+}
+
 #[test]
 fn astar_and_nearest_agree_with_dijkstra_node_for_node() {
     // Property (as petgraph's astar_compare_with_dijkstra, but stricter): A* returns the very path
     // Dijkstra returns, not just one of the same cost, and `nearest` the very goal, on random
     // family layouts, random weights (small ones make many ties), random starts, goals and
     // blocked cells.
-    use rand::{Rng, SeedableRng};
+    use rand::SeedableRng;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2025);
     let mut compared = 0;
     for _ in 0..150 {
         let l = random_family(&mut rng);
-        let pick = |rng: &mut rand_chacha::ChaCha8Rng| [1u32, 1, 2, 3, 22][rng.random_range(0..5)];
-        let w = Weights {
-            gt: pick(&mut rng),
-            gs: pick(&mut rng),
-            gf: pick(&mut rng),
-            gp: 5,
-            gm: 4,
-        };
+        let w = random_weights(&mut rng);
         let g = Graph::new(&l, w);
-        let nodes: Vec<_> = (0..g.node_slots() as u32)
-            .map(shelfrelay_core::graph::Node)
-            .filter(|&n| g.is_node(n))
-            .collect();
+        let nodes = real_nodes(&g);
         let mut p = Planner::new(g.node_slots());
         for _ in 0..30 {
-            let start = nodes[rng.random_range(0..nodes.len())];
-            let k = [1, 1, 2, 4, 30, 80][rng.random_range(0..6)];
-            let goals: Vec<_> = (0..k)
-                .map(|_| nodes[rng.random_range(0..nodes.len())])
-                .collect();
-            let blocked: Vec<Pos> = (0..rng.random_range(0..4))
-                .map(|_| g.cell_of(nodes[rng.random_range(0..nodes.len())]))
-                .collect();
+            let (start, goals, blocked) = random_query(&mut rng, &g, &nodes, &[1, 1, 2, 4, 30, 80]);
             let is_blocked = |c: Pos| blocked.contains(&c);
             let reference = p.shortest_path(&g, start, |n| goals.contains(&n), is_blocked);
             let fast = p.astar(&g, start, &goals, is_blocked);

@@ -75,13 +75,6 @@ fn chars_of(l: &Layout) -> Vec<Vec<char>> {
     l.to_map().lines().map(|r| r.chars().collect()).collect()
 }
 
-fn nodes_of(g: &Graph) -> Vec<Node> {
-    (0..g.node_slots() as u32)
-        .map(Node)
-        .filter(|&n| g.is_node(n))
-        .collect()
-}
-
 /// Dijkstra's distance from `start` to the nearest goal over `graph.edges`, entering no
 /// `blocked` cell: the reference, written apart from the planner.
 fn reference_cost(g: &Graph, start: Node, goals: &[Node], blocked: &[Pos]) -> Option<u32> {
@@ -119,7 +112,7 @@ fn the_graph_has_exactly_the_moves_the_arrows_allow() {
         let chars = chars_of(&l);
         let g = Graph::new(&l, Weights::default());
         let mut moves = std::collections::HashSet::new();
-        for n in nodes_of(&g) {
+        for n in super::real_nodes(&g) {
             for e in g.edges(n) {
                 let (p, q) = (g.cell_of(n), g.cell_of(e.to));
                 if e.kind == EdgeKind::Forward {
@@ -136,8 +129,14 @@ fn the_graph_has_exactly_the_moves_the_arrows_allow() {
                 assert_eq!(back.count(), 1, "{} edge {n:?} -> {:?}", l.to_map(), e.to);
             }
         }
-        let total_in: usize = nodes_of(&g).iter().map(|&n| g.edges_in(n).len()).sum();
-        let total_out: usize = nodes_of(&g).iter().map(|&n| g.edges(n).len()).sum();
+        let total_in: usize = super::real_nodes(&g)
+            .iter()
+            .map(|&n| g.edges_in(n).len())
+            .sum();
+        let total_out: usize = super::real_nodes(&g)
+            .iter()
+            .map(|&n| g.edges(n).len())
+            .sum();
         assert_eq!(total_in, total_out);
         // And every legal move between tracks has its edge.
         for i in 0..l.len() {
@@ -164,26 +163,12 @@ fn planners_never_plan_against_a_track_and_cost_what_dijkstra_finds() {
     for _ in 0..80 {
         let l = random_one_way(&mut rng);
         let chars = chars_of(&l);
-        let pick = |rng: &mut Rng8| [1u32, 1, 2, 3, 22][rng.random_range(0..5)];
-        let w = Weights {
-            gt: pick(&mut rng),
-            gs: pick(&mut rng),
-            gf: pick(&mut rng),
-            gp: 5,
-            gm: 4,
-        };
-        let g = Graph::new(&l, w);
-        let nodes = nodes_of(&g);
+        let g = Graph::new(&l, super::random_weights(&mut rng));
+        let nodes = super::real_nodes(&g);
         let mut p = Planner::new(g.node_slots());
         for _ in 0..25 {
-            let start = nodes[rng.random_range(0..nodes.len())];
-            let k = [1, 1, 2, 4, 30][rng.random_range(0..5)];
-            let goals: Vec<Node> = (0..k)
-                .map(|_| nodes[rng.random_range(0..nodes.len())])
-                .collect();
-            let blocked: Vec<Pos> = (0..rng.random_range(0..4))
-                .map(|_| g.cell_of(nodes[rng.random_range(0..nodes.len())]))
-                .collect();
+            let (start, goals, blocked) =
+                super::random_query(&mut rng, &g, &nodes, &[1, 1, 2, 4, 30]);
             let is_blocked = |c: Pos| blocked.contains(&c);
             let reference = p.shortest_path(&g, start, |n| goals.contains(&n), is_blocked);
             let fast = p.astar(&g, start, &goals, is_blocked);
