@@ -190,6 +190,13 @@ impl Layout {
     /// it has more than [`MAX_FILE_BYTES`] bytes (at most that many are read) or is not UTF-8;
     /// the errors of [`map::parse_map`] and [`params::parse_toml`], every one naming the file.
     pub fn from_file(path: &Path) -> Result<Layout> {
+        Layout::from_file_with_flow(path, None)
+    }
+
+    /// As [`Layout::from_file`], with the family's `flow` set (`"two-way"` or `"one-way"`) over
+    /// what a TOML file says. Errors as [`Layout::from_file`], and [`Error::Parameter`] for a
+    /// `flow` given with a drawn map (a text map, or a TOML file with `map`).
+    pub fn from_file_with_flow(path: &Path, flow: Option<&str>) -> Result<Layout> {
         let shown = path.display().to_string();
         let io = |e: std::io::Error| Error::Io {
             path: shown.clone(),
@@ -224,7 +231,9 @@ impl Layout {
             .extension()
             .is_some_and(|e| e.eq_ignore_ascii_case("toml"));
         let parsed = if toml {
-            params::parse_toml(&stem, &shown, &text)
+            params::parse_toml_with_flow(&stem, &shown, &text, flow)
+        } else if let Some(f) = flow {
+            Err(params::flow_on_map(&shown, f))
         } else {
             map::parse_map(&stem, &shown, &text)
         };

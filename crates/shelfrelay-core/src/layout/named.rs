@@ -35,8 +35,16 @@ pub fn names() -> Vec<String> {
 ///
 /// Errors: [`Error::UnknownName`] listing the valid names.
 pub fn get(name: &str) -> Result<Layout> {
+    get_with_flow(name, None)
+}
+
+/// As [`get`], with the family's `flow` (`"two-way"` or `"one-way"`; `None`: as shipped). Every
+/// shipped layout is a family layout, so each takes both flows.
+pub fn get_with_flow(name: &str, flow: Option<&str>) -> Result<Layout> {
     match NAMED.iter().find(|(n, _)| *n == name) {
-        Some((n, text)) => params::parse_toml(n, &format!("layouts/{n}.toml"), text),
+        Some((n, text)) => {
+            params::parse_toml_with_flow(n, &format!("layouts/{n}.toml"), text, flow)
+        }
         None => Err(Error::UnknownName {
             kind: "layout",
             name: name.to_string(),

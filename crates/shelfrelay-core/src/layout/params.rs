@@ -214,8 +214,30 @@ fn count(name: &str, v: Option<i64>, default: Option<i64>, min: i64, max: i64) -
 /// syntax or unknown keys, [`Error::Parameter`] for out-of-range numbers, and the errors of
 /// [`Layout::from_cells`].
 pub fn parse_toml(default_name: &str, source: &str, text: &str) -> Result<Layout> {
+    parse_toml_with_flow(default_name, source, text, None)
+}
+
+/// The error for a `flow` given with a drawn map (`source` names it).
+pub fn flow_on_map(source: &str, flow: &str) -> Error {
+    Error::param(
+        "flow",
+        format!(
+            "{flow:?} given for {source}, a drawn map; flow applies to the family layouts (tables, places, destinations: every shipped preset); in a map, draw one-way tracks with '^', 'v', '<', '>'"
+        ),
+    )
+}
+
+/// As [`parse_toml`], with the family's `flow` (`"two-way"` or `"one-way"`) set over what the
+/// file says (`None`: as the file says). Errors as [`parse_toml`]; a `flow` for a file with a
+/// `map` is an [`Error::Parameter`] ([`flow_on_map`]).
+pub fn parse_toml_with_flow(
+    default_name: &str,
+    source: &str,
+    text: &str,
+    flow: Option<&str>,
+) -> Result<Layout> {
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    let file: LayoutFile = toml::from_str(text).map_err(|e| {
+    let mut file: LayoutFile = toml::from_str(text).map_err(|e| {
         let (line, column) = e
             .span()
             .map(|s| line_col(text, s.start))
@@ -228,6 +250,12 @@ pub fn parse_toml(default_name: &str, source: &str, text: &str) -> Result<Layout
                 + "; allowed keys: name, description, tables, places, destinations, parking, corridor_every, flow, destination_side, map",
         }
     })?;
+    if let Some(f) = flow {
+        if file.map.is_some() {
+            return Err(flow_on_map(source, f));
+        }
+        file.flow = Some(f.to_string());
+    }
     let name = file
         .name
         .clone()
@@ -377,6 +405,38 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("tables: 0 is out of range"), "{e}");
+    }
+
+    #[test]
+    fn flow_given_over_the_file_turns_any_family_one_way_and_is_refused_for_a_map() {
+        for name in crate::layout::named::names() {
+            let shipped = crate::layout::named::get(&name).unwrap();
+            assert!(!shipped.is_one_way(), "{name}");
+            let one = crate::layout::named::get_with_flow(&name, Some("one-way")).unwrap();
+            assert!(one.is_one_way(), "{name}");
+            assert_eq!(one.shelves(), shipped.shelves(), "{name}");
+            let two = crate::layout::named::get_with_flow(&name, Some("two-way")).unwrap();
+            assert_eq!(two.to_map(), shipped.to_map(), "{name}");
+        }
+        let base = "tables = 3\nplaces = 4\ndestinations = 2\nflow = \"one-way\"\n";
+        let two = parse_toml_with_flow("x", "<s>", base, Some("two-way")).unwrap();
+        assert!(!two.is_one_way());
+        let e = parse_toml_with_flow("x", "f.toml", base, Some("sideways"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("\"sideways\" is not a flow; allowed: \"two-way\""),
+            "{e}"
+        );
+        let e = parse_toml_with_flow(
+            "x",
+            "m.toml",
+            "map = \"+-+D\\n|S|.\\nP-+.\\n\"\n",
+            Some("one-way"),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("m.toml, a drawn map"), "{e}");
     }
 
     #[test]
