@@ -17,16 +17,18 @@
 //! choosing predecessors by that same rule among the edges into each node.
 
 mod astar;
+mod cache;
 mod cells;
+mod dijkstra;
 
 pub use cells::GoalCells;
 
 use super::{Graph, Node};
 use crate::layout::Pos;
 use astar::{AState, CellField, MonotoneQueue, Net, Target};
+use cache::PathCache;
 use std::cmp::Reverse;
-use std::collections::{BinaryHeap, HashMap};
-use std::hash::Hasher;
+use std::collections::BinaryHeap;
 
 /// Number of goal nodes up to which [`Planner::nearest`] runs A* towards every goal; above it,
 /// Dijkstra (many goals are usually near, and the heuristic costs one term per goal).
@@ -39,100 +41,6 @@ pub struct Path {
     pub cost: u32,
     /// The nodes, start first, goal last.
     pub nodes: Vec<Node>,
-}
-
-/// Paths a generation of [`PathCache`] holds before it becomes the old one, and their nodes
-/// (at most about 15 MB per generation; large-100x50 with 50 robots peaks at about 33 MB).
-const CACHE_ENTRIES: usize = 1 << 15;
-const CACHE_NODES: usize = 1 << 21;
-
-/// The path cache's keys are hashes already ([`PathCache::key`]): its map uses them as they are.
-#[derive(Debug, Clone, Copy, Default)]
-struct KeyHasher(u64);
-
-impl Hasher for KeyHasher {
-    fn finish(&self) -> u64 {
-        self.0
-    }
-    fn write(&mut self, bytes: &[u8]) {
-        for &b in bytes {
-            self.0 = (self.0 << 8) | b as u64;
-        }
-    }
-    fn write_u64(&mut self, v: u64) {
-        self.0 = v;
-    }
-}
-
-type KeyHash = std::hash::BuildHasherDefault<KeyHasher>;
-
-/// One answer of [`Planner::astar_avoiding`]: the question (to check the key's hash), the path (or
-/// none) and the nodes its search settled.
-#[derive(Debug, Clone)]
-struct CacheEntry {
-    start: Node,
-    avoid: Option<Pos>,
-    goals: Box<[Node]>,
-    path: Option<Path>,
-    settled: u64,
-}
-
-/// A bounded cache of the paths [`Planner::astar_avoiding`] found, close to least-recently-used:
-/// two generations of at most [`CACHE_ENTRIES`] paths (and [`CACHE_NODES`] nodes); when the
-/// current one is full it becomes the old one and the old one is dropped, and a path found in the
-/// old one moves to the current one. So memory stays bounded (two generations) and paths asked
-/// for again and again stay.
-#[derive(Debug, Clone, Default)]
-struct PathCache {
-    cur: HashMap<u64, CacheEntry, KeyHash>,
-    old: HashMap<u64, CacheEntry, KeyHash>,
-    cur_nodes: usize,
-    /// The graph the paths are of (its node slots and weights); another graph clears the cache.
-    graph: Option<(usize, super::Weights)>,
-}
-
-impl PathCache {
-    /// The question's hash (FxHash's mixing step per word, then a finalizer that spreads every
-    /// bit, as the map uses it unhashed: see [`KeyHasher`]).
-    fn key(start: Node, goals: &[Node], avoid: Option<Pos>) -> u64 {
-        let mut h = 0u64;
-        let mut mix = |v: u64| h = (h.rotate_left(5) ^ v).wrapping_mul(0x517c_c1b7_2722_0a95);
-        mix(start.0 as u64);
-        mix(avoid.map_or(0, |p| (1 << 63) | ((p.x as u64) << 32) | p.y as u64));
-        for g in goals {
-            mix(g.0 as u64);
-        }
-        h ^= h >> 33;
-        h = h.wrapping_mul(0xff51_afd7_ed55_8ccd);
-        h ^ (h >> 33)
-    }
-
-    fn get(
-        &mut self,
-        key: u64,
-        start: Node,
-        goals: &[Node],
-        avoid: Option<Pos>,
-    ) -> Option<&CacheEntry> {
-        let same = |e: &CacheEntry| e.start == start && e.avoid == avoid && *e.goals == *goals;
-        if !self.cur.get(&key).is_some_and(same) {
-            let e = self.old.remove(&key).filter(same)?;
-            self.insert(key, e);
-        }
-        self.cur.get(&key)
-    }
-
-    fn insert(&mut self, key: u64, e: CacheEntry) {
-        if self.cur.len() >= CACHE_ENTRIES || self.cur_nodes >= CACHE_NODES {
-            let fresh = HashMap::with_capacity_and_hasher(self.cur.len(), KeyHash::default());
-            self.old = std::mem::replace(&mut self.cur, fresh);
-            self.cur_nodes = 0;
-        }
-        self.cur_nodes += e.path.as_ref().map_or(0, |p| p.nodes.len()) + e.goals.len();
-        if let Some(prev) = self.cur.insert(key, e) {
-            self.cur_nodes -= prev.path.as_ref().map_or(0, |p| p.nodes.len()) + prev.goals.len();
-        }
-    }
 }
 
 /// Reusable search buffers, so a run plans thousands of paths without allocating each time.
@@ -233,35 +141,6 @@ impl Planner {
         self.generation
     }
 
-    /// Dijkstra's shortest path from `start` to the nearest node for which `is_goal` holds.
-    ///
-    /// Arguments: `blocked(cell)` says which cells the path may not enter (the start cell is
-    /// always allowed). Returns the path, or `None` when no goal can be reached.
-    /// Complexity: O((V + E) log V) in the part of the graph nearer than the goal.
-    ///
-    /// Example:
-    /// ```
-    /// use shelfrelay_core::{graph::{Graph, Weights, Port, planner::Planner}, layout::{named, Pos}};
-    /// let layout = named::get("paper-1").unwrap();
-    /// let g = Graph::new(&layout, Weights::default());
-    /// let mut planner = Planner::new(g.node_slots());
-    /// let a = g.node(&layout, Pos::new(2, 1), Port::N);
-    /// let b = g.node(&layout, Pos::new(2, 5), Port::N);
-    /// assert_eq!(planner.shortest_path(&g, a, |n| n == b, |_| false).unwrap().cost, 4);
-    /// ```
-    pub fn shortest_path(
-        &mut self,
-        graph: &Graph,
-        start: Node,
-        is_goal: impl Fn(Node) -> bool,
-        blocked: impl Fn(Pos) -> bool,
-    ) -> Option<Path> {
-        self.timed(|p| {
-            p.dijkstra(graph, start, is_goal, blocked)
-                .map(|(g, d)| p.path_to(g, d))
-        })
-    }
-
     /// Runs one search, adding its time to [`Planner::time_ns`] when timing is on.
     pub(super) fn timed<T>(&mut self, search: impl FnOnce(&mut Self) -> T) -> T {
         let t0 = self.timing.then(std::time::Instant::now);
@@ -270,107 +149,6 @@ impl Planner {
             self.time_ns += t0.elapsed().as_nanos() as u64;
         }
         found
-    }
-
-    /// Dijkstra's search proper: the first goal settled and its distance.
-    fn dijkstra(
-        &mut self,
-        graph: &Graph,
-        start: Node,
-        is_goal: impl Fn(Node) -> bool,
-        blocked: impl Fn(Pos) -> bool,
-    ) -> Option<(Node, u32)> {
-        self.dijkstra_visit(graph, start, |n, _| is_goal(n), blocked)
-    }
-
-    /// Dijkstra's search from `start` that shows `stop(node, distance)` every node as it settles
-    /// them, in `(distance, node id)` order, and ends at the first node for which it returns
-    /// `true` (that node and its distance), or `None` when every reachable node was shown: a
-    /// search bounded by what the caller is looking for, such as the `k` nearest of many goals.
-    ///
-    /// Arguments: `blocked(cell)` as [`Planner::shortest_path`].
-    /// Complexity: O((V + E) log V) in the part of the graph nearer than where it stops.
-    ///
-    /// Example:
-    /// ```
-    /// use shelfrelay_core::{graph::{Graph, Weights, Port, planner::Planner}, layout::{named, Pos}};
-    /// let layout = named::get("paper-1").unwrap();
-    /// let g = Graph::new(&layout, Weights::default());
-    /// let mut planner = Planner::new(g.node_slots());
-    /// let a = g.node(&layout, Pos::new(2, 1), Port::N);
-    /// let mut order = Vec::new();
-    /// planner.settle_until(&g, a, |n, d| { order.push(d); order.len() == 5 }, |_| false);
-    /// assert_eq!(order.len(), 5);
-    /// assert!(order.windows(2).all(|w| w[0] <= w[1]));
-    /// ```
-    pub fn settle_until(
-        &mut self,
-        graph: &Graph,
-        start: Node,
-        stop: impl FnMut(Node, u32) -> bool,
-        blocked: impl Fn(Pos) -> bool,
-    ) -> Option<(Node, u32)> {
-        self.timed(|p| p.dijkstra_visit(graph, start, stop, blocked))
-    }
-
-    fn dijkstra_visit(
-        &mut self,
-        graph: &Graph,
-        start: Node,
-        mut stop: impl FnMut(Node, u32) -> bool,
-        blocked: impl Fn(Pos) -> bool,
-    ) -> Option<(Node, u32)> {
-        self.searches += 1;
-        let gen = self.next_generation();
-        self.heap.clear();
-        let s = start.0 as usize;
-        self.stamp[s] = gen;
-        self.dist[s] = 0;
-        self.prev[s] = u32::MAX;
-        self.heap.push(Reverse((0, start.0)));
-        while let Some(Reverse((d, n))) = self.heap.pop() {
-            let ni = n as usize;
-            if d > self.dist[ni] {
-                continue;
-            }
-            self.settled += 1;
-            let node = Node(n);
-            if stop(node, d) {
-                return Some((node, d));
-            }
-            let here = graph.cell_of(node);
-            for e in graph.edges(node) {
-                let ti = e.to.0 as usize;
-                let nd = d + e.cost;
-                if self.stamp[ti] == gen && self.dist[ti] <= nd {
-                    continue;
-                }
-                let there = graph.cell_of(e.to);
-                if there != here && blocked(there) {
-                    continue;
-                }
-                self.stamp[ti] = gen;
-                self.dist[ti] = nd;
-                self.prev[ti] = n;
-                self.heap.push(Reverse((nd, e.to.0)));
-            }
-        }
-        None
-    }
-
-    /// The first goal Dijkstra's search settles (the smallest `(distance, node id)` among the
-    /// reachable goals), without building its path.
-    ///
-    /// Arguments and Returns: as [`Planner::shortest_path`], but the goal node and its distance.
-    /// Complexity: O((V + E) log V) in the part of the graph nearer than the goal.
-    pub fn first_goal(
-        &mut self,
-        graph: &Graph,
-        start: Node,
-        is_goal: impl Fn(Node) -> bool,
-        blocked: impl Fn(Pos) -> bool,
-    ) -> Option<(Node, u32)> {
-        self.timed(|p| p.dijkstra(graph, start, is_goal, blocked))
     }
 
     /// A* from `start` to the nearest of `goals`: the same path as
@@ -414,76 +192,6 @@ impl Planner {
         self.timed(|p| {
             p.astar_search(graph, start, goals, &blocked)
                 .map(|(g, d)| p.walk_back(graph, start, g, d, &blocked))
-        })
-    }
-
-    /// [`Planner::astar`] around one cell at most, `avoid`: the path is a function of `start`,
-    /// `goals` and `avoid` alone (the graph never changes), so with [`Planner::cache_on`] a
-    /// question asked before is answered with the path found then, without searching. Call it
-    /// only where the path may depend on nothing else (not where it keeps out of the cells other
-    /// robots are on), and with one graph (another graph clears the cache).
-    ///
-    /// Arguments: `goals` as [`Planner::astar`] (the same goals in another order are another
-    /// question); `avoid`: the one cell the path may not enter (the start's cell is allowed).
-    /// Returns: what [`Planner::astar`] returns. It counts as one search of the nodes that search
-    /// settled in [`Planner::searches`] and [`Planner::settled`] whether cached or not; a cached
-    /// answer does not change [`Planner::closed_in_last_search`].
-    /// Complexity: O(|goals|) for a cached path plus copying it; else that of [`Planner::astar`].
-    /// Memory: at most 2 x 2^15 paths and 2 x 2^21 of their nodes.
-    ///
-    /// Example:
-    /// ```
-    /// use shelfrelay_core::{graph::{Graph, Weights, Port, planner::Planner}, layout::{named, Pos}};
-    /// let layout = named::get("paper-1").unwrap();
-    /// let g = Graph::new(&layout, Weights::default());
-    /// let mut planner = Planner::new(g.node_slots());
-    /// let a = g.node(&layout, Pos::new(0, 11), Port::E);
-    /// let b = g.node(&layout, Pos::new(6, 5), Port::N);
-    /// let first = planner.astar_avoiding(&g, a, &[b], None);
-    /// assert_eq!(planner.astar_avoiding(&g, a, &[b], None), first);
-    /// assert_eq!((planner.searches, planner.cache_hits), (2, 1));
-    /// assert_eq!(first, planner.astar(&g, a, &[b], |_| false));
-    /// ```
-    pub fn astar_avoiding(
-        &mut self,
-        graph: &Graph,
-        start: Node,
-        goals: &[Node],
-        avoid: Option<Pos>,
-    ) -> Option<Path> {
-        if !self.cache_on {
-            return self.astar(graph, start, goals, |c| Some(c) == avoid);
-        }
-        self.timed(|p| {
-            let id = (graph.node_slots(), graph.weights());
-            if p.cache.graph != Some(id) {
-                p.cache = PathCache {
-                    graph: Some(id),
-                    ..PathCache::default()
-                };
-            }
-            let key = PathCache::key(start, goals, avoid);
-            if let Some(e) = p.cache.get(key, start, goals, avoid) {
-                let (path, settled) = (e.path.clone(), e.settled);
-                p.searches += 1;
-                p.settled += settled;
-                p.cache_hits += 1;
-                return path;
-            }
-            let settled0 = p.settled;
-            let blocked = |c: Pos| Some(c) == avoid;
-            let path = p
-                .astar_search(graph, start, goals, &blocked)
-                .map(|(g, d)| p.walk_back(graph, start, g, d, &blocked));
-            let e = CacheEntry {
-                start,
-                avoid,
-                goals: goals.into(),
-                path: path.clone(),
-                settled: p.settled - settled0,
-            };
-            p.cache.insert(key, e);
-            path
         })
     }
 
@@ -643,49 +351,6 @@ impl Planner {
     /// exact distance known); after a search that found no goal, which nodes `start` reaches.
     pub fn closed_in_last_search(&self) -> impl Fn(Node) -> bool + '_ {
         move |n: Node| self.closed_in_last(n)
-    }
-
-    fn path_to(&self, goal: Node, cost: u32) -> Path {
-        let mut nodes = vec![goal];
-        let mut n = goal.0;
-        while self.prev[n as usize] != u32::MAX {
-            n = self.prev[n as usize];
-            nodes.push(Node(n));
-        }
-        nodes.reverse();
-        Path { cost, nodes }
-    }
-
-    /// Searches the whole graph from `start` (not entering `blocked` cells) and returns a test of
-    /// which nodes it reached. The test borrows the planner's buffers until dropped.
-    ///
-    /// Complexity: O((V + E) log V).
-    pub fn reachable(
-        &mut self,
-        graph: &Graph,
-        start: Node,
-        blocked: impl Fn(Pos) -> bool,
-    ) -> impl Fn(Node) -> bool + '_ {
-        let _ = self.dijkstra(graph, start, |_| false, blocked);
-        let generation = self.generation;
-        move |n: Node| self.stamp[n.0 as usize] == generation
-    }
-
-    /// The cost from `start` to every node (`u32::MAX` where unreachable), ignoring obstacles:
-    /// a distance table, used to compare planners and to find the nearest of many targets.
-    ///
-    /// Complexity: O((V + E) log V).
-    pub fn distances(&mut self, graph: &Graph, start: Node) -> Vec<u32> {
-        let _ = self.dijkstra(graph, start, |_| false, |_| false);
-        (0..graph.node_slots())
-            .map(|i| {
-                if self.stamp[i] == self.generation {
-                    self.dist[i]
-                } else {
-                    u32::MAX
-                }
-            })
-            .collect()
     }
 }
 
