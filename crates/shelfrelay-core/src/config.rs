@@ -226,6 +226,20 @@ fn word<T: Copy>(name: &str, value: &str, choices: &[(&str, T)]) -> Result<T> {
         })
 }
 
+/// The order parameters, with what each is for (set on [`crate::orders::OrderSpec`]; kept here
+/// beside [`PARAMS`] so that this list and the order settings read one list without a cycle).
+pub const ORDER_PARAMS: &[(&str, &str)] = &[
+    ("orders", "batch | poisson | FILE.csv: every shelf stocked at step 0 (the paper), a Poisson stream, or an order file (step,shelf,destination)"),
+    ("order_rate", "poisson: cargo arriving per 1000 steps (default 10)"),
+    ("initial_fill", "poisson: fraction 0-1 of the (inbound) shelves stocked at step 0 (default 0)"),
+    ("inbound", "any | x:y;x:y;...: the shelves arriving cargo land on (default any empty shelf)"),
+    ("horizon", "steps a run with arriving orders lasts (default 100000)"),
+    ("warmup", "steps at the start of a lifelong run its metrics leave out (default horizon/10)"),
+];
+
+/// Most steps a horizon (and an order file's step) may have.
+pub const MAX_HORIZON: u64 = 1_000_000_000;
+
 /// The text of a two-word parameter.
 fn pick(on: bool, yes: &str, no: &str) -> String {
     if on { yes } else { no }.to_string()
@@ -235,7 +249,7 @@ fn pick(on: bool, yes: &str, no: &str) -> String {
 pub fn param_names() -> Vec<String> {
     PARAMS
         .iter()
-        .chain(crate::orders::ORDER_PARAMS)
+        .chain(ORDER_PARAMS)
         .map(|(n, _)| n.to_string())
         .collect()
 }
