@@ -513,3 +513,35 @@ def test_readings_help_says_what_it_is_for(capsys: pytest.CaptureFixture[str]) -
     for word in ("one change at a time", "readings.md", "readings.csv", "--seeds", "--only", "--jobs", "--out",
                  "out/readings", "coop_hold", "Table 3"):
         assert word in text
+
+
+def test_readings_on_several_seed_sets(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "sets"
+    assert cli.main(["readings", "--seeds", "1", "--sets", "2", "--only", "defaults", "--out", str(out),
+                     "--jobs", "2"]) == 0
+    printed = capsys.readouterr().out
+    rows = read_csv(out / "sets.csv")
+    assert [(r["reading"], r["seeds"]) for r in rows] == [("defaults", "1"), ("defaults", "2")]
+    # Each set's count is the one its own readings.csv (seeds 1, then seed 2) has.
+    own = [read_csv(out / f"seeds-{s}" / "readings.csv")[0] for s in (1, 2)]
+    assert [r["cells_within_15"] for r in rows] == [o["cells_within_15"] for o in own]
+    per_set = "/".join(o["cells_within_15"] for o in own)
+    assert per_set in printed and per_set in (out / "sets.md").read_text(encoding="utf-8")
+    cells = read_csv(out / "cells-by-set.csv")
+    assert len(cells) == 60
+    one = {(c["metric"], c["layout"], c["strategy"], c["robots"]): c["deviation_pct"]
+           for c in read_csv(out / "seeds-2" / "cells.csv")}
+    for c in cells:
+        assert c["deviation_pct_2"] == one[(c["metric"], c["layout"], c["strategy"], c["robots"])]
+    assert max(len(line) for line in printed.splitlines()) <= 80
+
+
+def test_seed_sets_shift_by_their_span() -> None:
+    from shelfrelay.experiments.seedsets import seed_sets
+
+    assert seed_sets(list(range(1, 11)), 3) == [list(range(1, 11)), list(range(11, 21)), list(range(21, 31))]
+    assert seed_sets([1, 5, 9], 2) == [[1, 5, 9], [10, 14, 18]]
+    from shelfrelay.exceptions import ParameterError
+
+    with pytest.raises(ParameterError, match="invalid sets: 0; allowed: 1 to 20"):
+        seed_sets([1], 0)

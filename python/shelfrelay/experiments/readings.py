@@ -29,7 +29,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from shelfrelay._core import Layout
-from shelfrelay._options import add_jobs, add_out, add_seeds
+from shelfrelay._options import add_jobs, add_out, add_seeds, whole_number
 from shelfrelay.exceptions import ParameterError
 from shelfrelay.experiments.grid import (
     DEFAULT_LAYOUTS,
@@ -49,6 +49,7 @@ from shelfrelay.experiments.runner import (
     default_jobs,
     run_grid,
 )
+from shelfrelay.experiments.seedsets import seed_sets, set_label, sets_to_rich, write_sets
 
 if TYPE_CHECKING:
     from shelfrelay.report.paper import Cell, Targets
@@ -211,13 +212,15 @@ def _evaluate(alt: Alternative, name: str, label: str, changes: str, rows: list[
 def select(only: Sequence[str] | None) -> list[Alternative]:
     """The alternatives of the readings named in ``only`` (all when ``None``), defaults left out.
 
-    Raises :class:`ParameterError` for an unknown reading name, listing the valid ones.
+    ``defaults`` names no alternative (the defaults always run): ``only=["defaults"]`` selects
+    none. Raises :class:`ParameterError` for an unknown reading name, listing the valid ones.
     """
     names = list(dict.fromkeys(a.reading for a in READINGS))
     if only is not None:
         for n in only:
-            if n not in names:
-                raise ParameterError(f"unknown reading {n!r}; valid readings are: {', '.join(names)}")
+            if n != "defaults" and n not in names:
+                raise ParameterError(f"unknown reading {n!r}; valid readings are: {', '.join(names)} "
+                                     "(or defaults: the defaults only)")
     return [a for a in READINGS if (only is None or a.reading in only) and not a.is_default()]
 
 
@@ -437,7 +440,13 @@ def register(subparsers: Any) -> None:
     )
     add_seeds(p)
     p.add_argument("--only", metavar="A,B",
-                   help="run only these readings (comma-separated names, see below; the defaults always run)")
+                   help="run only these readings (comma-separated names, see below; the defaults always run; "
+                        "--only defaults runs the defaults alone)")
+    p.add_argument("--sets", type=whole_number, default=1, metavar="N",
+                   help="run N seed sets: the seeds of --seeds, then the next ones of as many seeds "
+                        "(--seeds 1-10 --sets 5: 1-10, 11-20, 21-30, 31-40, 41-50); prints the counts per set "
+                        "and writes DIR/sets.md, DIR/sets.csv, DIR/cells-by-set.csv and each set's files "
+                        "into DIR/seeds-A-B/ (default 1)")
     add_jobs(p)
     add_out(p, "out/readings")
     p.set_defaults(func=cmd_readings)
@@ -455,7 +464,10 @@ def cmd_readings(args: argparse.Namespace) -> int:
     seeds = parse_seeds(args.seeds, "invalid seeds")
     check_backend("local", args.jobs, None)
     select(only)  # bad options fail before the output directory is touched
+    sets = seed_sets(seeds, args.sets)
     out = check_output_dir(args.out)
+    if args.sets > 1:
+        return _cmd_sets(args, only, sets, out)
     console, err = Console(), Console(stderr=True)
     t0 = time.perf_counter()
     with progress_bar(err) as (bar, task):
@@ -478,3 +490,44 @@ def cmd_readings(args: argparse.Namespace) -> int:
     console.print(f"table: {md}\ncsv: {csv_path}", highlight=False)
     console.print(f"wall time: {time.perf_counter() - t0:.1f} s", highlight=False)
     return 0
+
+
+def _cmd_sets(args: argparse.Namespace, only: list[str] | None, sets: list[list[int]], out: Path) -> int:
+    """``shelfrelay readings --sets N``: every set's grids, each set's files in ``out/seeds-A-B/``,
+    then the per-set table."""
+    from rich.console import Console
+
+    from shelfrelay.experiments.cli import progress_bar
+
+    console, err = Console(), Console(stderr=True)
+    t0 = time.perf_counter()
+    results = []
+    for seeds in sets:
+        label = set_label(seeds)
+        set_out = check_output_dir(out / f"seeds-{label.replace(',', '_')}")
+        with progress_bar(err) as (bar, task):
+            def on_start(total: int, label: str = label) -> None:
+                bar.update(task, total=total)
+                err.print(f"seeds {label}: {total} runs on {args.jobs or default_jobs()} local cores", highlight=False)
+
+            rows = run_readings(seeds, only=only, jobs=args.jobs, out=set_out,
+                                progress=lambda n: bar.advance(task, n), on_start=on_start)
+        write_files(rows, set_out, command=shlex.join(_command(label, only)), seeds=seeds)
+        results.append(rows)
+    parts = _command(args.seeds, only) + ["--sets", str(args.sets)]
+    md, csv_path = write_sets(results, sets, out, command=shlex.join(parts))
+    console.print(sets_to_rich(results, sets))
+    console.print(f"defaults: {results[0][0].changes}", highlight=False)
+    console.print("≤15% per set = cells of Table 3 (T_total, TR, TRtotal; 60) within 15% of the paper on each "
+                  "seed set, in order; 1R≤5% per set = one-robot cells (12) within 5%; MAD = the range of the "
+                  "mean absolute deviation over the sets; unf = unfinished runs of all sets", highlight=False)
+    console.print(f"table: {md}\ncsv: {csv_path}", highlight=False)
+    console.print(f"wall time: {time.perf_counter() - t0:.1f} s", highlight=False)
+    return 0
+
+
+def _command(seeds: str, only: list[str] | None) -> list[str]:
+    parts = ["shelfrelay", "readings", "--seeds", seeds]
+    if only is not None:
+        parts += ["--only", ",".join(only)]
+    return parts
