@@ -117,6 +117,12 @@ pub struct Params {
     /// away from the cell it found blocked.
     #[serde(default)]
     pub withdraw_on_deadlock: bool,
+    /// `withdraw_away = destination` (`true`): a withdrawal's first step drives onto the free cell
+    /// farthest from the robot's own destination ("each robots drives away from its destination"),
+    /// whatever the trigger; `false` ("blocked", default): away from the cell it found blocked
+    /// (`withdrawal = deadlock` drives away from the destination either way).
+    #[serde(default)]
+    pub withdraw_from_destination: bool,
     /// `return_to = own` (`true`): with no work left each robot returns to its own parking place
     /// ("robots return to their parking positions"); `false` ("first", default): to the first
     /// free one.
@@ -157,6 +163,7 @@ impl Default for Params {
             turntable_handling_any: true,
             parking: Parking::Corridor,
             withdraw_on_deadlock: false,
+            withdraw_from_destination: false,
             return_own: false,
             eu_steps: false,
             replan_avoid_occupied: true,
@@ -194,6 +201,7 @@ pub const PARAMS: &[(&str, &str)] = &[
     ("turntable_handling", "facing | any: on a turntable a robot handles cargo only facing along y (turn first), or from any side"),
     ("parking", "corridor | depot: robots park on the track's parking places, or in a depot beside the first one"),
     ("withdrawal", "conflict | deadlock: a robot blocked again after withdraw_after replans withdraws away from the blocked cell, or every robot of a deadlock withdraws away from its own destination (the text)"),
+    ("withdraw_away", "blocked | destination: a withdrawal drives away from the cell found blocked, or its first step away from the robot's own destination (the text; always so with withdrawal=deadlock)"),
     ("return_to", "first | own: with no work a robot returns to the first free parking place, or to its own (the text)"),
     ("eu_count", "tr | steps: %EU is the share of what TR counts done without cargo, or of the busy steps"),
     ("adapt_window", "adaptive: the last N tasks over which a robot counts its waits (default 5)"),
@@ -312,6 +320,10 @@ impl Params {
                 self.withdraw_on_deadlock =
                     word(name, value, &[("conflict", false), ("deadlock", true)])?
             }
+            "withdraw_away" => {
+                self.withdraw_from_destination =
+                    word(name, value, &[("blocked", false), ("destination", true)])?
+            }
             "return_to" => self.return_own = word(name, value, &[("first", false), ("own", true)])?,
             "eu_count" => self.eu_steps = word(name, value, &[("tr", false), ("steps", true)])?,
             "parking" => {
@@ -365,6 +377,7 @@ impl Params {
             "turntable_handling" => pick(self.turntable_handling_any, "any", "facing"),
             "parking" => pick(self.parking == Parking::Depot, "depot", "corridor"),
             "withdrawal" => pick(self.withdraw_on_deadlock, "deadlock", "conflict"),
+            "withdraw_away" => pick(self.withdraw_from_destination, "destination", "blocked"),
             "return_to" => pick(self.return_own, "own", "first"),
             "eu_count" => pick(self.eu_steps, "steps", "tr"),
             _ => return None,

@@ -146,3 +146,37 @@ fn the_texts_withdrawal_answers_deadlocks_not_the_count_of_replans() {
         assert_ne!(d0.metrics, d5.metrics, "seed {seed}");
     }
 }
+
+#[test]
+fn withdraw_away_destination_changes_where_a_withdrawal_goes_not_when() {
+    let d = Params::default();
+    assert_eq!(d.get("withdraw_away").as_deref(), Some("blocked"));
+    let err = Params::default()
+        .set("withdraw_away", "home")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("withdraw_away") && err.contains("blocked, destination"),
+        "{err}"
+    );
+    let mut moved = 0;
+    for seed in 1..=3 {
+        let away = with(&[("withdraw_away", "destination")]);
+        let r = simulate(&config("paper-2", "individual", 5, seed, away)).unwrap();
+        assert!(r.finished, "seed {seed}: {}", r.reason);
+        assert!(r.metrics.withdrawals > 0, "seed {seed}");
+        let b = simulate(&config("paper-2", "individual", 5, seed, Params::default())).unwrap();
+        moved += usize::from(r.metrics != b.metrics);
+    }
+    assert!(moved > 0, "the direction changes some run");
+    // With one robot nothing is ever blocked: the same run.
+    let one = |p: Params| {
+        simulate(&config("paper-2", "cooperative", 1, 2, p))
+            .unwrap()
+            .metrics
+    };
+    assert_eq!(
+        one(with(&[("withdraw_away", "destination")])),
+        one(Params::default())
+    );
+}

@@ -149,6 +149,8 @@ READINGS: list[Alternative] = [
     Alternative("withdraw length", "1-2", {"withdraw_min": 1, "withdraw_max": 2}),
     Alternative("withdrawal", "deadlock", {"withdrawal": "deadlock"}),
     Alternative("withdrawal", "conflict", {"withdrawal": "conflict"}),
+    Alternative("withdraw_away", "destination", {"withdraw_away": "destination"}),
+    Alternative("withdraw_away", "blocked", {"withdraw_away": "blocked"}),
     Alternative("return_to", "own", {"return_to": "own"}),
     Alternative("return_to", "first", {"return_to": "first"}),
     Alternative("eu_count", "steps", {"eu_count": "steps"}),
@@ -519,8 +521,8 @@ def _cmd_sets(args: argparse.Namespace, only: list[str] | None, sets: list[list[
     console.print(sets_to_rich(results, sets))
     console.print(f"defaults: {results[0][0].changes}", highlight=False)
     console.print("≤15% per set = cells of Table 3 (T_total, TR, TRtotal; 60) within 15% of the paper on each "
-                  "seed set, in order; 1R≤5% per set = one-robot cells (12) within 5%; MAD = the range of the "
-                  "mean absolute deviation over the sets; unf = unfinished runs of all sets", highlight=False)
+                  "seed set, in order; 1R≤5% = one-robot cells (12) within 5% on each set; MAD % = the range of "
+                  "the mean absolute deviation over the sets; unf = unfinished runs of all sets", highlight=False)
     console.print(f"table: {md}\ncsv: {csv_path}", highlight=False)
     console.print(f"wall time: {time.perf_counter() - t0:.1f} s", highlight=False)
     return 0

@@ -50,12 +50,12 @@ def _per_set(values: Sequence[Any]) -> str:
     return "/".join(str(v) for v in values)
 
 
-def _mad_range(per_set: Sequence[Any]) -> str:
+def _mad_range(per_set: Sequence[Any], unit: str = "%") -> str:
     mads = [r.targets.mad_all for r in per_set if r.targets.mad_all is not None]
     if not mads:
         return "-"
     lo, hi = min(mads), max(mads)
-    return f"{lo:.1f}%" if f"{lo:.1f}" == f"{hi:.1f}" else f"{lo:.1f}-{hi:.1f}%"
+    return f"{lo:.1f}{unit}" if f"{lo:.1f}" == f"{hi:.1f}" else f"{lo:.1f}-{hi:.1f}{unit}"
 
 
 SET_COLUMNS = ["reading", "alternative", "changes", "seeds", "cells_within_15", "cells", "one_robot_within_5",
@@ -139,7 +139,7 @@ def _set_cells(per_set: Sequence[Any], *, long: bool = False) -> list[str]:
     if long:
         cells += [_per_set([t.t_total_15 for t in ts]), _mad_range(per_set), f"{unfinished} of {runs}"]
     else:
-        cells += [_mad_range(per_set), f"{unfinished}"]
+        cells += [_mad_range(per_set, ""), f"{unfinished}"]
     return cells
 
 
@@ -155,7 +155,7 @@ def sets_to_rich(results: Sequence[Sequence[Any]], sets: Sequence[Sequence[int]]
               title=f"readings on seed sets {', '.join(labels)}")
     t.add_column("reading", no_wrap=True)
     t.add_column("alternative", no_wrap=True)
-    for h in ("≤15% per set", "1R≤5% per set", "MAD", "unf"):
+    for h in ("≤15% per set", "1R≤5%", "MAD %", "unf"):
         t.add_column(h, justify="right", no_wrap=True)
     for per_set in zip(*results):
         t.add_row(per_set[0].reading, per_set[0].alternative, *_set_cells(per_set))

@@ -13,6 +13,7 @@
 //! - *Where*: "away from its destination": the first step goes onto the free cell farthest (in
 //!   grid steps) from the end of the robot's plan (ahead, behind or straight across a turntable;
 //!   a turn only when none of those is free); the rest drives on straight, as any withdrawal.
+//!   `withdraw_away = destination` gives this direction to the default's trigger too.
 
 use super::robot::{Op, Task};
 use super::World;
@@ -77,13 +78,14 @@ impl World {
         self.robots[i].wait > 0 || !self.robots[i].moves.is_empty()
     }
 
-    /// With `withdrawal = deadlock`, the first step of robot `i`'s withdrawal: of the moves off
+    /// With `withdrawal = deadlock` or `withdraw_away = destination`, the first step of robot
+    /// `i`'s withdrawal: of the moves off
     /// its node onto a free cell (ahead, straight across a turntable and on, turned and on; not
     /// onto `blocked`), the one ending farthest from its destination, the last cell of its plan
     /// (ties: the first in that order). `None` with the other reading, without a plan, or with
     /// no free cell: the withdrawal then starts as the default's does.
     pub(super) fn first_step_away(&self, i: usize, blocked: Pos) -> Option<(Vec<Op>, Node)> {
-        if !self.env.params.withdraw_on_deadlock {
+        if !self.env.params.withdraw_on_deadlock && !self.env.params.withdraw_from_destination {
             return None;
         }
         let g = &self.env.graph;
