@@ -15,3 +15,84 @@ def test_a_crowd_in_the_destinations_alley_flows_with_the_defaults_and_jams_with
     assert before.outcome == "jam" and before.delivered < 40, before.reason
     now = simulate("large-20x20", "individual", 40, 1, jam_steps=5000)
     assert now.finished and now.delivered == 400, now.reason
+
+
+# --- `flow`: any family layout one-way without editing a file (issue 26 item 3) -----------------
+
+import json  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import pytest  # noqa: E402
+from shelfrelay import Layout, ParameterError, World, sweep  # noqa: E402
+from shelfrelay.cli import main  # noqa: E402
+from shelfrelay.exceptions import ShelfrelayError  # noqa: E402
+from shelfrelay.experiments import load_sweep_file  # noqa: E402
+
+
+def test_flow_turns_every_preset_one_way_in_simulate_world_and_layout():
+    for name in shelfrelay_names():
+        two, one = Layout.named(name), Layout.named(name, flow="one-way")
+        assert not two.one_way and one.one_way, name
+        assert one.cargo == two.cargo and one.parking == two.parking, name
+        assert set("^v<>") & set(one.to_map()) and not set("^v<>") & set(two.to_map()), name
+    r = simulate("figure-4", "individual", 2, 1, flow="one-way")
+    assert r.finished and r.delivered == r.cargo
+    assert r.steps != simulate("figure-4", "individual", 2, 1).steps  # the one-way run differs
+    w = World("figure-4", "cooperative", 2, 1, flow="one-way")
+    assert w.layout.one_way and w.run().finished
+
+
+def shelfrelay_names():
+    from shelfrelay import _core
+
+    return _core.layout_names()
+
+
+def test_flow_errors_name_what_was_wrong(tmp_path: Path):
+    with pytest.raises(ParameterError, match=r"invalid parameter flow: 'sideways'; allowed: \"two-way\" or \"one-way\""):
+        simulate("paper-1", "individual", 1, 1, flow="sideways")
+    drawn = tmp_path / "drawn.txt"
+    drawn.write_text("+-+D\n|S|.\nP-+.\n")
+    with pytest.raises(ShelfrelayError, match=r"drawn.txt, a drawn map; flow applies to the family layouts"):
+        simulate(str(drawn), "individual", 1, 1, flow="one-way")
+    with pytest.raises(ParameterError, match=r"given with a Layout object"):
+        World(Layout.named("paper-1"), "individual", 1, 1, flow="one-way")
+    fam = tmp_path / "fam.toml"
+    fam.write_text('tables = 3\nplaces = 4\ndestinations = 2\nflow = "one-way"\n')
+    assert Layout.from_file(fam).one_way and not Layout.from_file(fam, flow="two-way").one_way
+
+
+def test_run_and_layouts_take_flow(capsys: pytest.CaptureFixture[str]):
+    assert main(["run", "--layout", "figure-4", "--flow", "one-way", "--robots", "2", "--json"]) == 0
+    one = json.loads(capsys.readouterr().out)
+    assert one["finished"] is True
+    assert main(["layouts"]) == 0
+    listing = capsys.readouterr().out.splitlines()
+    assert len(listing) == len(shelfrelay_names()) and all("--flow two-way|one-way" in line for line in listing)
+    assert main(["layouts", "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert all(i["flows"] == ["two-way", "one-way"] and i["flow"] == "two-way" for i in info)
+    assert main(["layouts", "--show", "large-20x20", "--flow", "one-way"]) == 0
+    assert "v" in capsys.readouterr().out
+    with pytest.raises(SystemExit) as e:
+        main(["run", "--flow", "sideways"])
+    assert e.value.code == 2
+    assert "invalid choice: 'sideways'" in capsys.readouterr().err
+
+
+def test_sweep_files_take_flows(tmp_path: Path):
+    f = tmp_path / "s.toml"
+    f.write_text('layouts = ["figure-4"]\nflows = ["two-way", "one-way"]\nstrategies = ["individual"]\n'
+                 'robots = 2\nseeds = 1\n')
+    grid = load_sweep_file(f)
+    assert [s.label for s in grid.layouts] == ["figure-4 (two-way)", "figure-4 (one-way)"]
+    rows = sweep(layouts="figure-4", flows="one-way", strategies="individual", robots=2, seeds=1)
+    assert rows[0]["layout"] == "figure-4 (one-way)" and rows[0]["finished"] is True
+    assert rows[0]["T_total"] == simulate("figure-4", "individual", 2, 1, flow="one-way").t_total
+    (tmp_path / "m.txt").write_text("+-+D\n|S|.\nP-+.\n")
+    f.write_text('layouts = ["m.txt"]\nflows = ["one-way"]\n')
+    with pytest.raises(ShelfrelayError, match=r"s.toml: flows: m.txt: .*a drawn map"):
+        load_sweep_file(f)
+    f.write_text('layouts = ["paper-1"]\nflows = ["uphill"]\n')
+    with pytest.raises(ParameterError, match=r"invalid flows: 'uphill' is not a flow"):
+        load_sweep_file(f)

@@ -119,7 +119,7 @@ def test_as_frame_without_pandas_is_a_clear_error(monkeypatch: pytest.MonkeyPatc
 
 
 BAD_FILES = [
-    ("robot = [1]\n", ParameterError, r"s\.toml: unknown key 'robot'; allowed keys: layouts, params"),
+    ("robot = [1]\n", ParameterError, r"s\.toml: unknown key 'robot'; allowed keys: flows, layouts, params"),
     ("robots = [0, 1]\n", ParameterError, r"s\.toml: invalid robots: 0 is out of range"),
     ("robots = []\n", ParameterError, r"s\.toml: invalid robots: the list is empty"),
     ("robots = 2.5\n", ParameterError, r"s\.toml: invalid robots: 2\.5 is a float"),

@@ -30,7 +30,7 @@ from shelfrelay._options import (
     whole_number,
 )
 from shelfrelay.exceptions import ParameterError, ShelfrelayError
-from shelfrelay.simulation import RunResult, resolve_layout, simulate
+from shelfrelay.simulation import FLOWS, RunResult, resolve_layout, simulate
 
 # Modules that add their own subcommands with a `register(subparsers)` function.
 PLUGINS = [
@@ -121,6 +121,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         check_output_file(args.trace, f"the trace to {args.trace}")  # before the run, not after it
     r = simulate(
         layout=args.layout,
+        flow=args.flow,
         strategy=args.strategy,
         robots=args.robots,
         seed=args.seed,
@@ -146,35 +147,64 @@ def cmd_run(args: argparse.Namespace) -> int:
     return 0 if r.finished else 3
 
 
-def layout_info(lay: _core.Layout) -> dict[str, object]:
-    """What ``layouts --json`` says of a layout."""
-    return {
+def flows_of(name: str) -> list[str]:
+    """The flows a shipped layout can be run with (``--flow``): both for a family layout."""
+    out = []
+    for flow in FLOWS:
+        try:
+            _core.Layout.named(name, flow=flow)
+        except ShelfrelayError:
+            continue
+        out.append(flow)
+    return out
+
+
+def layout_info(lay: _core.Layout, flows: list[str] | None = None) -> dict[str, object]:
+    """What ``layouts --json`` says of a layout (with ``flows``, the flows ``--flow`` takes)."""
+    info: dict[str, object] = {
         "name": lay.name, "description": lay.description, "width": lay.width, "height": lay.height,
         "cargo": lay.cargo, "destinations": len(lay.destinations), "parking": len(lay.parking),
+        "flow": "one-way" if lay.one_way else "two-way",
     }
+    if flows is not None:
+        info["flows"] = flows
+    return info
 
 
 def cmd_layouts(args: argparse.Namespace) -> int:
-    """``shelfrelay layouts``: the shipped layouts, or one layout drawn (``--show``); ``--json``
-    for a program."""
+    """``shelfrelay layouts``: the shipped layouts with the flows each takes, or one layout drawn
+    (``--show``, with ``--flow``); ``--json`` for a program."""
     if args.show:
-        lay = resolve_layout(args.show)
+        lay = resolve_layout(args.show, args.flow)
         if args.json:
             echo(json.dumps({**layout_info(lay), "map": lay.to_map().splitlines()}, indent=2))
             return 0
         echo(f"# {lay.name}: {lay.description}".rstrip(": "))
         echo(lay.to_map().rstrip("\n"))
         return 0
-    shipped = [_core.Layout.named(name) for name in _core.layout_names()]
+    if args.flow is not None:
+        raise ParameterError("--flow goes with --show LAYOUT (the listing shows the flows each layout takes)")
+    shipped = [(_core.Layout.named(name), flows_of(name)) for name in _core.layout_names()]
     if args.json:
-        echo(json.dumps([layout_info(lay) for lay in shipped], indent=2))
+        echo(json.dumps([layout_info(lay, flows) for lay, flows in shipped], indent=2))
         return 0
-    for lay in shipped:
+    for lay, flows in shipped:
         echo(
             f"{lay.name:<12} {lay.width:>4} x {lay.height:<4} {lay.cargo:>5} cargo "
-            f"{len(lay.destinations):>3} destinations {len(lay.parking):>3} parking  {lay.description}"
+            f"{len(lay.destinations):>3} destinations {len(lay.parking):>3} parking  "
+            f"--flow {'|'.join(flows) or '-'}  {lay.description}"
         )
     return 0
+
+
+def add_flow(p: argparse.ArgumentParser) -> None:
+    """The ``--flow`` option (of ``run`` and ``layouts --show``)."""
+    p.add_argument(
+        "--flow", choices=FLOWS, default=None,
+        help="one-way | two-way: the flow of a family layout (every shipped preset, or a TOML file "
+             "of tables/places/destinations) over what its file says; default: as the file says. "
+             "A drawn map is refused: draw one-way tracks with ^ v < > (docs/layouts.md)",
+    )
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -196,6 +226,7 @@ def build_parser() -> argparse.ArgumentParser:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     run.add_argument("--layout", default="paper-1", help="shipped layout name or map/TOML file (default paper-1)")
+    add_flow(run)
     run.add_argument(
         "--strategy",
         default="cooperative",
@@ -220,9 +251,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     lay = sub.add_parser("layouts", help="list the shipped layouts, or draw one", description="List the shipped layouts; --show NAME|FILE prints a layout's map.")
     lay.add_argument("--show", metavar="LAYOUT", help="print this layout as a text map")
+    add_flow(lay)
     lay.add_argument("--json", action="store_true",
                      help="print JSON: a list of the shipped layouts (name, description, size, cargo, "
-                          "destinations, parking places), or with --show the layout with its map rows")
+                          "destinations, parking places, flow, flows it takes), or with --show the layout with its map rows")
     lay.set_defaults(func=cmd_layouts)
 
     for mod in PLUGINS:

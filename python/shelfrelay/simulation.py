@@ -22,6 +22,8 @@ __all__ = [
     "require_extra",
     "require_pandas",
     "resolve_fleet",
+    "FLOWS",
+    "check_flow",
     "resolve_layout",
     "resolve_strategies",
     "shown",
@@ -61,18 +63,42 @@ def check_text(value: str, what: str) -> str:
     return value
 
 
-def resolve_layout(layout: str | os.PathLike[str] | Layout) -> Layout:
+#: The flows a family layout (every shipped preset, or a TOML file of tables/places/destinations)
+#: can be given with ``flow=``: ``"two-way"`` tracks (the paper's) or ``"one-way"`` (alleys and
+#: corridors alternate direction, docs/layouts.md).
+FLOWS = ("two-way", "one-way")
+
+
+def check_flow(flow: Any) -> str | None:
+    """``flow`` if it is ``None`` or one of :data:`FLOWS`; else a :class:`ParameterError`."""
+    if flow is None or (isinstance(flow, str) and flow in FLOWS):
+        return flow
+    raise ParameterError(
+        f"invalid parameter flow: {shown(flow)}; allowed: \"two-way\" or \"one-way\" (for a family "
+        "layout: every shipped preset, or a TOML file with tables, places, destinations)"
+    )
+
+
+def resolve_layout(layout: str | os.PathLike[str] | Layout, flow: str | None = None) -> Layout:
     """Turns a layout argument into a :class:`Layout`.
 
     Accepts a ``Layout``, the name of a shipped layout (``"paper-1"``), or the path of a map or
     TOML file. A string that names an existing file, or ends in ``.toml``/``.txt``/``.map`` (any
     case) or contains a path separator, is read as a file (at most 16 MiB; errors name the file);
-    any other string as a shipped name.
+    any other string as a shipped name. ``flow`` (``"two-way"`` or ``"one-way"``) sets the flow of
+    a family layout over what its file says; it is refused for a drawn map and for a ``Layout``
+    (give ``Layout.named(name, flow=...)`` instead).
     """
+    flow = check_flow(flow)
     if isinstance(layout, Layout):
+        if flow is not None:
+            raise ParameterError(
+                f"invalid parameter flow: {flow!r} given with a Layout object, which is built already; "
+                f"give the layout's name or file with flow=, or build it with Layout.named(name, flow={flow!r})"
+            )
         return layout
     if isinstance(layout, os.PathLike):
-        return Layout.from_file(Path(layout))
+        return Layout.from_file(Path(layout), flow=flow)
     if not isinstance(layout, str):
         raise ParameterError(
             f"invalid parameter layout: {layout!r} is a {type(layout).__name__}; "
@@ -82,8 +108,8 @@ def resolve_layout(layout: str | os.PathLike[str] | Layout) -> Layout:
         os.sep in layout or "/" in layout or layout.lower().endswith((".toml", ".txt", ".map"))
     )
     if looks_like_path or (os.path.isfile(layout) and layout not in _core.layout_names()):
-        return Layout.from_file(Path(layout))
-    return Layout.named(layout)
+        return Layout.from_file(Path(layout), flow=flow)
+    return Layout.named(layout, flow=flow)
 
 
 def is_strategy_object(s: Any) -> bool:
@@ -445,6 +471,7 @@ def simulate(
     series: int = 0,
     trace_flush: float = 0,
     cancel: Any = None,
+    flow: str | None = None,
     **params: Any,
 ) -> RunResult:
     """Runs one simulation and returns its :class:`RunResult`.
@@ -453,6 +480,9 @@ def simulate(
 
     Args:
         layout: a shipped layout name, a map/TOML file path, or a :class:`Layout`.
+        flow: ``"one-way"`` or ``"two-way"``: the flow of a family layout (every shipped preset,
+            or a TOML file of tables/places/destinations) over what its file says; ``None``: as
+            the file says. Refused for a drawn map and a :class:`Layout` object.
         strategy: ``"individual"``, ``"cooperative"``, ``"adaptive"`` or ``"relay"`` for every robot, or one tag
             per robot (a mixed fleet: a list, or tags separated by commas). A strategy written in
             Python (an object with ``choose_pick(view)`` and ``choose_drop(view, cargo)``, see
@@ -483,7 +513,7 @@ def simulate(
         StrategyError: a Python strategy raised or answered against the rules (the run ends).
         KeyboardInterrupt: Ctrl-C, within about a second, also while the core runs.
     """
-    lay = resolve_layout(layout)
+    lay = resolve_layout(layout, flow)
     robots = check_robots(robots, lay)
     from shelfrelay.plugins import is_spec
 

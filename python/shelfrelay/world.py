@@ -123,7 +123,7 @@ class World:
     """One run you step through.
 
     Args:
-        layout, strategy, robots, seed, **params: as :func:`shelfrelay.simulate`; a strategy may
+        layout, strategy, robots, seed, flow, **params: as :func:`shelfrelay.simulate`; a strategy may
             be one written in Python (``docs/stepping.md``), wherever a tag goes.
         series_every: record the time series every this many steps (0: not at all). Recording
             costs a few counters per sampled step and changes nothing in the run.
@@ -147,9 +147,10 @@ class World:
         series_every: int = 1,
         trace: bool | str | os.PathLike[str] = False,
         trace_flush: float = 0,
+        flow: str | None = None,
         **params: Any,
     ) -> None:
-        lay = resolve_layout(layout)
+        lay = resolve_layout(layout, flow)
         items, labels = resolve_fleet(strategy, check_robots(robots, lay))
         check_seed(seed)
         live_ms = check_trace(trace, trace_flush)

@@ -19,37 +19,62 @@ impl AsRef<core::layout::Layout> for Layout {
 
 #[pymethods]
 impl Layout {
-    /// A layout shipped with shelfrelay, by name (see `layout_names()`).
+    /// A layout shipped with shelfrelay, by name (see `layout_names()`); `flow` ("two-way" or
+    /// "one-way") sets the family's flow over the shipped one.
     #[staticmethod]
-    fn named(py: Python<'_>, name: &Bound<'_, PyAny>) -> PyResult<Layout> {
+    #[pyo3(signature = (name, flow = None))]
+    fn named(
+        py: Python<'_>,
+        name: &Bound<'_, PyAny>,
+        flow: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Layout> {
         let name = text_arg(name, "layout name")?;
-        enter(py, || core::layout::named::get(&name)).map(Layout)
+        let flow = flow.map(|f| text_arg(f, "flow")).transpose()?;
+        enter(py, || {
+            core::layout::named::get_with_flow(&name, flow.as_deref())
+        })
+        .map(Layout)
     }
 
     /// A layout from a file: a TOML file (`.toml`, any case) or a text map (any other name), at
-    /// most 16 MiB.
+    /// most 16 MiB; `flow` ("two-way" or "one-way") sets a TOML family's flow (refused for a map).
     #[staticmethod]
-    fn from_file(py: Python<'_>, path: &Bound<'_, PyAny>) -> PyResult<Layout> {
+    #[pyo3(signature = (path, flow = None))]
+    fn from_file(
+        py: Python<'_>,
+        path: &Bound<'_, PyAny>,
+        flow: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Layout> {
         let path = path_arg(path)?;
-        enter(py, || core::layout::Layout::from_file(&path)).map(Layout)
+        let flow = flow.map(|f| text_arg(f, "flow")).transpose()?;
+        enter(py, || {
+            core::layout::Layout::from_file_with_flow(&path, flow.as_deref())
+        })
+        .map(Layout)
     }
 
-    /// A layout from text map (`fmt="map"`) or TOML (`fmt="toml"`) text.
+    /// A layout from text map (`fmt="map"`) or TOML (`fmt="toml"`) text; `flow` ("two-way" or
+    /// "one-way") sets a TOML family's flow (refused for a map).
     #[staticmethod]
-    #[pyo3(signature = (text, fmt = None, name = None))]
+    #[pyo3(signature = (text, fmt = None, name = None, flow = None))]
     fn from_text(
         py: Python<'_>,
         text: &Bound<'_, PyAny>,
         fmt: Option<&Bound<'_, PyAny>>,
         name: Option<&Bound<'_, PyAny>>,
+        flow: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Layout> {
         let text = text_arg(text, "layout text")?;
         let fmt = fmt.map_or(Ok("map".into()), |f| text_arg(f, "layout format"))?;
         let name = name.map_or(Ok("custom".into()), |n| text_arg(n, "layout name"))?;
-        enter(py, move || match fmt.as_str() {
-            "map" => core::layout::map::parse_map(&name, "<string>", &text),
-            "toml" => core::layout::params::parse_toml(&name, "<string>", &text),
-            other => Err(core::Error::UnknownName {
+        let flow = flow.map(|f| text_arg(f, "flow")).transpose()?;
+        enter(py, move || match (fmt.as_str(), flow.as_deref()) {
+            ("map", Some(f)) => Err(core::layout::params::flow_on_map("<string>", f)),
+            ("map", None) => core::layout::map::parse_map(&name, "<string>", &text),
+            ("toml", flow) => {
+                core::layout::params::parse_toml_with_flow(&name, "<string>", &text, flow)
+            }
+            (other, _) => Err(core::Error::UnknownName {
                 kind: "layout format",
                 name: other.into(),
                 valid: vec!["map".into(), "toml".into()],

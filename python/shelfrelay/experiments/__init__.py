@@ -67,6 +67,7 @@ def sweep(
     resume: bool = False,
     force: bool = False,
     python_strategies: bool = True,
+    flows: Sequence[str] | str | None = None,
 ) -> Any:
     """Runs every combination of layouts x parameter values x strategies x robots x seeds.
 
@@ -92,6 +93,8 @@ def sweep(
             an existing file with rows is refused, so that no results are lost by mistake).
         python_strategies: False refuses Python strategies named by file or module (for grids
             from others: loading one runs its code).
+        flows: ``"one-way"``, ``"two-way"`` or both: every (family) layout in each flow, called
+            ``NAME (FLOW)`` in the rows (a sweep file's ``flows``); ``None``: as its file says.
 
     Returns:
         One dict per run in grid order (``run``, ``layout``, ``strategy``, ``robots``, ``seed``,
@@ -103,7 +106,8 @@ def sweep(
     """
     if as_frame:
         require_pandas("sweep(as_frame=True)")
-    grid = make_grid(layouts, strategies, robots, seeds, params, python_strategies=python_strategies)
+    grid = make_grid(layouts, strategies, robots, seeds, params, python_strategies=python_strategies,
+                     flows=flows)
     jobs = check_backend(backend, jobs, scheduler)
     results = None
     with ExitStack() as stack:

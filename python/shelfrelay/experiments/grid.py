@@ -9,6 +9,7 @@ against the layouts' parking places), so a bad input fails before the first run 
 The sweep file (TOML, see ``docs/sweeps.md``)::
 
     layouts = ["paper-1", "my.txt"]      # names or files (relative to this file's folder)
+    flows = ["two-way", "one-way"]       # optional: each family layout in each flow
     strategies = ["individual", "cooperative"]
     robots = "1-5"                       # or [1, 2, 5] or 3
     seeds = 10                           # seeds 1..10, or a list [1, 5, 9], or "1-10"
@@ -20,6 +21,7 @@ The sweep file (TOML, see ``docs/sweeps.md``)::
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import itertools
 import os
@@ -41,6 +43,7 @@ from shelfrelay.exceptions import (
 from shelfrelay.plugins import SPEC_FORMS, check_allowed, is_spec, load_strategy, rebase
 from shelfrelay.simulation import (
     FLOAT_PARAMS,
+    FLOWS,
     MAX_SEED,
     check_strategy_object,
     param_pairs,
@@ -69,7 +72,7 @@ DEFAULT_STRATEGIES = ["individual", "cooperative"]
 DEFAULT_ROBOTS = [1, 2, 3, 4, 5]
 DEFAULT_SEEDS = list(range(1, 11))
 
-SWEEP_KEYS = {"layouts", "strategies", "robots", "seeds", "params", "title"}
+SWEEP_KEYS = {"layouts", "flows", "strategies", "robots", "seeds", "params", "title"}
 
 _PAPER_NAMES = {"paper-1": "Configuration 1", "paper-2": "Configuration 2"}
 _SHORT = {"individual": "Ind", "cooperative": "Coop"}
@@ -99,8 +102,10 @@ def param_defaults() -> dict[str, str]:
 class LayoutSpec:
     """A resolved layout that can travel to another process: a shipped name, or a file's text.
 
-    ``label`` is what the results call it (the name, or the path as the user wrote it); ``load()``
-    rebuilds the :class:`Layout` (on a Dask worker too, which may not see the file).
+    ``label`` is what the results call it (the name, or the path as the user wrote it, followed by
+    `` (one-way)`` or `` (two-way)`` when the grid sets the flow); ``load()`` rebuilds the
+    :class:`Layout` (on a Dask worker too, which may not see the file). ``flow`` is the family
+    layout's flow set over its file (``None``: as the file says).
     """
 
     label: str
@@ -109,14 +114,25 @@ class LayoutSpec:
     fmt: str = "map"
     layout_name: str = "custom"
     parking: int = 0
+    flow: str | None = None
 
     def load(self) -> Layout:
         """The :class:`Layout` this spec describes."""
         if self.name is not None:
-            return Layout.named(self.name)
+            return Layout.named(self.name, flow=self.flow)
         if self.text is None:
             raise InternalError(f"layout spec {self.label!r} has neither a name nor a text")
-        return Layout.from_text(self.text, fmt=self.fmt, name=self.layout_name)
+        return Layout.from_text(self.text, fmt=self.fmt, name=self.layout_name, flow=self.flow)
+
+    def with_flow(self, flow: str) -> LayoutSpec:
+        """This layout in ``flow``, labelled ``LABEL (FLOW)``; a :class:`LayoutError` for a drawn
+        map (its file draws the flow)."""
+        spec = dataclasses.replace(self, label=f"{self.label} ({flow})", flow=flow)
+        try:
+            spec.load()
+        except ShelfrelayError as e:
+            raise LayoutError(f"{self.label}: {e}") from None
+        return spec
 
 
 def resolve_layout_spec(layout: str | os.PathLike[str], base_dir: Path | None = None) -> LayoutSpec:
@@ -436,6 +452,7 @@ def make_grid(
     title: str = "",
     where: str = "",
     python_strategies: bool = True,
+    flows: Iterable[str] | str | None = None,
 ) -> Grid:
     """Builds and validates a :class:`Grid`.
 
@@ -452,6 +469,9 @@ def make_grid(
         where: prefix of every error message (e.g. the sweep file's name).
         python_strategies: False refuses Python strategies named by file or module (loading one
             runs its code: a grid naming one is trusted like a script).
+        flows: ``"one-way"``, ``"two-way"`` or both (a list, or separated by commas): every
+            layout in each flow, labelled ``LAYOUT (FLOW)``; family layouts only (every shipped
+            preset, a TOML file of tables/places/destinations). ``None``: as each file says.
 
     Raises:
         UnknownNameError, ParameterError, LayoutError: naming the bad key and value.
@@ -466,17 +486,25 @@ def make_grid(
     layout_items = list(layouts)
     if not layout_items:
         raise ParameterError(f"{pre}invalid layouts: the list is empty")
+    flow_list: list[str | None] = [None] if flows is None else _as_list(flows, f"{pre}invalid flows")
+    for f in set(flow_list) - {None, *FLOWS}:
+        raise ParameterError(f'{pre}invalid flows: {shown(f)} is not a flow; allowed: "two-way", "one-way"')
     specs: list[LayoutSpec] = []
     for item in layout_items:
         if not isinstance(item, (str, os.PathLike)):
             raise ParameterError(f"{pre}invalid layouts: {item!r} is not a layout name or a path")
         try:
-            spec = resolve_layout_spec(item, base_dir)
+            base = resolve_layout_spec(item, base_dir)
         except ShelfrelayError as e:
             raise type(e)(f"{pre}layouts: {e}") from None
-        if any(s.label == spec.label for s in specs):
-            raise ParameterError(f"{pre}invalid layouts: {spec.label!r} is given twice")
-        specs.append(spec)
+        for flow in flow_list:
+            try:
+                spec = base if flow is None else base.with_flow(flow)
+            except ShelfrelayError as e:
+                raise type(e)(f"{pre}flows: {e}") from None
+            if any(s.label == spec.label for s in specs):
+                raise ParameterError(f"{pre}invalid layouts: {spec.label!r} is given twice")
+            specs.append(spec)
     tags = _as_list(strategies, f"{pre}invalid strategies")
     try:
         for t in tags:
@@ -568,4 +596,5 @@ def load_sweep_file(path: str | os.PathLike[str], python_strategies: bool = True
         title=title,
         where=str(p),
         python_strategies=python_strategies,
+        flows=data.get("flows"),
     )
