@@ -95,6 +95,12 @@ impl Layout {
         self.0.description.clone()
     }
 
+    /// Whether some track of the layout is one-way (a drawn `^ v < >`, or `flow = "one-way"`).
+    #[getter]
+    fn one_way(&self) -> bool {
+        self.0.is_one_way()
+    }
+
     /// Width of the grid in cells (including the destination column).
     #[getter]
     fn width(&self) -> u32 {
