@@ -367,7 +367,7 @@ def test_contradictions_section(small: tuple[Path, str]) -> None:
     assert "(size: " in lines[0] and "(size: " in lines[1]
 
     # The cells no reading reaches: in both files, and their paper numbers are Table 3's.
-    assert "## Cells of Table 3 no reading of the text reaches" in text
+    assert "## Inconsistencies of the paper: cells of Table 3 no reading of the text reaches" in text
     for u in paper_mod.UNREACHED:
         assert f"- {u.line()}" in text and f"<li>{html.escape(u.line())}</li>" in page
     five = paper_mod.UNREACHED[0].paper

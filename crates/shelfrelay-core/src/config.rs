@@ -200,7 +200,7 @@ pub const PARAMS: &[(&str, &str)] = &[
     ("tr_count", "busy | ops | move | move_handling: what TR, TRtotal and %EU count (busy steps, operations, MOVEs, MOVEs + 2 per pick or drop)"),
     ("turntable_handling", "facing | any: on a turntable a robot handles cargo only facing along y (turn first), or from any side"),
     ("parking", "corridor | depot: robots park on the track's parking places, or in a depot beside the first one"),
-    ("withdrawal", "conflict | deadlock: a robot blocked again after withdraw_after replans withdraws away from the blocked cell, or every robot of a deadlock withdraws away from its own destination (the text)"),
+    ("withdrawal", "conflict | deadlock: a robot blocked again after withdraw_after replans withdraws, or every robot of a deadlock withdraws (the text's trigger); where to: withdraw_away"),
     ("withdraw_away", "blocked | destination: a withdrawal drives away from the cell found blocked, or its first step away from the robot's own destination (the text; always so with withdrawal=deadlock)"),
     ("return_to", "first | own: with no work a robot returns to the first free parking place, or to its own (the text)"),
     ("eu_count", "tr | steps: %EU is the share of what TR counts done without cargo, or of the busy steps"),

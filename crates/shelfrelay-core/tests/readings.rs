@@ -1,6 +1,6 @@
-//! The readings of the paper added as parameters in fidelity round 3: `withdrawal`, `return_to`
-//! and `eu_count` (docs/model.md quotes the text behind each). Their defaults keep the model's
-//! behaviour; these tests pin what each alternative does.
+//! The readings of the paper added as parameters in fidelity rounds 3 and 4: `withdrawal`,
+//! `withdraw_away`, `return_to` and `eu_count` (docs/model.md quotes the text behind each). Their
+//! defaults keep the model's behaviour; these tests pin what each alternative does.
 
 use shelfrelay_core::{
     config::Params,

@@ -237,29 +237,32 @@ class Unreached:
 #: cell in ``cells.csv``; the paper's numbers are recomputed from ``paper_table3.csv`` by a test).
 UNREACHED = [
     Unreached(
-        "TR and TRtotal with 5 robots: Configuration 1 individual and cooperative 39-44% below the paper "
-        "and Configuration 2 individual 20-26% below on every seed set, Configuration 2 cooperative "
-        "13-22% below",
+        "TR and TRtotal with 5 robots: Configuration 1 individual 35-38% and cooperative 36-42% below the "
+        "paper on every seed set, Configuration 2 individual 13-18% below (out on 4 of 5 sets) and "
+        "cooperative 12-16% below (out on 2 of 5)",
         "the paper's TR rises from 4 to 5 robots in every series (Configuration 1 Ind 906 -> 1198, "
         "+32.2%; Coop 531 -> 671, +26.4%; Configuration 2 Ind 875 -> 1041, +19.0%; Coop 708 -> 787, "
         "+11.2%) while its T_total barely moves or rises (Configuration 1 Ind 2756 -> 2820, Coop "
         "1853 -> 1957): the fifth robot adds 2366, 1231, 1705 and 1103 moves to TRtotal and no speed",
-        "Ours falls from 4 to 5 robots under every reading offered (shelfrelay readings, every "
-        "alternative, five seed sets); no sentence of the text gives a fifth robot extra moves, and "
+        "Ours falls from 4 to 5 robots under every reading offered (shelfrelay readings --seeds 1-10 "
+        "--sets 5, every alternative, the text's withdrawal and return to each robot's own parking "
+        "place included); no sentence of the text gives a fifth robot extra moves, and "
         "the text has the cooperative robots of Configuration 1 one per alley (\"only 5 corridors "
         "are available for the robots working in a cooperative mode\"), so the fifth works an alley "
         "of its own",
     ),
     Unreached(
         "Cooperative, 1 robot: T_total 14% (Configuration 1) and 13% (Configuration 2) below the "
-        "paper, TR 7-10% above, on every seed set",
+        "paper, TR 7-10% above, on every seed set (within 15%, not within 5%)",
         "a lone robot never waits, so these cells are geometry and cost alone; the paper's "
         "individual robot matches ours within 1% (T_total 5145, TR 1156 in Configuration 1)",
         "The paper's lone cooperative robot takes about 4.3 steps more per pick than ours in both "
         "configurations, about half a handling edge ((gp + gm)/2 = 4.5), while the text gives one "
         "handling cost for every pick and drop of both strategies (\"cargo handling = 9 (where "
         "positioning gp = 5 and manipulation gm = 4)\"): no reading of the text adds a cost to "
-        "cooperative handling only. Of the readings of how a cooperative robot chooses, coop_hold = "
-        "task doubles the time and coop_pick = nearest shortens it (shelfrelay readings)",
+        "cooperative handling only; the one sentence on the cost of cooperating counts operations, not "
+        "their cost (\"requires the available robot to perform unnecessary drop and pick operations\", "
+        "which the model does). Of the readings of how a cooperative robot chooses, coop_hold = task "
+        "doubles the time and coop_pick = nearest shortens it (shelfrelay readings)",
     ),
 ]

@@ -261,7 +261,7 @@ FIGURE_OF = {"T_total": "Figure 8", "TR": "Figure 9", "TRtotal": "Figure 10", "E
 
 
 #: The heading of the cells no reading of the text reaches (table.md and report.html).
-UNREACHED_HEADING = "Cells of Table 3 no reading of the text reaches"
+UNREACHED_HEADING = "Inconsistencies of the paper: cells of Table 3 no reading of the text reaches"
 
 
 def paper_markdown(cells: Sequence[Cell], goals: Targets) -> str:
