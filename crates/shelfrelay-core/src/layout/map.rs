@@ -10,6 +10,7 @@
 //! Lines starting with `#` are comments; short lines are padded with walls on the right. Lines may
 //! end in LF, CRLF or CR; a leading UTF-8 byte order mark is skipped.
 
+pub use super::text::lines;
 use super::{Axis, Cell, Flow, Layout, Pos};
 use crate::error::{Error, Result};
 
@@ -56,7 +57,7 @@ pub fn cell_char(c: Cell) -> char {
 /// ```
 pub fn parse_map(name: &str, source: &str, text: &str) -> Result<Layout> {
     if super::movingai::is_movingai(text) {
-        return super::movingai::load(name, source, text);
+        return load_movingai(name, source, text);
     }
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     // The map's rows are the lines that are not comments; blank rows at the start and end are
@@ -167,28 +168,17 @@ pub fn parse_map(name: &str, source: &str, text: &str) -> Result<Layout> {
     Layout::from_cells(name, "", width as u32, height as u32, cells, parking_cells)
 }
 
-/// The lines of `text`, each without its line end: LF, CRLF or a lone CR (as `str::lines`, which
-/// knows only LF and CRLF). A line end at the very end does not start another line.
-pub fn lines(text: &str) -> impl Iterator<Item = &str> {
-    let mut rest = (!text.is_empty()).then_some(text);
-    std::iter::from_fn(move || {
-        let s = rest?;
-        match s.find(['\r', '\n']) {
-            Some(i) => {
-                let end = if s[i..].starts_with("\r\n") {
-                    i + 2
-                } else {
-                    i + 1
-                };
-                rest = (end < s.len()).then(|| &s[end..]);
-                Some(&s[..i])
-            }
-            None => {
-                rest = None;
-                Some(s)
-            }
-        }
-    })
+/// Loads a MovingAI map as a checked [`Layout`] with the default conversion
+/// ([`super::movingai::convert`]).
+///
+/// Errors: those of the conversion, and any check of [`Layout::from_cells`] the converted map
+/// fails (named as found in the converted map).
+fn load_movingai(name: &str, source: &str, text: &str) -> Result<Layout> {
+    use super::movingai::{convert, describe, ImportOptions};
+    let (map, r) = convert(source, text, &ImportOptions::default())?;
+    let mut layout = parse_map(name, &format!("{source} (converted)"), &map)?;
+    layout.description = describe(&r);
+    Ok(layout)
 }
 
 #[cfg(test)]

@@ -8,6 +8,7 @@ pub mod map;
 pub mod movingai;
 pub mod named;
 pub mod params;
+mod text;
 
 use crate::error::{Error, Result};
 use serde::Serialize;

@@ -38,14 +38,12 @@
 //! The grid gets a one-cell wall border, so coordinates of the result are those of the (oriented)
 //! map plus one.
 
-use super::map::parse_map;
-use super::Layout;
 use crate::error::{Error, Result};
 
 /// Whether `text` is a MovingAI map: its first non-blank line is `type octile` (any case).
 pub fn is_movingai(text: &str) -> bool {
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    super::map::lines(text)
+    super::text::lines(text)
         .map(str::trim)
         .find(|l| !l.is_empty())
         .is_some_and(|l| {
@@ -492,20 +490,15 @@ fn spread(items: &[usize], n: Option<usize>) -> Vec<usize> {
     }
 }
 
-/// Loads a MovingAI map as a checked [`Layout`] with the default conversion.
-///
-/// Errors: those of [`convert`], and any check of [`Layout::from_cells`] the converted map fails
-/// (named as found in the converted map).
-pub fn load(name: &str, source: &str, text: &str) -> Result<Layout> {
-    let (map, r) = convert(source, text, &ImportOptions::default())?;
-    let mut layout = parse_map(name, &format!("{source} (converted)"), &map)?;
-    layout.description = format!(
+/// The description of a layout converted with the default choices, from what the conversion
+/// kept (the layout itself is parsed by [`super::map::parse_map`], which calls the conversion).
+pub fn describe(r: &ImportReport) -> String {
+    format!(
         "MovingAI map converted{}: {} shelves of {} blocked cells, {} destinations, {} parking places",
         if r.transposed { " (transposed)" } else { "" },
         r.shelves,
         r.blocked,
         r.destinations,
         r.parking
-    );
-    Ok(layout)
+    )
 }

@@ -13,7 +13,7 @@ pub(super) fn read(source: &str, text: &str) -> Result<(usize, usize, Vec<Vec<u8
         column,
         message,
     };
-    let mut lines = crate::layout::map::lines(text)
+    let mut lines = crate::layout::text::lines(text)
         .enumerate()
         .map(|(i, l)| (i + 1, l));
     let (mut height, mut width) = (None, None);

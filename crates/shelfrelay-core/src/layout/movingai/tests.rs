@@ -16,7 +16,7 @@ fn transposes_left_right_aisles_and_loads() {
     let (map, rep) = convert("tiny.map", TINY, &ImportOptions::default()).unwrap();
     assert!(rep.transposed, "{map}");
     assert_eq!(rep.shelves, 12, "{map}");
-    let l = load("tiny", "tiny.map", TINY).unwrap();
+    let l = crate::layout::map::parse_map("tiny", "tiny.map", TINY).unwrap();
     assert_eq!(l.shelves().len(), 12);
     assert!(!l.destinations().is_empty());
     assert!(!l.parking().is_empty());
