@@ -38,7 +38,7 @@ from shelfrelay.experiments.runner import (
     read_results,
     run_grid,
 )
-from shelfrelay.simulation import require_pandas
+from shelfrelay.checks import require_pandas
 
 __all__ = [
     "Experiment",
@@ -221,7 +221,6 @@ def run_experiment(
     """
     import time
 
-    from shelfrelay import __version__
     from shelfrelay.report import write_report
 
     if grid.lifelong:
@@ -273,7 +272,7 @@ def run_experiment(
             f"shelfrelay sweep{': ' + grid.title if grid.title else ''}")
         report = write_report(
             d, rows, params=grid.varied_columns, all_params=all_param_values(grid), command=command,
-            version=__version__, paper=paper, title=title, six_robot_rows=six_rows, notes=notes,
+            version=_core.__version__, paper=paper, title=title, six_robot_rows=six_rows, notes=notes,
             formats=formats, series=series,
         )
     return Experiment(grid, rows, report, d, csv_path, time.perf_counter() - t0, len(six_rows))

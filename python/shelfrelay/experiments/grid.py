@@ -33,6 +33,14 @@ from typing import Any
 
 from shelfrelay import _core
 from shelfrelay._core import Layout
+from shelfrelay.checks import (
+    FLOAT_PARAMS,
+    FLOWS,
+    MAX_SEED,
+    check_strategy_object,
+    param_pairs,
+    shown,
+)
 from shelfrelay.exceptions import (
     InternalError,
     LayoutError,
@@ -41,14 +49,6 @@ from shelfrelay.exceptions import (
     UnknownNameError,
 )
 from shelfrelay.plugins import SPEC_FORMS, check_allowed, is_spec, load_strategy, rebase
-from shelfrelay.simulation import (
-    FLOAT_PARAMS,
-    FLOWS,
-    MAX_SEED,
-    check_strategy_object,
-    param_pairs,
-    shown,
-)
 
 __all__ = [
     "DEFAULT_LAYOUTS",

@@ -12,27 +12,44 @@ appended to ``results.csv`` at once (fsynced, after the rows already there), and
 replaced atomically by the grid-ordered one at the end, so an interrupted or killed sweep keeps
 every finished row and ``resume`` runs only the missing ones. One process at a time writes into an
 output directory (:func:`output_lock`).
+
+The results file's columns are in :mod:`shelfrelay.experiments.columns`, its writing in
+:mod:`shelfrelay.experiments.results` (their names re-exported here).
 """
+
 
 from __future__ import annotations
 
-import csv
-import io
-import json
 import math
 import os
-import tempfile
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ThreadPoolExecutor, wait
-from contextlib import contextmanager, suppress
-from pathlib import Path
+from contextlib import contextmanager
 from typing import Any
 
 from shelfrelay import _core
+from shelfrelay.checks import resolve_fleet, shown
 from shelfrelay.exceptions import ParameterError, ShelfrelayError, StrategyError
 from shelfrelay.experiments.grid import Grid, LayoutSpec, Run
 from shelfrelay.plugins import is_spec
-from shelfrelay.simulation import resolve_fleet, shown
+from shelfrelay.result import METRIC_NAMES  # noqa: F401  (re-exported)
+from shelfrelay.experiments.columns import (  # noqa: F401  (re-exported: they were defined here)
+    ID_COLUMNS,
+    METRIC_COLUMNS,
+    ORDER_COLUMNS,
+    columns_for,
+    core_default,
+    row_from_result,
+)
+from shelfrelay.experiments.results import (  # noqa: F401  (re-exported: they were defined here)
+    LOCK_NAME,
+    ResultsFile,
+    atomic_write,
+    check_output_dir,
+    check_output_file,
+    output_lock,
+    read_results,
+)
 
 __all__ = [
     "BACKENDS",
@@ -57,83 +74,6 @@ __all__ = [
 
 BACKENDS = ("local", "dask")
 
-#: Metric columns of ``results.csv`` after the run's identity and its parameter columns.
-METRIC_COLUMNS = [
-    "T_total",
-    "T_parked",
-    "TR",
-    "TRtotal",
-    "EU",
-    "TR_moves",
-    "TR_busy",
-    "moves",
-    "waits",
-    "wait_steps",
-    "replans",
-    "withdrawals",
-    "deadlocks",
-    "handovers",
-    "deliveries",
-    "delivered",
-    "cargo",
-    "robots_working",
-    "steps",
-    "finished",
-    "outcome",
-    "reason",
-]
-ID_COLUMNS = ["run", "layout", "strategy", "robots", "seed"]
-#: The columns a sweep with arriving orders adds after the metrics (see ``RunResult.orders``;
-#: empty in a batch run's row).
-ORDER_COLUMNS = [
-    "throughput",
-    "offered",
-    "lead_mean",
-    "lead_p50",
-    "lead_p95",
-    "lead_max",
-    "backlog",
-    "backlog_mean",
-    "backlog_max",
-    "oldest_waiting",
-    "saturated",
-    "util_moving",
-    "util_handling",
-    "util_waiting",
-    "util_idle",
-    "util_parked",
-]
-_ORDER_FLOAT = {"throughput", "offered", "lead_mean", "backlog_mean", "util_moving", "util_handling",
-                "util_waiting", "util_idle", "util_parked"}
-#: The metric columns of the results files (``results.csv``, parquet, ``sweep()`` rows,
-#: ``RunResult.to_frame()``) and the key of each in ``RunResult.metrics``: the files use the
-#: paper's names (``T_total``, ``TR``, ``EU``), Python the lowercase ones (``t_total``, ``tr``,
-#: ``eu``). Also exported as ``shelfrelay.METRIC_NAMES``.
-_METRIC_KEYS = {
-    "T_total": "t_total",
-    "T_parked": "t_parked",
-    "TR": "tr",
-    "TRtotal": "tr_total",
-    "EU": "eu",
-    "TR_moves": "tr_moves",
-    "TR_busy": "tr_busy",
-    "moves": "moves",
-    "waits": "waits",
-    "wait_steps": "wait_steps",
-    "replans": "replans",
-    "withdrawals": "withdrawals",
-    "deadlocks": "deadlocks",
-    "handovers": "handovers",
-    "deliveries": "deliveries",
-}
-METRIC_NAMES = _METRIC_KEYS
-"""The metric columns of the results files (``T_total``, ``TR``, ``EU``, ...) and the key of each
-in ``RunResult.metrics`` (``t_total``, ``tr``, ``eu``, ...): ``{"T_total": "t_total", ...}``."""
-_INT = {"run", "robots", "seed", "TRtotal", "moves", "waits", "wait_steps", "replans", "withdrawals", "deadlocks",
-        "handovers", "deliveries", "delivered", "cargo", "robots_working", "steps"}
-_OPT_INT = {"T_total", "T_parked"}
-_FLOAT = {"TR", "EU", "TR_moves", "TR_busy"}
-
 ProgressFn = Callable[[int], None]
 
 
@@ -143,416 +83,6 @@ def default_jobs() -> int:
         return max(1, len(os.sched_getaffinity(0)))
     except AttributeError:  # not on Linux
         return max(1, os.cpu_count() or 1)
-
-
-def columns_for(grid: Grid) -> list[str]:
-    """The columns of ``results.csv`` for this grid."""
-    extra = ORDER_COLUMNS if grid.lifelong else []
-    return [*ID_COLUMNS, *grid.param_columns, *METRIC_COLUMNS, *extra]
-
-
-def _param_value(text: str) -> int | float | str:
-    if text.lstrip("-").isdigit():
-        return int(text)
-    try:
-        return float(text) if "." in text else text
-    except ValueError:
-        return text
-
-
-def row_from_result(run: Run, result_json: str, param_columns: Sequence[str]) -> dict[str, Any]:
-    """One row of the results (typed values) from a run and the core's result JSON."""
-    d = json.loads(result_json)
-    m = d["metrics"]
-    row: dict[str, Any] = {
-        "run": run.index,
-        "layout": run.layout,
-        "strategy": run.strategy,
-        "robots": run.robots,
-        "seed": run.seed,
-    }
-    for c in param_columns:
-        # Order parameters are not among the model's: the run's own setting or the default.
-        value = d["params"].get(c, dict(run.params).get(c, core_default(c)))
-        row[c] = _param_value(str(value))
-    for col, key in _METRIC_KEYS.items():
-        row[col] = m[key]
-    for col in _FLOAT:
-        row[col] = float(row[col])
-    row["delivered"] = d["delivered"]
-    row["cargo"] = d["cargo"]
-    row["robots_working"] = sum(1 for s in d["robot_stats"] if s["picks"] > 0)
-    row["steps"] = d["steps"]
-    row["finished"] = bool(d["finished"])
-    row["outcome"] = d["outcome"]
-    row["reason"] = d["reason"]
-    o = d.get("orders")
-    if o is not None:
-        for c in ORDER_COLUMNS:
-            if c.startswith("util_"):
-                row[c] = o["utilization"][c[len("util_"):]]
-            else:
-                row[c] = o[c]
-    return row
-
-
-def core_default(name: str) -> str:
-    """A parameter's default value as text."""
-    return next(d for n, d, _ in _core.param_info() if n == name)
-
-
-def _to_text(value: Any) -> str:
-    if value is None:
-        return ""
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, float):
-        return repr(value)
-    return str(value)
-
-
-def _from_text(column: str, text: str) -> Any:
-    if column in _INT:
-        return int(text)
-    if column in _OPT_INT:
-        return int(text) if text else None
-    if column in _FLOAT:
-        return float(text)
-    if column in ORDER_COLUMNS:
-        if text == "":
-            return None
-        if column == "saturated":
-            return text == "true"
-        return float(text) if column in _ORDER_FLOAT else int(text)
-    if column == "finished":
-        if text not in ("true", "false"):
-            raise ValueError(f"finished is {text!r}")
-        return text == "true"
-    if column in ID_COLUMNS or column in METRIC_COLUMNS:
-        return text
-    return _param_value(text)  # a parameter column
-
-
-def check_output_dir(out: str | os.PathLike[str]) -> Path:
-    """Creates the output directory if needed and checks that files can be written into it.
-
-    Raises :class:`ParameterError` naming the directory when it cannot be written.
-    """
-    d = Path(out)
-    try:
-        d.mkdir(parents=True, exist_ok=True)
-        probe = d / ".shelfrelay-write-test"
-        probe.write_text("", encoding="utf-8")
-        probe.unlink()
-    except OSError as e:
-        raise ParameterError(
-            f"cannot write to the output directory {d}: {e.strerror or e}"
-        ) from None
-    return d
-
-
-#: The lock file of an output directory (see :func:`output_lock`).
-LOCK_NAME = ".shelfrelay.lock"
-
-
-@contextmanager
-def output_lock(out: str | os.PathLike[str]) -> Iterator[Path]:
-    """Holds the output directory ``out`` for this process while the block runs.
-
-    A second sweep writing to the same directory would interleave rows and race on the temporary
-    files, so it is refused with :class:`ParameterError` "DIR is in use by process N". The lock is
-    an ``flock`` on ``DIR/.shelfrelay.lock`` (which holds the owner's pid, for that message): the
-    kernel drops it when the owner exits, even by SIGKILL, so a lock left by a dead process never
-    blocks (the pid in its file is ignored then). The file is removed when the block ends (a
-    process that finds the file it locked removed or replaced meanwhile locks the new one).
-    Where ``fcntl`` is missing (Windows) there is no lock.
-    """
-    d = Path(out)
-    try:
-        import fcntl
-    except ImportError:  # not POSIX: no lock
-        yield d
-        return
-    path = d / LOCK_NAME
-    while True:
-        try:
-            fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
-        except OSError as e:
-            raise ParameterError(f"cannot create the lock file {path}: {e.strerror or e}") from None
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            owner = os.pread(fd, 32, 0).decode("ascii", "replace").strip()
-            os.close(fd)
-            who = f"process {owner}" if owner.isdigit() else "another process"
-            raise ParameterError(
-                f"{d} is in use by {who} (another reproduce or sweep writing there); wait until it "
-                "ends, or use another --out directory"
-            ) from None
-        except BaseException:
-            os.close(fd)
-            raise
-        try:
-            same = os.fstat(fd).st_ino == os.stat(path).st_ino
-        except OSError:
-            same = False
-        if same:
-            break
-        os.close(fd)  # the owner before us removed this file as it ended: lock the new one
-    try:
-        os.ftruncate(fd, 0)
-        os.pwrite(fd, f"{os.getpid()}\n".encode("ascii"), 0)
-        try:
-            yield d
-        finally:
-            with suppress(OSError):
-                os.unlink(path)  # still locked by us: nobody else holds this file
-    finally:
-        os.close(fd)  # releases the flock
-
-
-def _fsync_dir(d: Path) -> None:
-    """Makes a rename in ``d`` durable (a no-op where directories cannot be opened)."""
-    try:
-        fd = os.open(d, os.O_RDONLY)
-    except OSError:
-        return
-    try:
-        os.fsync(fd)
-    except OSError:
-        pass
-    finally:
-        os.close(fd)
-
-
-def _umask() -> int:
-    """This process's umask (read from /proc where it can be, without changing it; else set and
-    put back at once)."""
-    try:
-        with open("/proc/self/status", encoding="ascii") as f:
-            for line in f:
-                if line.startswith("Umask:"):
-                    return int(line.split()[1], 8)
-    except (OSError, ValueError):
-        pass
-    mask = os.umask(0o022)
-    os.umask(mask)
-    return mask
-
-
-def atomic_write(path: Path, write: Callable[[io.TextIOBase], None]) -> None:
-    """Replaces ``path`` with what ``write`` writes, atomically: a temporary file in the same
-    directory, fsynced, then renamed over ``path``. A kill at any moment leaves either the old file
-    or the new one, whole (and maybe a stray ``.*.tmp`` file, removed by the next
-    :class:`ResultsFile` in that directory)."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        # mkstemp makes the file 0600; the result gets the mode any new file of the user gets.
-        with suppress(OSError, AttributeError):
-            os.fchmod(fd, 0o666 & ~_umask())
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
-            write(fh)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        with suppress(OSError):
-            os.unlink(tmp)
-        raise
-    _fsync_dir(path.parent)
-
-
-def check_output_file(path: str | os.PathLike[str], what: str | None = None) -> Path:
-    """Checks, before a long computation, that the file ``path`` can be written later: its folder
-    exists, it is not a folder, and it (or its folder, for a new file) is writable.
-
-    Raises :class:`ParameterError` "cannot write WHAT: why" (``what`` defaults to the path).
-    """
-    p = Path(path)
-    name = what or str(p)
-    if p.is_dir():
-        raise ParameterError(f"cannot write {name}: it is a directory")
-    if not p.parent.is_dir():
-        raise ParameterError(f"cannot write {name}: the folder {p.parent} does not exist")
-    if not os.access(p if p.exists() else p.parent, os.W_OK):
-        raise ParameterError(f"cannot write {name}: permission denied")
-    return p
-
-
-class ResultsFile:
-    """``results.csv`` written as runs finish, never losing a finished row.
-
-    The file holding finished rows is never truncated nor rewritten in place: new rows are appended
-    after the old ones (flushed and fsynced per chunk), and :meth:`finalize` writes the grid-ordered
-    file to a temporary file and renames it over the old one. So a kill at any moment (SIGKILL
-    included) keeps every row that was written; ``resume`` reads them back (a line cut off by the
-    kill is dropped and its run done again).
-
-    Without ``resume``, an existing ``results.csv`` with rows is refused unless ``force`` (then it
-    is replaced when the first new rows are written). With ``resume``, :meth:`kept_rows` refuses a
-    file holding runs that are not part of the grid (keeping them would mean dropping them).
-    """
-
-    def __init__(
-        self,
-        path: str | os.PathLike[str],
-        columns: Sequence[str],
-        *,
-        resume: bool = False,
-        force: bool = False,
-    ):
-        """Checks ``path`` for ``columns``; with ``resume`` reads the rows already there.
-
-        Nothing is written until rows are appended or :meth:`finalize` runs.
-        """
-        self.path = Path(path)
-        self.columns = list(columns)
-        self.resume = resume
-        self.existing: list[dict[str, Any]] = []
-        self._text_ok = True  # the file ends with a whole line (nothing to repair before appending)
-        self._fh: Any = None
-        self._writer: Any = None
-        for stray in self.path.parent.glob(f".{self.path.name}.*.tmp"):
-            with suppress(OSError):
-                stray.unlink()  # left by a process killed inside atomic_write
-        if resume:
-            if self.path.exists():
-                self.existing = self._read()
-        elif not force and self._has_rows():
-            raise ParameterError(
-                f"{self.path} already exists and holds results; use --resume (resume=True) to keep "
-                "its rows and run only the missing ones, or --force (force=True) to replace it"
-            )
-
-    def _has_rows(self) -> bool:
-        """Whether the file exists with anything after its first line (a header alone is not
-        worth keeping)."""
-        try:
-            with self.path.open("rb") as fh:
-                head = fh.read(1 << 16)
-        except FileNotFoundError:
-            return False
-        except OSError as e:
-            raise ParameterError(f"cannot read {self.path}: {e.strerror or e}") from None
-        end = head.find(b"\n")
-        return bool(head) and (end == -1 or len(head) > end + 1)
-
-    def _read(self) -> list[dict[str, Any]]:
-        try:
-            data = self.path.read_bytes()
-        except OSError as e:
-            raise ParameterError(f"cannot resume: cannot read {self.path}: {e.strerror or e}") from None
-        try:
-            text = data.decode("utf-8")
-        except UnicodeDecodeError as e:
-            raise ParameterError(
-                f"cannot resume: {self.path} is not UTF-8 text (byte {e.start} is 0x{data[e.start]:02x}), "
-                "so it is not a shelfrelay results file; use another --out directory, or --force to "
-                "replace it"
-            ) from None
-        if text and not text.endswith("\n"):
-            text = text[: text.rfind("\n") + 1]  # drop a line cut off by an interruption
-            self._text_ok = False
-        reader = csv.DictReader(io.StringIO(text))
-        if reader.fieldnames is None:
-            return []
-        if list(reader.fieldnames) != self.columns:
-            raise ParameterError(
-                f"cannot resume: {self.path} has the columns {','.join(reader.fieldnames)}, "
-                f"but this sweep writes {','.join(self.columns)}; it comes from another sweep "
-                "(use another --out directory, or remove the file)"
-            )
-        rows = []
-        for raw in reader:
-            try:
-                rows.append({c: _from_text(c, raw[c]) for c in self.columns})
-            except (TypeError, ValueError, KeyError):
-                continue  # a damaged line: that run is done again
-        return rows
-
-    def kept_rows(self, runs: Sequence[Run], param_columns: Sequence[str]) -> dict[int, dict[str, Any]]:
-        """The rows read from the file, by the index of their run in ``runs``.
-
-        Raises :class:`ParameterError` when the file holds runs that are not among ``runs``
-        (resuming with a different grid): rewriting the file in grid order would drop them.
-        """
-        wanted = {r.key(param_columns): r for r in runs}
-        kept: dict[int, dict[str, Any]] = {}
-        foreign: list[dict[str, Any]] = []
-        for row in self.existing:
-            key = (row["layout"], row["strategy"], str(row["robots"]), str(row["seed"]),
-                   *(str(row[c]) for c in param_columns))
-            run = wanted.get(key)
-            if run is None:
-                foreign.append(row)
-            else:
-                kept.setdefault(run.index, {**row, "run": run.index})
-        if foreign:
-            r = foreign[0]
-            raise ParameterError(
-                f"cannot resume: {self.path} holds {len(foreign)} of its {len(self.existing)} rows "
-                f"for runs that are not part of this grid (the first: layout {r['layout']}, strategy "
-                f"{r['strategy']}, {r['robots']} robot(s), seed {r['seed']}); resume with the grid "
-                "that wrote it (or a larger one), or use another --out directory"
-            )
-        return kept
-
-    def _line(self, row: dict[str, Any]) -> dict[str, str]:
-        return {c: _to_text(row.get(c)) for c in self.columns}
-
-    def _open(self) -> None:
-        """Gets the file ready for appending: created (or replaced) with the header unless resuming
-        a file that has one; a line cut off by an earlier kill removed (atomically)."""
-        if self.resume and self.path.exists():
-            if not self._text_ok:
-                good = self.path.read_bytes()
-                good = good[: good.rfind(b"\n") + 1]
-                atomic_write(self.path, lambda fh: fh.write(good.decode("utf-8")))
-            fresh = self.path.stat().st_size == 0
-        else:
-            fresh = True
-        if fresh:
-            atomic_write(self.path, lambda fh: csv.DictWriter(
-                fh, fieldnames=self.columns, lineterminator="\n").writeheader())
-        try:
-            self._fh = self.path.open("a", encoding="utf-8", newline="")
-        except OSError as e:
-            raise ParameterError(f"cannot write {self.path}: {e.strerror or e}") from None
-        self._writer = csv.DictWriter(self._fh, fieldnames=self.columns, lineterminator="\n")
-
-    def append(self, rows: Sequence[dict[str, Any]]) -> None:
-        """Appends finished rows after the ones already in the file, and fsyncs them."""
-        if self._fh is None:
-            self._open()
-        for row in rows:
-            self._writer.writerow(self._line(row))
-        self._fh.flush()
-        os.fsync(self._fh.fileno())
-
-    def finalize(self, rows: Sequence[dict[str, Any]]) -> None:
-        """Replaces the file with exactly ``rows`` in grid order (atomically, see
-        :func:`atomic_write`)."""
-        self.close()
-
-        def write(fh: io.TextIOBase) -> None:
-            w = csv.DictWriter(fh, fieldnames=self.columns, lineterminator="\n")
-            w.writeheader()
-            for row in sorted(rows, key=lambda r: r["run"]):
-                w.writerow(self._line(row))
-
-        atomic_write(self.path, write)
-
-    def close(self) -> None:
-        """Closes the file (the rows appended so far stay)."""
-        if self._fh is not None and not self._fh.closed:
-            self._fh.close()
-
-
-def read_results(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
-    """Reads a ``results.csv`` back as typed rows (parameter columns are whatever the header has)."""
-    with Path(path).open(encoding="utf-8", newline="") as fh:
-        reader = csv.DictReader(fh)
-        return [{c: _from_text(c, v) for c, v in raw.items()} for raw in reader]
 
 
 def _jobs_of(runs: Sequence[Run]) -> list[tuple[list[str], int, list[tuple[str, str]]]]:
