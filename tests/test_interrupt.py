@@ -152,9 +152,10 @@ def test_a_streamed_run_whose_client_left_frees_its_slot(serve: object, monkeypa
     import json
 
     from conftest import api_headers
+    from shelfrelay.viewer import api as api_mod
     from shelfrelay.viewer import server as srv_mod
 
-    monkeypatch.setattr(srv_mod, "SLOT_WAIT", 30.0)
+    monkeypatch.setattr(api_mod, "SLOT_WAIT", 30.0)  # the simulation slots are the API's (viewer/api.py)
     srv = serve()  # type: ignore[operator]
     heavy = {"layout": "large-50x50", "strategy": "cooperative", "robots": 50, "stream": True,
              "params": {"orders": "poisson", "horizon": 10**9}}
