@@ -12,6 +12,7 @@
 
 mod motion;
 mod robot;
+mod series;
 mod tasks;
 mod withdrawal;
 mod zones;
@@ -315,48 +316,6 @@ impl World {
     /// `T_total` once every cargo is delivered.
     pub fn t_total(&self) -> Option<u64> {
         self.t_total
-    }
-
-    /// Starts recording the time series ([`Series`]), one row every `every` steps (at least 1)
-    /// from now on, beginning with a row for the current step. Changes nothing in the run.
-    pub fn record_series(&mut self, every: u64) {
-        self.series = Some(Series::new(every));
-        self.push_series_row();
-    }
-
-    /// The time series recorded so far, with a last row for the current step when that step is
-    /// not one of the samples; `None` unless [`World::record_series`] was called.
-    pub fn series(&self) -> Option<Series> {
-        let mut s = self.series.clone()?;
-        if s.last_t() != Some(self.state.t) {
-            let (counts, waits) = self.series_counts();
-            s.push(self.state.t, self.state.delivered(), counts, waits);
-            if let Some(a) = &self.arrivals {
-                s.push_orders(a.arrived(), a.backlog());
-            }
-        }
-        Some(s)
-    }
-
-    fn series_counts(&self) -> ([u32; 5], u64) {
-        let mut counts = [0u32; 5];
-        let mut waits = 0;
-        for r in &self.robots {
-            counts[r.activity(&self.env) as usize] += 1;
-            waits += r.stats.waits;
-        }
-        (counts, waits)
-    }
-
-    fn push_series_row(&mut self) {
-        let (counts, waits) = self.series_counts();
-        let (t, delivered) = (self.state.t, self.state.delivered());
-        if let Some(s) = self.series.as_mut() {
-            s.push(t, delivered, counts, waits);
-            if let Some(a) = &self.arrivals {
-                s.push_orders(a.arrived(), a.backlog());
-            }
-        }
     }
 
     /// Steps until done or until the step budget runs out.
