@@ -10,15 +10,12 @@
 //! Lines starting with `#` are comments; short lines are padded with walls on the right. Lines may
 //! end in LF, CRLF or CR; a leading UTF-8 byte order mark is skipped.
 
-pub use super::text::lines;
+pub use super::text::{lines, MAX_CELLS};
 use super::{Axis, Cell, Flow, Layout, Pos};
 use crate::error::{Error, Result};
 
 /// The legend, as printed in error messages.
 pub const LEGEND: &str = "'-' horizontal track, '|' vertical track, '^' 'v' '<' '>' one-way track (up, down, left, right), '+' turntable, 'S' shelf with cargo, 's' empty shelf, 'D' destination, 'P' parking place, '.' or ' ' nothing";
-
-/// Largest number of cells a map may have (guards memory against a runaway file).
-pub const MAX_CELLS: usize = 4_000_000;
 
 /// The map character of a cell (parking places are drawn by the caller).
 pub fn cell_char(c: Cell) -> char {

@@ -1,5 +1,8 @@
-//! The line splitting every layout text form shares (the text map, MovingAI maps): LF, CRLF or a
-//! lone CR. Uses nothing.
+//! What every layout text form shares (the text map, MovingAI maps): the line splitting (LF, CRLF
+//! or a lone CR) and the size limit. Uses nothing.
+
+/// Largest number of cells a map may have (guards memory against a runaway file).
+pub const MAX_CELLS: usize = 4_000_000;
 
 /// The lines of `text`, each without its line end: LF, CRLF or a lone CR (as `str::lines`, which
 /// knows only LF and CRLF). A line end at the very end does not start another line.

@@ -1,7 +1,7 @@
 //! The MovingAI file form: header (`type octile`, `height`, `width`, `map`) and rows.
 
 use crate::error::{Error, Result};
-use crate::layout::map::MAX_CELLS;
+use crate::layout::text::MAX_CELLS;
 
 /// Reads the header and rows: (width, height, rows, has emitters, has service points).
 #[allow(clippy::type_complexity)]
