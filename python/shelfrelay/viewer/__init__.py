@@ -64,10 +64,12 @@ __all__ = [
 #: Where the page's assets live inside the package.
 STATIC_DIR = Path(__file__).resolve().parent / "static"
 #: The page's scripts, in the order they load (``static/index.html`` lists them so, one a line):
-#: checking a trace, the replay, the canvas view, the page's add-ons (each pushed onto
-#: ``shelfrelay.addons``), the page (which starts the add-ons). They share ``window.shelfrelay``.
+#: checking a trace, the replay (with its event columns), the canvas view, the add-ons (each on
+#: ``shelfrelay.addons``), the page's parts (panel, form, controls) and the page (which starts the
+#: add-ons). They share ``window.shelfrelay``.
 SCRIPTS = (
     "trace.js",
+    "columns.js",
     "replay.js",
     "view.js",
     "params.js",
@@ -79,6 +81,9 @@ SCRIPTS = (
     "trails.js",
     "compare.js",
     "snapshot.js",
+    "panels.js",
+    "form.js",
+    "controls.js",
     "app.js",
 )
 #: Longest line of a streamed trace (its header holds the map: 4,000,000 cells at most).

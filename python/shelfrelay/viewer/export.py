@@ -2,7 +2,7 @@
 
 The page template (``static/index.html``) has three markers; the stylesheet, the page's scripts
 (:data:`shelfrelay.viewer.SCRIPTS`, joined in their order into one script) and the trace are put in
-their place. The page's own "Download HTML" button (``standaloneHtml`` in ``static/app.js``)
+their place. The page's own "Download HTML" button (``standaloneHtml`` in ``static/controls.js``)
 follows the same rules, so both give the same file.
 """
 

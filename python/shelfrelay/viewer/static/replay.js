@@ -5,11 +5,13 @@
  * metrics() gives the paper's T_total, TR and %EU as they stand at a step, outcomeAt() what is
  * known of the run's end there, pose() where a robot is between two steps (for smooth motion),
  * upcomingCells() and taskHistory() a robot's next moves and past tasks. No drawing, no page.
+ * Its event columns are columns.js's (loaded before it).
  */
 (function (sr) {
   "use strict";
 
   const { isInt, portCode } = sr.trace;
+  const { Column, IntList } = sr.columns;
 
   // Upper bound of the ints kept in replay snapshots (memory for fast scrubbing).
   const SNAPSHOT_BUDGET = 6000000;
@@ -38,56 +40,6 @@
   const EV_NAMES = ["move", "straight", "turn", "pick", "drop", "wait", "task", "arrive"];
   // Flags of an event: its side (port code + 1) in bits 0-2, a drop into a destination, a replan.
   const F_DEST = 8, F_REPLAN = 16;
-
-  // Columns hold numbers in typed arrays of CHUNK entries each: no copying as they grow, no spare
-  // room beyond the last chunk. A column starts with the smallest type its values are expected to
-  // fit and turns Float64 the first time one does not (a version 1 trace may name steps up to
-  // 10^15): about 21 bytes an event in all.
-  const CHUNK_BITS = 16, CHUNK = 1 << CHUNK_BITS, CHUNK_MASK = CHUNK - 1;
-  const TYPE_RANGE = new Map([
-    [Uint8Array, [0, 255]], [Uint16Array, [0, 65535]], [Int16Array, [-32768, 32767]],
-    [Uint32Array, [0, 4294967295]], [Int32Array, [-2147483648, 2147483647]],
-  ]);
-  class Column {
-    constructor(Type) {
-      this.Type = Type;
-      [this.lo, this.hi] = TYPE_RANGE.get(Type) || [-Infinity, Infinity];
-      this.chunks = [];
-    }
-    set(i, v) {
-      const c = i >>> CHUNK_BITS;
-      while (c >= this.chunks.length) this.chunks.push(new this.Type(CHUNK));
-      if (v > this.hi || v < this.lo) this.widen();
-      this.chunks[c][i & CHUNK_MASK] = v;
-    }
-    get(i) {
-      return this.chunks[i >>> CHUNK_BITS][i & CHUNK_MASK];
-    }
-    widen() {
-      this.Type = Float64Array;
-      this.lo = -Infinity; this.hi = Infinity;
-      this.chunks = this.chunks.map((a) => Float64Array.from(a));
-    }
-    bytes() {
-      return this.chunks.reduce((n, a) => n + a.byteLength, 0);
-    }
-  }
-
-  /** A growing list of whole numbers (a robot's event indices). */
-  class IntList {
-    constructor() {
-      this.a = new Int32Array(16);
-      this.length = 0;
-    }
-    push(v) {
-      if (this.length === this.a.length) {
-        const b = new Int32Array(this.a.length * 2);
-        b.set(this.a);
-        this.a = b;
-      }
-      this.a[this.length++] = v;
-    }
-  }
 
   /**
    * The replay of one trace, built as its events arrive (addEvent, then finish): the start state
