@@ -1,7 +1,8 @@
 """Checks the project's structure (issue 24): no source file over 600 lines, no import cycle.
 
 Usage: ``python tools/structure.py`` prints every problem and exits 1 if there is one (0 and a
-one-line summary if there is none). ``tests/test_structure.py`` runs it.
+one-line summary if there is none). ``tests/test_structure.py`` runs it. ``--uses`` prints what
+each file of the core crate uses, the table in docs/architecture.md.
 
 What it checks:
 
@@ -220,8 +221,9 @@ def _expand(tree: str, prefix: str = ""):
 _PATH = re.compile(r"(?<![\w:])((?:crate|super|self)(?:::\w+)+)")
 
 
-def rust_edges(mods: dict[tuple[str, ...], Path]) -> dict[tuple[str, ...], set[tuple[str, ...]]]:
-    """The modules each module uses (see the module docstring for what counts)."""
+def rust_edges(mods: dict[tuple[str, ...], Path], contain: bool = True) -> dict[tuple[str, ...], set[tuple[str, ...]]]:
+    """The modules each module uses (see the module docstring for what counts); with `contain`,
+    a module also uses what its submodules use outside it."""
     edges = {}
     for me, p in mods.items():
         code, _ = without_tests(strip_comments(p.read_text(encoding="utf-8")))
@@ -243,7 +245,7 @@ def rust_edges(mods: dict[tuple[str, ...], Path]) -> dict[tuple[str, ...], set[t
         edges[me] = out
     # ... and what they use outside it, it uses: a submodule's uses count for every module that
     # contains it (else p -> q -> p through p's child would go unseen).
-    for me, targets in list(edges.items()):
+    for me, targets in list(edges.items()) if contain else ():
         for n in range(len(me)):
             parent = me[:n]
             if parent in edges:
@@ -428,8 +430,26 @@ def _is_test_file(p: Path) -> bool:
     return False
 
 
+def uses_table(root: Path = ROOT) -> str:
+    """A Markdown table of what each file of the core crate uses of the crate (its own submodules
+    left out), for docs/architecture.md."""
+    src = root / RUST_CRATES["core crate"]
+    mods = rust_modules(src)
+    edges = rust_edges(mods, contain=False)
+    lines = ["| File | Uses |", "|---|---|"]
+    for m in sorted((m for m in mods if m), key=lambda m: rel(mods[m], src)):
+        uses = sorted({rel(mods[t], src) for t in edges[m] if t})
+        lines.append(f"| `{rel(mods[m], src)}` | {', '.join(f'`{u}`' for u in uses) or 'nothing of the crate'} |")
+    return "\n".join(lines)
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Prints the structure problems; exit 1 if there is any."""
+    """Prints the structure problems; exit 1 if there is any. `--uses`: prints the core crate's
+    table of uses instead (docs/architecture.md)."""
+    argv = sys.argv[1:] if argv is None else argv
+    if argv == ["--uses"]:
+        print(uses_table())
+        return 0
     found = problems()
     for line in found:
         print(line)
