@@ -1,4 +1,5 @@
-/* shelfrelay viewer (controls.js): the controls: Download HTML (the page with its trace in one file) and the keys, wheel and drag on the map.
+/* shelfrelay viewer (controls.js): the controls: Download HTML (the page with its trace in one
+ * file) and the keys, wheel and drag on the map.
  *
  * A part of the page (app.js), loaded before it: app.js calls `shelfrelay.appControls(ctx)` once
  * with what this part uses of the page (`ctx`: its elements, state and functions) and gets

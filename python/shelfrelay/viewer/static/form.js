@@ -1,4 +1,6 @@
-/* shelfrelay viewer (form.js): the form: the layouts, strategies, fleet and model parameters from the server, a map or trace file opened (the form then follows a trace), and running a simulation on the server.
+/* shelfrelay viewer (form.js): the form: the layouts, strategies, fleet and model parameters from
+ * the server, a map or trace file opened (the form then follows a trace), and running a simulation
+ * on the server.
  *
  * A part of the page (app.js), loaded before it: app.js calls `shelfrelay.appForm(ctx)` once
  * with what this part uses of the page (`ctx`: its elements, state and functions) and gets

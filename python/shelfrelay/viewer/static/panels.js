@@ -1,4 +1,5 @@
-/* shelfrelay viewer (panels.js): the side panel (the run's state and outcome at the step shown, the robots), the followed robot's detail, and what a hovered cell is (the tip).
+/* shelfrelay viewer (panels.js): the side panel (the run's state and outcome at the step shown,
+ * the robots), the followed robot's detail, and what a hovered cell is (the tip).
  *
  * A part of the page (app.js), loaded before it: app.js calls `shelfrelay.appPanels(ctx)` once
  * with what this part uses of the page (`ctx`: its elements, state and functions) and gets
