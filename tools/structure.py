@@ -2,7 +2,8 @@
 
 Usage: ``python tools/structure.py`` prints every problem and exits 1 if there is one (0 and a
 one-line summary if there is none). ``tests/test_structure.py`` runs it. ``--uses`` prints what
-each file of the core crate uses, the table in docs/architecture.md.
+each file of the core crate uses, ``--py-uses`` what each module of the Python package imports:
+the tables in docs/architecture.md.
 
 What it checks:
 
@@ -443,12 +444,28 @@ def uses_table(root: Path = ROOT) -> str:
     return "\n".join(lines)
 
 
+def py_uses_table(root: Path = ROOT) -> str:
+    """A Markdown table of what each module of the Python package imports of the package (in
+    functions too), for docs/architecture.md."""
+    pkg = root / PY_PACKAGE
+    mods = py_modules(pkg)
+    edges = py_edges(mods)
+    lines = ["| Module | Imports |", "|---|---|"]
+    for m in sorted(mods, key=lambda m: rel(mods[m], pkg)):
+        uses = sorted({rel(mods[t], pkg) for t in edges[m]})
+        lines.append(f"| `{rel(mods[m], pkg)}` | {', '.join(f'`{u}`' for u in uses) or 'nothing of the package'} |")
+    return "\n".join(lines)
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Prints the structure problems; exit 1 if there is any. `--uses`: prints the core crate's
-    table of uses instead (docs/architecture.md)."""
+    """Prints the structure problems; exit 1 if there is any. `--uses` / `--py-uses`: prints the
+    core crate's / the Python package's table of uses instead (docs/architecture.md)."""
     argv = sys.argv[1:] if argv is None else argv
     if argv == ["--uses"]:
         print(uses_table())
+        return 0
+    if argv == ["--py-uses"]:
+        print(py_uses_table())
         return 0
     found = problems()
     for line in found:
