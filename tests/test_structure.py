@@ -89,6 +89,7 @@ def test_a_module_may_use_its_children_but_not_a_module_that_uses_it(tmp_path: P
     (root / core / "q.rs").write_text("pub struct Q;\nfn f() -> crate::p::P { crate::p::P }\n")
     found = structure.problems(root, pending=set())
     assert len(found) == 1 and "p/mod.rs" in found[0] and "q.rs" in found[0], found
+    assert "(through its crates/shelfrelay-core/src/p/kid.rs)" in found[0], found
 
 
 def test_python_cycles_count_imports_inside_functions(tmp_path: Path) -> None:

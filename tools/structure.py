@@ -225,6 +225,7 @@ _PATH = re.compile(r"(?<![\w:])((?:crate|super|self)(?:::\w+)+)")
 def rust_edges(mods: dict[tuple[str, ...], Path], contain: bool = True) -> dict[tuple[str, ...], set[tuple[str, ...]]]:
     """The modules each module uses (see the module docstring for what counts); with `contain`,
     a module also uses what its submodules use outside it."""
+    THROUGH.clear()
     edges = {}
     for me, p in mods.items():
         code, _ = without_tests(strip_comments(p.read_text(encoding="utf-8")))
@@ -250,8 +251,28 @@ def rust_edges(mods: dict[tuple[str, ...], Path], contain: bool = True) -> dict[
         for n in range(len(me)):
             parent = me[:n]
             if parent in edges:
-                edges[parent] |= {t for t in targets if t[:n] != parent}
+                for t in targets:
+                    if t[:n] != parent and t not in edges[parent]:
+                        edges[parent].add(t)
+                        THROUGH[(parent, t)] = me
     return edges
+
+
+#: `(module, target) -> submodule` for the uses a module has only through one of its submodules
+#: (see `rust_edges`), so a cycle's message can name it.
+THROUGH: dict[tuple, tuple] = {}
+
+
+def _chain(c: list, mods: dict, root: Path) -> str:
+    """A cycle as `a -> b (through its b/x.rs) -> a`."""
+    out = []
+    for i, m in enumerate(c):
+        step = rel(mods[m], root)
+        nxt = c[i + 1] if i + 1 < len(c) else None
+        if nxt is not None and (m, nxt) in THROUGH:
+            step += f" (through its {rel(mods[THROUGH[(m, nxt)]], root)})"
+        out.append(step)
+    return " -> ".join(out)
 
 
 def resolve(me, segs, mods, children):
@@ -409,8 +430,7 @@ def problems(root: Path = ROOT, pending=PENDING, limit: int = LIMIT) -> list[str
         mods = {k: v for k, v in mods.items() if rel(v, root) not in pending}
         edges = rust_edges(mods)
         for c in cycles(edges):
-            chain = " -> ".join(rel(mods[m], root) for m in c)
-            out.append(f"import cycle in the {name}: {chain}")
+            out.append(f"import cycle in the {name}: {_chain(c, mods, root)}")
     pkg = root / PY_PACKAGE
     mods = {k: v for k, v in py_modules(pkg).items() if rel(v, root) not in pending}
     edges = py_edges(mods)
