@@ -20,7 +20,7 @@ mod zones;
 use crate::config::{AfterWait, Params, Parking};
 pub use crate::env::{Alley, Env};
 use crate::error::{Error, Result};
-use crate::graph::planner::Planner;
+use crate::graph::planner::{Path, Planner};
 use crate::graph::Port;
 use crate::layout::Layout;
 use crate::layout::Pos;
@@ -71,6 +71,8 @@ pub struct World {
     pub robots: Vec<Robot>,
     strategies: Vec<Box<dyn Strategy>>,
     planner: Planner,
+    /// The path of the plan being made (its node buffer reused from plan to plan).
+    path_buf: Path,
     rng: ChaCha8Rng,
     seed: u64,
     trace: Option<Recorder>,
@@ -174,6 +176,7 @@ impl World {
             robots,
             strategies,
             planner,
+            path_buf: Path::default(),
             rng,
             seed: config.seed,
             trace: config.trace.then(|| Recorder::Memory(Vec::new())),

@@ -35,7 +35,7 @@ use std::collections::BinaryHeap;
 pub const NEAREST_ASTAR_MAX_GOALS: usize = 48;
 
 /// A path `P = [T(x0, y0), ..., T(xi, yi)]` through the graph, the start node first.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub struct Path {
     /// Sum of the edge weights along the path, in steps.
     pub cost: u32,
@@ -195,6 +195,28 @@ impl Planner {
         })
     }
 
+    /// [`Planner::astar`] into `out`: the same path, written over `out` (whose node buffer is
+    /// reused, so a run's plans allocate nothing once it has grown); `out` is left as it was
+    /// when no goal can be reached.
+    ///
+    /// Returns: whether a path was found.
+    pub fn astar_into(
+        &mut self,
+        graph: &Graph,
+        start: Node,
+        goals: &[Node],
+        blocked: impl Fn(Pos) -> bool,
+        out: &mut Path,
+    ) -> bool {
+        self.timed(|p| match p.astar_search(graph, start, goals, &blocked) {
+            Some((g, d)) => {
+                p.walk_back_into(graph, start, g, d, &blocked, out);
+                true
+            }
+            None => false,
+        })
+    }
+
     /// The goal [`Planner::first_goal`] would find among `goals` (the nearest, ties to the smallest
     /// node id) and its distance: by A* towards every goal when there are at most
     /// [`NEAREST_ASTAR_MAX_GOALS`], by Dijkstra otherwise.
@@ -282,6 +304,31 @@ impl Planner {
             return None;
         }
         Some(self.walk_back(graph, start, g, d, &blocked))
+    }
+
+    /// [`Planner::path_of_last_nearest`] into `out` (its buffer reused); whether it could answer
+    /// (`out` untouched when not).
+    pub fn path_of_last_nearest_into(
+        &mut self,
+        graph: &Graph,
+        start: Node,
+        goals: &[Node],
+        blocked: impl Fn(Pos) -> bool,
+        searches_before: u64,
+        out: &mut Path,
+    ) -> bool {
+        let Some((serial, s, g, d)) = self.last_nearest else {
+            return false;
+        };
+        if serial != self.searches
+            || serial != searches_before + 1
+            || s != start
+            || !goals.contains(&g)
+        {
+            return false;
+        }
+        self.walk_back_into(graph, start, g, d, &blocked, out);
+        true
     }
 
     /// Whether the nodes `from` are cut off from the cell `target`: a flood fill from `from` over

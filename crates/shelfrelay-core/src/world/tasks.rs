@@ -115,14 +115,13 @@ impl World {
             DropTarget::Shelf(p) => (p, "DROP_RIGHT"),
         };
         let goals = self.env.handling_nodes(cell, -1);
-        match self.path(i, at, &goals, avoid) {
-            Some(path) => {
-                self.queue_path(i, &path);
-                self.robots[i].moves.push_back(Op::Drop(c));
-                self.robots[i].task = Task::GotoDrop(c);
-                self.note_task(i, name, Some(cell), avoid.is_some());
-            }
-            None => self.withdraw(i, avoid),
+        if self.path(i, at, &goals, avoid) {
+            self.queue_planned(i);
+            self.robots[i].moves.push_back(Op::Drop(c));
+            self.robots[i].task = Task::GotoDrop(c);
+            self.note_task(i, name, Some(cell), avoid.is_some());
+        } else {
+            self.withdraw(i, avoid);
         }
     }
 
@@ -148,20 +147,21 @@ impl World {
             // The strategy's search for the nearest cargo (same start, same avoided cell) has
             // found the path already when it was the only search since.
             let blocked = strategy::avoids(&self.env, &self.state, rid, avoid);
-            let reused = self.planner.path_of_last_nearest(
+            let reused = self.planner.path_of_last_nearest_into(
                 &self.env.graph,
                 at,
                 &goals,
                 blocked,
                 searches_before,
+                &mut self.path_buf,
             );
-            if let Some(path) = reused.or_else(|| self.path(i, at, &goals, avoid)) {
+            if reused || self.path(i, at, &goals, avoid) {
                 self.state.take(&self.env, choice.cargo, rid);
                 if let Some(a) = choice.hold {
                     self.state.set_holder(a, Some(rid));
                     self.robots[i].hold = Some(a);
                 }
-                self.queue_path(i, &path);
+                self.queue_planned(i);
                 self.robots[i].moves.push_back(Op::Pick(choice.cargo));
                 self.robots[i].task = Task::GotoPick(choice.cargo);
                 self.note_task(i, "GOTO_PICK", Some(shelf), avoid.is_some());
@@ -337,13 +337,12 @@ impl World {
             return;
         }
         let goals = Port::ALL.map(|s| self.env.graph.node(&self.env.layout, entrance, s));
-        match self.path(i, at, &goals, avoid) {
-            Some(path) => {
-                self.queue_path(i, &path);
-                self.robots[i].task = Task::ReturnToOrigin;
-                self.note_task(i, "RETURN_TO_ORIGIN", Some(entrance), avoid.is_some());
-            }
-            None => self.withdraw(i, avoid),
+        if self.path(i, at, &goals, avoid) {
+            self.queue_planned(i);
+            self.robots[i].task = Task::ReturnToOrigin;
+            self.note_task(i, "RETURN_TO_ORIGIN", Some(entrance), avoid.is_some());
+        } else {
+            self.withdraw(i, avoid);
         }
     }
 
@@ -369,21 +368,34 @@ impl World {
     /// `replan_avoid = blocked`), the path depends on nothing else and may come from the
     /// planner's cache ([`Planner::astar_avoiding`](crate::graph::planner::Planner::astar_avoiding));
     /// where it keeps out of occupied tracks, it is searched.
-    fn path(&mut self, i: usize, from: Node, goals: &[Node], avoid: Option<Pos>) -> Option<Path> {
+    ///
+    /// Returns whether a path was found; the path is in `path_buf` (queue it with
+    /// [`World::queue_planned`]).
+    fn path(&mut self, i: usize, from: Node, goals: &[Node], avoid: Option<Pos>) -> bool {
+        let g = &self.env.graph;
         if avoid.is_none() || !self.env.params.replan_avoid_occupied {
             return self
                 .planner
-                .astar_avoiding(&self.env.graph, from, goals, avoid);
+                .astar_avoiding_into(g, from, goals, avoid, &mut self.path_buf);
         }
         let blocked = strategy::avoids(&self.env, &self.state, RobotId(i as u32), avoid);
-        let p = self.planner.astar(&self.env.graph, from, goals, blocked);
+        let found = self
+            .planner
+            .astar_into(g, from, goals, blocked, &mut self.path_buf);
         // Boxed in with no path around every occupied track (`boxed_replan = path`): a
         // withdrawal has nowhere to go, so plan around the blocked cell alone and wait on it.
-        if p.is_some() || !self.env.params.boxed_replan_path || self.can_drive_away(i, avoid) {
-            return p;
+        if found || !self.env.params.boxed_replan_path || self.can_drive_away(i, avoid) {
+            return found;
         }
         self.planner
-            .astar_avoiding(&self.env.graph, from, goals, avoid)
+            .astar_avoiding_into(&self.env.graph, from, goals, avoid, &mut self.path_buf)
+    }
+
+    /// Queues the path of the last successful [`World::path`] (`path_buf`) as robot `i`'s moves.
+    fn queue_planned(&mut self, i: usize) {
+        let path = std::mem::take(&mut self.path_buf);
+        self.queue_path(i, &path);
+        self.path_buf = path;
     }
 
     /// Gives back the alley the robot holds and the order it had taken but not picked yet.

@@ -469,12 +469,28 @@ impl Planner {
     /// final distance. The nodes are gathered in a reused buffer; the path is one allocation.
     pub(super) fn walk_back(
         &mut self,
-        _graph: &Graph,
+        graph: &Graph,
         start: Node,
         goal: Node,
         cost: u32,
         blocked: &impl Fn(Pos) -> bool,
     ) -> Path {
+        let mut path = Path::default();
+        self.walk_back_into(graph, start, goal, cost, blocked, &mut path);
+        path
+    }
+
+    /// [`Planner::walk_back`] into `out` (its node buffer reused: no allocation once it has
+    /// grown to the longest path).
+    pub(super) fn walk_back_into(
+        &mut self,
+        _graph: &Graph,
+        start: Node,
+        goal: Node,
+        cost: u32,
+        blocked: &impl Fn(Pos) -> bool,
+        out: &mut Path,
+    ) {
         let gen = self.generation;
         let net = &self.net;
         let mut back = std::mem::take(&mut self.back);
@@ -504,9 +520,10 @@ impl Planner {
             v = u;
             back.push(v);
         }
-        let nodes = back.iter().rev().map(|&d| net.node[d as usize]).collect();
+        out.cost = cost;
+        out.nodes.clear();
+        out.nodes.extend(back.iter().rev().map(|&d| net.node[d as usize]));
         self.back = back;
-        Path { cost, nodes }
     }
 }
 

@@ -136,8 +136,26 @@ impl Planner {
         goals: &[Node],
         avoid: Option<Pos>,
     ) -> Option<Path> {
+        let mut path = Path::default();
+        self.astar_avoiding_into(graph, start, goals, avoid, &mut path)
+            .then_some(path)
+    }
+
+    /// [`Planner::astar_avoiding`] into `out`: the same path written over `out`, whose node
+    /// buffer is reused (a cached answer is copied, not allocated); `out` is left as it was when
+    /// no goal can be reached.
+    ///
+    /// Returns: whether a path was found.
+    pub fn astar_avoiding_into(
+        &mut self,
+        graph: &Graph,
+        start: Node,
+        goals: &[Node],
+        avoid: Option<Pos>,
+        out: &mut Path,
+    ) -> bool {
         if !self.cache_on {
-            return self.astar(graph, start, goals, |c| Some(c) == avoid);
+            return self.astar_into(graph, start, goals, |c| Some(c) == avoid, out);
         }
         self.timed(|p| {
             let id = (graph.node_slots(), graph.weights());
@@ -149,26 +167,37 @@ impl Planner {
             }
             let key = PathCache::key(start, goals, avoid);
             if let Some(e) = p.cache.get(key, start, goals, avoid) {
-                let (path, settled) = (e.path.clone(), e.settled);
                 p.searches += 1;
-                p.settled += settled;
+                p.settled += e.settled;
                 p.cache_hits += 1;
-                return path;
+                return match &e.path {
+                    Some(path) => {
+                        out.cost = path.cost;
+                        out.nodes.clear();
+                        out.nodes.extend_from_slice(&path.nodes);
+                        true
+                    }
+                    None => false,
+                };
             }
             let settled0 = p.settled;
             let blocked = |c: Pos| Some(c) == avoid;
-            let path = p
-                .astar_search(graph, start, goals, &blocked)
-                .map(|(g, d)| p.walk_back(graph, start, g, d, &blocked));
+            let found = match p.astar_search(graph, start, goals, &blocked) {
+                Some((g, d)) => {
+                    p.walk_back_into(graph, start, g, d, &blocked, out);
+                    true
+                }
+                None => false,
+            };
             let e = CacheEntry {
                 start,
                 avoid,
                 goals: goals.into(),
-                path: path.clone(),
+                path: found.then(|| out.clone()),
                 settled: p.settled - settled0,
             };
             p.cache.insert(key, e);
-            path
+            found
         })
     }
 }
