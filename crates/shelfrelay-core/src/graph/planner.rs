@@ -25,7 +25,7 @@ pub use cells::GoalCells;
 
 use super::{Graph, Node};
 use crate::layout::Pos;
-use astar::{AState, CellField, MonotoneQueue, Net, Target};
+use astar::{AState, CellField, GoalFields, MonotoneQueue, Net, Target};
 use cache::PathCache;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
@@ -75,6 +75,8 @@ pub struct Planner {
     /// search under way queues in a heap (keys not monotone within a ring).
     field: CellField,
     heap_only: bool,
+    /// The exact distance fields of [`Planner::astar_to`], to the goal sets asked for last.
+    goal_fields: GoalFields,
     /// [`Planner::cut_off`]'s marks and stack.
     fill: Vec<u32>,
     fill_gen: u32,
@@ -117,6 +119,7 @@ impl Planner {
             last_nearest: None,
             field: CellField::default(),
             heap_only: false,
+            goal_fields: GoalFields::default(),
             fill: Vec::new(),
             fill_gen: 0,
             fill_stack: Vec::new(),

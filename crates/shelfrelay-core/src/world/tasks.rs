@@ -218,9 +218,10 @@ impl World {
                         .occupant(env, c)
                         .is_some_and(|o| o != rid && robots[o.0 as usize].is_idle()))
         };
-        // The free places in order, each tried with an A* search that also gives the path; the
-        // first search that fails has closed everything the robot can reach, which answers the
-        // rest. (A robot on a parking place stays unless a free place before its own is reachable.)
+        // The free places in order, each tried with an A* search that also gives the path (its
+        // heuristic the exact distance to the place, kept per place: the search closes little
+        // more than the path); the first search that fails has closed everything the robot can
+        // reach, which answers the rest. (A robot on a parking place stays unless a free place before its own is reachable.)
         let goals_of = |p: Pos| Port::ALL.map(|s| env.graph.node(&env.layout, p, s));
         let mut first_free: Option<(usize, Option<Path>)> = None;
         let mut exhausted = false;
@@ -250,9 +251,9 @@ impl World {
             {
                 // A pocket between parked robots: proved unreachable without a search from here.
                 continue;
-            } else if let Some(path) = self
-                .planner
-                .astar(&env.graph, at, &goals_of(p), parked_cell)
+            } else if let Some(path) =
+                self.planner
+                    .astar_to(&env.graph, at, &goals_of(p), parked_cell)
             {
                 first_free = Some((f, Some(path)));
                 break;
@@ -308,7 +309,7 @@ impl World {
             .collect();
         let path = found_path
             .take()
-            .or_else(|| self.planner.astar(&env.graph, at, &goals, parked_cell));
+            .or_else(|| self.planner.astar_to(&env.graph, at, &goals, parked_cell));
         match path {
             Some(path) => {
                 self.queue_path(i, &path);

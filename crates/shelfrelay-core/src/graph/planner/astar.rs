@@ -4,11 +4,13 @@
 //! path (see the opening comment of `planner.rs` for why the paths are the same).
 
 mod field;
+mod goal_field;
 
 use super::{Path, Planner};
 use crate::graph::{Graph, Node};
 use crate::layout::Pos;
 pub(super) use field::CellField;
+pub(super) use goal_field::GoalFields;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
@@ -522,7 +524,8 @@ impl Planner {
         }
         out.cost = cost;
         out.nodes.clear();
-        out.nodes.extend(back.iter().rev().map(|&d| net.node[d as usize]));
+        out.nodes
+            .extend(back.iter().rev().map(|&d| net.node[d as usize]));
         self.back = back;
     }
 }
