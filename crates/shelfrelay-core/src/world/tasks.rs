@@ -380,9 +380,21 @@ impl World {
                 .astar_avoiding_into(g, from, goals, avoid, &mut self.path_buf);
         }
         let blocked = strategy::avoids(&self.env, &self.state, RobotId(i as u32), avoid);
-        let found = self
+        // Goals walled in by robots: a small fill back from them proves it, where a search from
+        // here would close everything the robot can reach. (Counted as the search it saves.)
+        let searches = self.planner.searches;
+        let walled = self
             .planner
-            .astar_into(g, from, goals, blocked, &mut self.path_buf);
+            .cut_off(g, goals, g.cell_of(from), &blocked, CUT_OFF_BUDGET)
+            == Some(true);
+        self.planner.searches = searches;
+        let found = if walled {
+            self.planner.searches += 1;
+            false
+        } else {
+            self.planner
+                .astar_into(g, from, goals, blocked, &mut self.path_buf)
+        };
         // Boxed in with no path around every occupied track (`boxed_replan = path`): a
         // withdrawal has nowhere to go, so plan around the blocked cell alone and wait on it.
         if found || !self.env.params.boxed_replan_path || self.can_drive_away(i, avoid) {
