@@ -768,18 +768,21 @@ fn relay_robots_hand_cargo_over_towards_the_destinations() {
 
 #[test]
 fn adaptive_robots_switch_on_what_they_see() {
-    // One robot never waits: it stays in relay mode, handing over only where its path costs say
-    // it saves travel, and delivers everything.
+    // One robot sees no other at work: it hands over only where its path costs say it saves
+    // travel, and delivers everything.
     let r = simulate(&config("paper-2", "adaptive", 1, 3)).unwrap();
     assert!(r.finished);
     assert_eq!(r.metrics.waits, 0);
-    // Five robots on paper-1 meet often and see others at work: they hand cargo over.
-    let r = simulate(&config("paper-1", "adaptive", 5, 3)).unwrap();
+    // Four robots on paper-1 see others at work: they hand cargo over.
+    let r = simulate(&config("paper-1", "adaptive", 4, 3)).unwrap();
     assert!(r.finished);
-    assert!(r.metrics.waits >= 5);
     assert!(r.metrics.handovers > 0, "{:?}", r.metrics);
-    // Forty robots on large-20x20 (more than its alleys) turn cooperative and do not gridlock as
-    // relay robots nearly do (docs/model.md): measured by the compare tool, too slow for a test.
+    // Five robots on paper-1 (five alleys with shelves on their left) see a fully staffed
+    // brigade from the start: every one is cooperative, the run is the cooperative one.
+    let coop = simulate(&config("paper-1", "cooperative", 5, 3)).unwrap();
+    let r = simulate(&config("paper-1", "adaptive", 5, 3)).unwrap();
+    assert_eq!(r.metrics.t_total, coop.metrics.t_total);
+    assert!(r.metrics.t_total.is_some());
 }
 
 #[test]

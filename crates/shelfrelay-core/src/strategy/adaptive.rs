@@ -1,7 +1,7 @@
 //! `adaptive`: the strategy the paper's conclusion asks for. A robot switches between a relay mode
-//! (individual picks, hand-overs when they pay) and the cooperative strategy on the basis of what
-//! it observes itself: how often its way was blocked (its waits) over its last few tasks, and the
-//! robots it sees on the tracks. No communication, no central planner.
+//! (individual picks, hand-overs) and the cooperative strategy on the basis of what it observes
+//! itself: the robots it sees on the tracks (the occupied tracks, `EMPTY(T)`). No communication,
+//! no central planner.
 //!
 //! > "Future work should investigate whether it is possible to enhance the logic of a robot in
 //! > such a way, that changes in strategies are made only on the basis of observations the robot
@@ -9,14 +9,17 @@
 //! > individual and cooperative strategies automatically, adapting to the current conditions."
 //!
 //! A robot starts in relay mode: it picks as `individual` does and hands cargo over as `relay`
-//! does when it sees at least two other robots at work (off their parking places) to take the
-//! next leg, and otherwise only when its own path costs say the hand-over saves travel
-//! ([`handover_if_it_pays`]; alone, a robot mostly takes its own hand-overs back). After each
-//! pick decision it counts the waits of its last `adapt_window` tasks: at `adapt_up` or more it
-//! turns cooperative ("if the increasing number of robots causes congestion and collisions, it is
-//! better to use the cooperative strategy"), at `adapt_down` or fewer it turns back. In
-//! cooperative mode a robot that finds no alley free returns to parking, as a cooperative robot
-//! does (taking the nearest cargo instead crowded large fleets: README).
+//! does when it sees another robot at work (off its parking place) that may take the next leg;
+//! alone, only when its own path costs say the hand-over saves travel ([`handover_if_it_pays`]:
+//! it must come back for the cargo it left). At each task it looks at the tracks: when it sees
+//! as many robots as the layout has alleys a brigade robot can hold (alleys with shelves on their
+//! left), the brigade is fully staffed and the robot turns cooperative ("if the increasing number
+//! of robots causes congestion and collisions, it is better to use the cooperative strategy");
+//! nearest-cargo robots would crowd the alleys. In cooperative mode a robot that finds no alley
+//! free returns to parking and is asked again only when an alley opens, as a cooperative robot.
+//! Its waits (the collisions it observed, the paper's example) are not used: turning cooperative
+//! on them made it slower than relay (docs/model.md), so `adapt_window`, `adapt_up` and
+//! `adapt_down` no longer change a run.
 
 use super::cooperative::Cooperative;
 use super::individual::Individual;
@@ -24,7 +27,6 @@ use super::relay::{handover_candidates, handover_if_it_pays};
 use super::{Ctx, DropTarget, PickChoice, Strategy};
 use crate::layout::Pos;
 use crate::state::{CargoId, RobotId};
-use std::collections::VecDeque;
 
 /// The mode an adaptive robot is in: `Individual` picks as `individual` and hands over as
 /// described in the module's doc (relay mode), `Cooperative` is Algorithm 2.
@@ -75,7 +77,13 @@ fn others_at_work(ctx: &Ctx, me: RobotId, enough: usize) -> usize {
     seen.len()
 }
 
-/// The adaptive strategy's per-robot state: its mode and the waits of its last tasks.
+/// The alleys a cooperative robot can hold: those with shelves on their left (its cargo comes
+/// from there).
+fn brigade_alleys(ctx: &Ctx) -> usize {
+    ctx.env.alleys.iter().filter(|a| !a.left.is_empty()).count()
+}
+
+/// The adaptive strategy's per-robot state: its mode and its cooperative half's alley.
 #[derive(Debug, Clone)]
 pub struct Adaptive {
     mode: Mode,
@@ -83,8 +91,6 @@ pub struct Adaptive {
     picked_as: Mode,
     individual: Individual,
     cooperative: Cooperative,
-    waits_seen: u64,
-    window: VecDeque<u64>,
 }
 
 impl Default for Adaptive {
@@ -94,8 +100,6 @@ impl Default for Adaptive {
             picked_as: Mode::Individual,
             individual: Individual,
             cooperative: Cooperative::default(),
-            waits_seen: 0,
-            window: VecDeque::new(),
         }
     }
 }
@@ -106,27 +110,16 @@ impl Adaptive {
         self.mode
     }
 
-    /// Records the waits since the last decision and switches mode if the window says so.
+    /// Looks at the tracks and chooses the mode: cooperative when the brigade is fully staffed.
     fn observe(&mut self, ctx: &Ctx) {
-        let p = &ctx.env.params;
-        let new = ctx.waits.saturating_sub(self.waits_seen);
-        self.waits_seen = ctx.waits;
-        self.window.push_back(new);
-        while self.window.len() > p.adapt_window as usize {
-            self.window.pop_front();
-        }
-        let recent: u64 = self.window.iter().sum();
-        // More robots than alleys (every robot is seen, parked ones too): nearest-cargo robots
-        // crowd the alleys and gridlock; the brigade keeps one robot per alley and parks the rest.
-        let alleys = ctx.env.alleys.len();
-        if robots_seen(ctx, alleys + 1) > alleys {
-            self.mode = Mode::Cooperative;
-            return;
-        }
-        self.mode = match self.mode {
-            Mode::Individual if recent >= p.adapt_up as u64 => Mode::Cooperative,
-            Mode::Cooperative if recent <= p.adapt_down as u64 => Mode::Individual,
-            m => m,
+        // As many robots as the brigade has alleys to hold (every robot is seen, parked ones too):
+        // the brigade is fully staffed, so no robot waits in a held alley for cargo that is not
+        // there yet, while nearest-cargo robots crowd the alleys (40 on `large-20x20` gridlock).
+        let alleys = brigade_alleys(ctx);
+        self.mode = if robots_seen(ctx, alleys) >= alleys {
+            Mode::Cooperative
+        } else {
+            Mode::Individual
         };
     }
 }
@@ -137,6 +130,11 @@ impl Strategy for Adaptive {
     }
 
     fn has_work(&self, ctx: &Ctx) -> bool {
+        // A cooperative robot is asked only when it could take an alley (as a cooperative robot
+        // is): asked every step, a robot returning to parking would plan its way again each step.
+        if self.mode == Mode::Cooperative {
+            return self.cooperative.has_work(ctx);
+        }
         self.individual.has_work(ctx)
     }
 
@@ -173,13 +171,14 @@ impl Strategy for Adaptive {
             return self.cooperative.choose_drop(ctx, cargo, held);
         }
         let to = ctx.state.cargo(cargo).to;
-        let others = others_at_work(ctx, ctx.robot, 2);
-        let shelf = if others >= 2 {
+        // Another robot at work may take the next leg: hand over as relay does. Alone, the robot
+        // must come back for what it leaves: only where its path costs say it saves travel.
+        let shelf = if others_at_work(ctx, ctx.robot, 1) >= 1 {
             handover_candidates(ctx.planner, ctx.env, ctx.state, ctx.at, to, ctx.avoid, 2)
                 .get(1)
                 .map(|&(p, _)| p)
         } else {
-            handover_if_it_pays(ctx, to, others == 0)
+            handover_if_it_pays(ctx, to, true)
         };
         match shelf {
             Some(p) => DropTarget::Shelf(p),
