@@ -2,9 +2,11 @@
 ``python -m shelfrelay.experiments.compare --help``.
 
 For each layout and fleet size it runs every strategy on the same seeds and prints a markdown table:
-the mean ``T_total`` of each strategy, the ratio of the tested strategy's mean to the best other
-one's, and the verdict of Welch's two-sided test at 95% of "the tested strategy's mean equals the
-best other's": ``better``, ``worse`` or ``n.s.`` (not significant). A run that does not finish
+the mean ``T_total`` of each strategy, the ratio of the tested strategy's mean to the best of the
+strategies listed after it, and the verdict of Welch's two-sided test at 95% of "the tested
+strategy's mean equals that best one's": ``better``, ``worse`` or ``n.s.`` (not significant).
+``--tested K`` tests each of the first K strategies so (``adaptive,relay,individual,cooperative``
+with ``--tested 2``: adaptive against the best of the other three, relay against the paper's two). A run that does not finish
 counts with the steps it was given (its ``steps``) and is marked in the table.
 """
 
@@ -72,21 +74,22 @@ def compare(
     return cells
 
 
-def table(cells: Sequence[Cell], strategies: Sequence[str]) -> str:
+def table(cells: Sequence[Cell], strategies: Sequence[str], tested: int = 1) -> str:
     """The markdown table: per cell the mean of each strategy (``*k`` after it: k runs did not
-    finish), the tested (first) strategy against the best other."""
-    tested, others = strategies[0], list(strategies[1:])
+    finish), then each of the first ``tested`` strategies against the best of the strategies
+    listed after it (its ratio of means and Welch's verdict)."""
+    pairs = [(strategies[i], list(strategies[i + 1:])) for i in range(tested) if strategies[i + 1:]]
     head = ["layout", "robots", *strategies]
-    if others:
-        head += [f"{tested} / best other", "Welch 95%"]
+    for i, (t, _) in enumerate(pairs):
+        head += [f"{t} / best {'other' if i == 0 else 'after it'}", "Welch 95%"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * 2 + "---:|" * (len(head) - 2)]
     for c in cells:
         row = [c.layout, str(c.robots)]
         for s in strategies:
             u = c.unfinished[s]
             row.append(f"{c.mean(s):.0f}" + (f" *{u}" if u else ""))
-        if others:
-            best, ratio, word = c.verdict(tested, others)
+        for t, others in pairs:
+            best, ratio, word = c.verdict(t, others)
             row += [f"{ratio:.2f} ({best})", word]
         lines.append("| " + " | ".join(row) + " |")
     return "\n".join(lines)
@@ -112,6 +115,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--seeds", default="1-10", help="seeds, e.g. 1-10 or 11-20 (default 1-10)")
     ap.add_argument("--strategies", default="relay,individual,cooperative",
                     help="the tested strategy first, then the others (default relay,individual,cooperative)")
+    ap.add_argument("--tested", type=int, default=1, metavar="K",
+                    help="the first K strategies are each tested against the best of those listed after it "
+                    "(default 1: the first against all the others)")
     ap.add_argument("--param", action="append", default=[], metavar="NAME=VALUE", help="a model parameter (repeatable)")
     args = ap.parse_args(argv)
     try:
@@ -123,6 +129,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             params[k] = v
         robots, seeds = _range(args.robots), _range(args.seeds)
         strategies = [s for s in args.strategies.split(",") if s]
+        if not 1 <= args.tested <= max(1, len(strategies) - 1):
+            raise shelfrelay.ParameterError(
+                f"invalid --tested {args.tested}; allowed: 1 to {max(1, len(strategies) - 1)} "
+                f"(each tested strategy needs one listed after it)")
         cells = compare(args.layouts.split(","), robots, seeds, strategies, params)
     except ValueError as e:
         print(f"error: {e}", file=sys.stderr)
@@ -130,7 +140,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except shelfrelay.ShelfrelayError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    print(table(cells, strategies))
+    print(table(cells, strategies, args.tested))
     return 0
 
 

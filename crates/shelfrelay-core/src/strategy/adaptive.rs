@@ -115,8 +115,9 @@ impl Adaptive {
         // As many robots as the brigade has alleys to hold (every robot is seen, parked ones too):
         // the brigade is fully staffed, so no robot waits in a held alley for cargo that is not
         // there yet, while nearest-cargo robots crowd the alleys (40 on `large-20x20` gridlock).
+        // One alley makes no brigade (nothing to hand on): there every robot works as relay.
         let alleys = brigade_alleys(ctx);
-        self.mode = if robots_seen(ctx, alleys) >= alleys {
+        self.mode = if alleys >= 2 && robots_seen(ctx, alleys) >= alleys {
             Mode::Cooperative
         } else {
             Mode::Individual
