@@ -48,7 +48,6 @@ LIMIT = 600
 # Files still being split by work in progress (issue 24), left out of both checks; the lead
 # shrinks this list when each lands split on main.
 PENDING = {
-    "crates/shelfrelay-py/src/rl.rs",  # the RL helper
     "crates/shelfrelay-core/examples/jams.rs",  # the crowd helper
 }
 
