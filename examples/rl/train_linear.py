@@ -2,15 +2,18 @@
 dispatching rule with the cross-entropy method, then compare its T_total with every built-in
 strategy on held-out seeds (Welch's t-test at 95%). See docs/rl.md, "A learner".
 
-    python examples/rl/train_linear.py [--layout paper-1] [--robots 4] [--iterations 16]
+    python examples/rl/train_linear.py [--layout paper-1] [--robots 4] [--iterations 16] [--save W.json]
+    python examples/rl/train_linear.py --layout paper-1 --weights W.json   # evaluate saved weights only
 
 The policy scores every allowed candidate by a weighted sum of features computed from its
 observation (path cost; how far the candidate is from the robot in x and y; how far the cargo still
 is from its destination in x and y; which candidate it is), with separate weights for picks and
 drops, and a score for "return to parking" (a bias and the share of free cargo); it takes the best
 allowed action. The cross-entropy method samples weight vectors around a Gaussian, keeps the best
-quarter by mean T_total on the training seeds (each sample on the same seeds), and refits the
-Gaussian to them. ``--start relay`` (the default) centres the first Gaussian on the weights of the
+quarter by mean T_total on fresh training seeds each iteration (every sample on the same seeds),
+and refits the Gaussian to them; the result is the best of the iterations' means on separate
+validation seeds (a sample kept for its luck on one draw of seeds does poorly on others). Held-out
+seeds (101-130) are used only for the final comparison. ``--start relay`` (the default) centres the first Gaussian on the weights of the
 built-in relay rule (candidate 0 on a pick, candidate 1 on a drop when allowed), so the search
 looks for what improves on the best built-in; ``--start zero`` starts from nothing.
 """
@@ -18,6 +21,7 @@ looks for what improves on the best built-in; ``--start zero`` starts from nothi
 from __future__ import annotations
 
 import argparse
+import json
 import statistics
 import time
 
@@ -81,24 +85,37 @@ def relay_weights() -> np.ndarray:
     return w
 
 
-def train(env: DispatchEnv, seeds: list[int], iterations: int, population: int, rng: np.random.Generator,
-          start: np.ndarray, sd0: float) -> np.ndarray:
-    """The cross-entropy method from a Gaussian at ``start`` with deviation ``sd0``; returns the
-    best weights seen (by mean T_total on the training seeds)."""
+def mean_t(env: DispatchEnv, w: np.ndarray, seeds: list[int]) -> float:
+    """Mean T_total of weights ``w`` over ``seeds``."""
+    return statistics.fmean(t_total(env, w, s) for s in seeds)
+
+
+def train(env: DispatchEnv, pool: list[int], per_iteration: int, validation: list[int], iterations: int,
+          population: int, rng: np.random.Generator, start: np.ndarray, sd0: float) -> np.ndarray:
+    """The cross-entropy method from a Gaussian at ``start`` with deviation ``sd0``. Each iteration
+    scores its samples on the next ``per_iteration`` seeds of ``pool`` (all samples on the same
+    seeds; fresh seeds each iteration, so no sample is kept for a lucky draw of seeds). Returns the
+    best, by mean T_total on the ``validation`` seeds, of the start and each iteration's refitted
+    mean."""
     mean, sd = start.copy(), np.full(NW, sd0)
-    best_w, best = mean, np.inf
+    means = [start.copy()]
     for it in range(iterations):
+        lo = (it * per_iteration) % max(1, len(pool) - per_iteration + 1)
+        seeds = pool[lo:lo + per_iteration]
         ws = mean + sd * rng.standard_normal((population, NW))
         ws[0] = mean
-        scores = np.array([statistics.fmean(t_total(env, w, s) for s in seeds) for w in ws])
+        scores = np.array([mean_t(env, w, seeds) for w in ws])
         order = np.argsort(scores)
         elite = ws[order[: max(2, population // 4)]]
-        if scores[order[0]] < best:
-            best, best_w = scores[order[0]], ws[order[0]]
         mean, sd = elite.mean(axis=0), elite.std(axis=0) + 0.02
-        print(f"iteration {it + 1}: best mean T_total on the training seeds {scores[order[0]]:.0f}, "
-              f"mean weights' {scores[0]:.0f}", flush=True)
-    return best_w
+        means.append(mean.copy())
+        print(f"iteration {it + 1}: best sample {scores[order[0]]:.0f}, previous mean's {scores[0]:.0f} "
+              f"(seeds {seeds[0]}-{seeds[-1]})", flush=True)
+    valid = [mean_t(env, w, validation) for w in means]
+    best = int(np.argmin(valid))
+    print(f"validation (seeds {validation[0]}-{validation[-1]}): start {valid[0]:.0f}, "
+          f"chosen: {'the start' if best == 0 else f'iteration {best}'}'s mean, {valid[best]:.0f}", flush=True)
+    return means[best]
 
 
 def main() -> None:
@@ -108,21 +125,46 @@ def main() -> None:
     p.add_argument("--robots", type=int, default=4, help="robots (default 4)")
     p.add_argument("--iterations", type=int, default=16, help="CEM iterations (default 16)")
     p.add_argument("--population", type=int, default=24, help="weight vectors per iteration (default 24)")
-    p.add_argument("--train-seeds", default="1-12", help="training seeds (default 1-12)")
+    p.add_argument("--train-seeds", default="1001-1256", help="the pool of training seeds (default 1001-1256)")
+    p.add_argument("--seeds-per-iteration", type=int, default=16,
+                   help="fresh training seeds each iteration scores its samples on (default 16)")
+    p.add_argument("--validation-seeds", default="2001-2030",
+                   help="seeds that choose among the iterations' means (default 2001-2030)")
     p.add_argument("--start", choices=("relay", "zero"), default="relay",
                    help="the first Gaussian's centre: the relay rule's weights (default) or zero")
     p.add_argument("--test-seeds", default="101-130", help="held-out seeds (default 101-130)")
+    p.add_argument("--save", metavar="FILE", help="write the learned weights to FILE (JSON)")
+    p.add_argument("--weights", metavar="FILE",
+                   help="skip training: evaluate the weights in FILE (written by --save) on the held-out seeds")
     a = p.parse_args()
     lo, _, hi = a.train_seeds.partition("-")
     train_seeds = list(range(int(lo), int(hi or lo) + 1))
     lo, _, hi = a.test_seeds.partition("-")
     test = list(range(int(lo), int(hi or lo) + 1))
+    lo, _, hi = a.validation_seeds.partition("-")
+    validation = list(range(int(lo), int(hi or lo) + 1))
     env = DispatchEnv(a.layout, a.robots, candidates=K, max_steps=20_000)
-    cpu = time.process_time()
-    start, sd0 = (relay_weights(), 0.3) if a.start == "relay" else (np.zeros(NW), 1.0)
-    w = train(env, train_seeds, a.iterations, a.population, np.random.default_rng(0), start, sd0)
-    print(f"training: {time.process_time() - cpu:.0f} CPU-seconds")
-    print("weights:", np.array2string(w, precision=2, max_line_width=200))
+    if a.weights:
+        try:
+            with open(a.weights, encoding="utf-8") as f:
+                w = np.array(json.load(f)["weights"], dtype=np.float64)
+        except (OSError, ValueError, KeyError, TypeError) as e:
+            raise SystemExit(f"error: cannot read weights from {a.weights}: {e}") from None
+        if w.shape != (NW,):
+            raise SystemExit(f"error: {a.weights} holds {w.size} weights; allowed: {NW} (this script's features)")
+        print(f"weights from {a.weights}")
+    else:
+        cpu = time.process_time()
+        start, sd0 = (relay_weights(), 0.3) if a.start == "relay" else (np.zeros(NW), 1.0)
+        w = train(env, train_seeds, a.seeds_per_iteration, validation, a.iterations, a.population,
+                  np.random.default_rng(0), start, sd0)
+        print(f"training: {time.process_time() - cpu:.0f} CPU-seconds")
+        print("weights:", np.array2string(w, precision=2, max_line_width=200))
+        if a.save:
+            with open(a.save, "w", encoding="utf-8") as f:
+                json.dump({"layout": a.layout, "robots": a.robots, "train_seeds": a.train_seeds,
+                           "weights": [float(x) for x in w]}, f, indent=1)
+            print(f"weights written to {a.save}")
     learned = [t_total(env, w, s) for s in test]
     print(f"\nmean T_total on held-out seeds {test[0]}-{test[-1]} ({a.layout}, {a.robots} robots):")
     print(f"  learned linear rule  {statistics.fmean(learned):8.1f}")
