@@ -1,6 +1,6 @@
 """Issue 19, the memory, wrong-result and file defects found in round 3, one test per class: an
 order file is read at most up to its cap whatever it is (MEM-1), a byte order mark is accepted and
-messages show text as written, a bool is no id (WR-4), an env stepped by two threads at once is
+messages show text as written, a bool is no id (WR-4), neither in what a strategy returns nor in what it asks its view, an env stepped by two threads at once is
 a clear error, output files get the user's umask and the lock file goes at the end, capacity can
 --resume, and a gzip bomb is refused before it is unpacked (MEM-2, HANG-3)."""
 
@@ -73,6 +73,47 @@ class _Answers:
 def test_a_bool_is_no_cargo_id(answer: object) -> None:
     with pytest.raises(StrategyError, match=r"\(a bool\) where a whole number"):
         shelfrelay.simulate("paper-1", [_Answers(answer)], 1)
+
+
+class _Asks:
+    """A strategy that asks its view one question with a bool where an id or a coordinate goes."""
+
+    def __init__(self, method: str, arg: object) -> None:
+        self.method, self.arg = method, arg
+
+    def choose_pick(self, view: object) -> object:
+        getattr(view, self.method)(self.arg)
+        return None
+
+    def choose_drop(self, view: object, cargo: int) -> object:
+        return None
+
+
+@pytest.mark.parametrize(
+    ("method", "arg"),
+    [("cargo", True), ("destination_of", False), ("pick_cost", True),
+     ("on_shelf", (True, 0)), ("occupant", (0, False)), ("cost_to", (1, True)), ("drop_cost", (True, True))],
+)
+def test_a_view_takes_no_bool_for_an_id_or_a_coordinate(method: str, arg: object) -> None:
+    with pytest.raises(StrategyError) as e:
+        shelfrelay.simulate("paper-1", [_Asks(method, arg)], 1)
+    text = f"{e.value} {e.value.__cause__!r}"
+    assert "(a bool) where a whole number (a cargo id or a coordinate) belongs" in text, text
+
+
+def test_a_view_still_takes_whole_numbers() -> None:
+    seen: list[object] = []
+
+    class Asks:
+        def choose_pick(self, view: object) -> object:
+            seen.append((view.cargo(0)["id"], view.on_shelf(view.cargo(0)["cell"])))  # type: ignore[attr-defined]
+            return 0 if not seen[1:] else None
+
+        def choose_drop(self, view: object, cargo: int) -> object:
+            return view.destination_of(cargo)  # type: ignore[attr-defined]
+
+    shelfrelay.simulate("paper-1", [Asks()], 1, max_steps=50)
+    assert seen[0] == (0, 0)
 
 
 def test_a_dispatch_env_serves_one_thread_at_a_time() -> None:

@@ -14,6 +14,35 @@ use core::layout::{Cell, Pos};
 use core::state::{CargoId, Place, RobotId, State};
 use core::strategy::{Ctx, Strategy};
 
+/// A whole number a `View` method takes (a cargo id, a coordinate): Python's `int`, but not a
+/// `bool` (Python counts `True` as 1, but an id given as a bool is a mistake: issue 19's WR-4
+/// rule for what a strategy returns, applied to what it asks).
+#[derive(Clone, Copy)]
+pub(crate) struct Whole(pub(crate) i64);
+
+impl<'a, 'py> FromPyObject<'a, 'py> for Whole {
+    type Error = PyErr;
+
+    fn extract(obj: pyo3::Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
+        if obj.is_instance_of::<pyo3::types::PyBool>() {
+            return Err(pyo3::exceptions::PyTypeError::new_err(format!(
+                "got {} (a bool) where a whole number (a cargo id or a coordinate) belongs",
+                obj.repr()
+                    .map(|r| r.to_string())
+                    .unwrap_or_else(|_| "a bool".into())
+            )));
+        }
+        Ok(Whole(obj.extract::<i64>()?))
+    }
+}
+
+/// A cell `(x, y)` a `View` method takes, each coordinate a [`Whole`].
+type CellArg = (Whole, Whole);
+
+fn xy(c: CellArg) -> (i64, i64) {
+    (c.0 .0, c.1 .0)
+}
+
 /// The data of one decision, owned by the view while Python runs.
 pub(crate) struct ViewData {
     pub(crate) env: Arc<Env>,
@@ -177,9 +206,9 @@ impl View {
     /// One order of the global orders list: `{"id", "to", "place", "cell", "robot",
     /// "taken_by"}` (`place` is `"shelf"`, `"robot"` or `"delivered"`; `cell` its shelf or
     /// destination, `None` on a robot).
-    fn cargo<'py>(&self, py: Python<'py>, c: i64) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
+    fn cargo<'py>(&self, py: Python<'py>, c: Whole) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
         self.with(|d| {
-            let id = d.cargo_id(c)?;
+            let id = d.cargo_id(c.0)?;
             let k = d.state.cargo(id);
             let out = pyo3::types::PyDict::new(py);
             out.set_item("id", k.id.0)?;
@@ -202,9 +231,9 @@ impl View {
     }
 
     /// The cell of cargo `c`'s destination (what `choose_drop` returns to deliver it).
-    fn destination_of(&self, c: i64) -> PyResult<(u32, u32)> {
+    fn destination_of(&self, c: Whole) -> PyResult<(u32, u32)> {
         self.with(|d| {
-            let id = d.cargo_id(c)?;
+            let id = d.cargo_id(c.0)?;
             Ok(cell(
                 d.env.layout.destinations()[d.state.cargo(id).to as usize],
             ))
@@ -212,9 +241,9 @@ impl View {
     }
 
     /// The cargo on the shelf at `cell`, if any.
-    fn on_shelf(&self, cell: (i64, i64)) -> PyResult<Option<u32>> {
+    fn on_shelf(&self, cell: CellArg) -> PyResult<Option<u32>> {
         self.with(|d| {
-            let p = d.pos(cell)?;
+            let p = d.pos(xy(cell))?;
             Ok(d.state.on_shelf(&d.env, p).map(|c| c.0))
         })
     }
@@ -248,9 +277,9 @@ impl View {
     }
 
     /// The robot on the track cell `cell`, or `None` (`EMPTY(T)`).
-    fn occupant(&self, cell: (i64, i64)) -> PyResult<Option<u32>> {
+    fn occupant(&self, cell: CellArg) -> PyResult<Option<u32>> {
         self.with(|d| {
-            let p = d.pos(cell)?;
+            let p = d.pos(xy(cell))?;
             Ok(d.env
                 .layout
                 .cell(p)
@@ -277,9 +306,9 @@ impl View {
 
     /// The cost (in steps) of the core planner's shortest path from the robot to the track cell
     /// `cell`, around the cells it avoids; `None` if it cannot get there.
-    fn cost_to(&self, cell: (i64, i64)) -> PyResult<Option<u32>> {
+    fn cost_to(&self, cell: CellArg) -> PyResult<Option<u32>> {
         self.with(|d| {
-            let p = d.pos(cell)?;
+            let p = d.pos(xy(cell))?;
             if !d.env.layout.cell(p).is_track() {
                 return Err(ParameterError::new_err(format!(
                     "cell ({}, {}) is not a track; cost_to takes a track cell (pick_cost and drop_cost take cargo and shelves)",
@@ -293,9 +322,9 @@ impl View {
 
     /// The cost of a shortest path to where the robot picks cargo `c` (the track right of its
     /// shelf); `None` if it cannot get there or the cargo is not on a shelf.
-    fn pick_cost(&self, c: i64) -> PyResult<Option<u32>> {
+    fn pick_cost(&self, c: Whole) -> PyResult<Option<u32>> {
         self.with(|d| {
-            let id = d.cargo_id(c)?;
+            let id = d.cargo_id(c.0)?;
             let Place::Shelf(p) = d.state.cargo(id).place else {
                 return Ok(None);
             };
@@ -306,9 +335,9 @@ impl View {
 
     /// The cost of a shortest path to where the robot drops onto the shelf or into the
     /// destination at `cell` (the track left of it); `None` if it cannot get there.
-    fn drop_cost(&self, cell: (i64, i64)) -> PyResult<Option<u32>> {
+    fn drop_cost(&self, cell: CellArg) -> PyResult<Option<u32>> {
         self.with(|d| {
-            let p = d.pos(cell)?;
+            let p = d.pos(xy(cell))?;
             let goals = d.env.handling_nodes(p, -1);
             Ok(d.cost(&goals))
         })
