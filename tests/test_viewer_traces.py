@@ -1,6 +1,6 @@
 """Traces the viewer reads: the Python checker and the page's checker judge one corpus alike; no
 string of a trace runs as script (through `shelfrelay view TRACE`, *Open trace* and an exported
-page); steps up to 10^15 load without allocating per step."""
+page); steps up to 10^15 load without allocating per step; *Open trace* refuses a gzip bomb."""
 
 from __future__ import annotations
 
@@ -204,6 +204,23 @@ def test_an_event_far_out_loads_without_a_step_index(step: int, base: dict[str, 
     assert (st["robots"][0]["x"], st["robots"][0]["y"]) == (x, y)
     page.keyboard.press("Home")
     page.keyboard.press("End")
+    assert console.errors == []
+
+
+def test_open_trace_refuses_a_gzip_bomb_as_it_unpacks(viewer_url: str, viewer_page: Any) -> None:
+    # About 100 KB that unpack to 100 MB: a header line that never ends. The page stops at 50
+    # times the file's size past the first 64 MB (as `view` and `export-html` do), with a message.
+    import gzip
+
+    bomb = gzip.compress(b'{"format":"shelfrelay-trace","version":2,"params":"' + b" " * 100_000_000, 9)
+    assert len(bomb) * 50 < 64_000_000
+    page, console = viewer_page
+    page.goto(viewer_url)
+    page.wait_for_selector("#layout option", state="attached")
+    page.set_input_files("#trace-file", files=[{"name": "bomb.trace.gz", "mimeType": "application/gzip", "buffer": bomb}])
+    page.wait_for_function("document.getElementById('message').textContent.startsWith('Cannot open bomb.trace.gz')")
+    text = page.text_content("#message")
+    assert "it unpacks to more than 50 times its" in text and "gzip bomb" in text, text
     assert console.errors == []
 
 

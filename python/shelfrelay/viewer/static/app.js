@@ -148,8 +148,9 @@
    * its header on: the first frame is drawn before the rest is read, and the timeline grows as
    * steps come in. `what` says what is read ("Loading" a file, "Simulating" a run of the form).
    * Resolves to the replay once the trace is complete, or null (an error shown, or a newer load).
+   * `packed`, when known (a file), is its compressed size: text past 50 times that is refused.
    */
-  async function openStream(stream, source, what) {
+  async function openStream(stream, source, what, packed) {
     const token = ++app.loading;
     const chunks = [];
     const [forReplay, forKeeping] = stream.tee();
@@ -191,7 +192,7 @@
     };
     let unknown = 0;
     try {
-      unknown = await readStream(forReplay, sink);
+      unknown = await readStream(forReplay, sink, packed);
     } catch (e) {
       if (stale()) return null;
       if (!(e instanceof TraceError)) throw e;
@@ -212,7 +213,7 @@
   /** Opens trace bytes of either version (a file, the server's trace): by their first bytes. */
   async function openTraceBlob(blob, source) {
     const head = new Uint8Array(await blob.slice(0, 2).arrayBuffer());
-    if (isGzip(head)) return openStream(blob.stream(), source, "Loading");
+    if (isGzip(head)) return openStream(blob.stream(), source, "Loading", blob.size);
     let text;
     try {
       // As the command line reads a trace: UTF-8, a byte order mark allowed, nothing replaced.

@@ -40,7 +40,7 @@
         event(ev) { replay.addEvent(ev); },
         progress() {},
         end(last) { replay.finish(last.result); },
-      });
+      }, blob.size);
       return { replay, data: { gzip: [new Uint8Array(await blob.arrayBuffer())] } };
     }
     let text;

@@ -27,6 +27,12 @@
   const MAX_STEP = 1e15;
   // Largest layout, in cells (the simulator's own limit).
   const MAX_CELLS = 4000000;
+  // What a page reads of one streamed trace, as the command line's page reader does
+  // (MAX_LINE, MAX_PAGE_EVENTS, MAX_RATIO in shelfrelay/viewer/__init__.py): a gzip bomb is
+  // refused as it unpacks, before it fills the tab's memory.
+  const MAX_LINE = 64000000;
+  const MAX_PAGE_EVENTS = 100000000;
+  const MAX_RATIO = 50, RATIO_FREE = 64000000;
   // Cargo ids are 32-bit in the core.
   const MAX_CARGO = 4294967296;
   const SEED_MAX = 18446744073709551615;
@@ -273,9 +279,11 @@
    * header's kinds), `sink.progress(n, t)` after each piece read (events so far, the last step),
    * and `sink.end(last)` with the last line ({result, events}). Resolves to the number of skipped
    * events of unknown kinds; rejects with a TraceError saying what was wrong (a file cut off
-   * before its last line, a line that is not JSON, an event against the rules).
+   * before its last line, a line that is not JSON, an event against the rules). `packed` is the
+   * compressed size when it is known (a file): text past MAX_RATIO times it is taken for a gzip
+   * bomb; lines and events are bounded whatever the source.
    */
-  async function readStream(stream, sink) {
+  async function readStream(stream, sink, packed) {
     let text;
     try {
       text = stream.pipeThrough(new DecompressionStream("gzip")).pipeThrough(new TextDecoderStream("utf-8", { fatal: true }));
@@ -283,7 +291,7 @@
       throw new TraceError("this browser cannot read gzip-compressed traces (no DecompressionStream): " + e.message);
     }
     const reader = text.getReader();
-    let rest = "", head = null, kinds = null, check = null, n = 0, line = 0, t = 0, ended = null;
+    let rest = "", head = null, kinds = null, check = null, n = 0, line = 0, t = 0, ended = null, unpacked = 0;
     const handle = (block) => {
       let items;
       try {
@@ -318,17 +326,27 @@
         for (let f = 0; f < fields.length && f + 3 < a.length; f++) ev[fields[f]] = a[f + 3];
         if (check(ev, n)) sink.event(ev, n);
         n++;
+        if (n > MAX_PAGE_EVENTS) throw new TraceError("it holds more than " + MAX_PAGE_EVENTS + " events, more than a page reads");
       }
     };
     try {
       for (;;) {
         const { value, done } = await reader.read();
         if (done) break;
-        rest += value;
-        const cut = rest.lastIndexOf("\n");
-        if (cut < 0) continue;
-        const block = rest.slice(0, cut);
-        rest = rest.slice(cut + 1);
+        unpacked += value.length;
+        if (packed > 0 && unpacked > RATIO_FREE && unpacked > MAX_RATIO * packed) {
+          throw new TraceError("it unpacks to more than " + MAX_RATIO + " times its " + packed + " bytes (a real trace is about 5 times): not read further, it looks like a gzip bomb");
+        }
+        // Only the new piece is searched for the last line break, so a long line costs its
+        // length once, not once per piece.
+        const cut = value.lastIndexOf("\n");
+        if (cut < 0) {
+          rest += value;
+          if (rest.length > MAX_LINE) throw new TraceError("line " + (line + 1) + " is longer than " + MAX_LINE + " characters (is it a trace?)");
+          continue;
+        }
+        const block = rest + value.slice(0, cut);
+        rest = value.slice(cut + 1);
         if (block) handle(block);
         if (sink.progress) sink.progress(n, t);
       }
