@@ -7,7 +7,8 @@
 //! ```
 //!
 //! The set: the paper grid (2 layouts x 2 strategies x 1-5 robots x 10 seeds), mixed fleets,
-//! parameter variants, traced runs (the whole event trace) and family layouts up to 30 x 20.
+//! parameter variants, traced runs (the whole event trace), family layouts up to 30 x 20, and
+//! the strategies beyond the paper (`relay`, `adaptive`) on the paper's layouts and a family.
 
 use shelfrelay_core::{
     config::Params,
@@ -106,6 +107,25 @@ fn main() {
             for seed in 1..=2 {
                 run(&l, fleet(s, n), seed, d, false);
             }
+        }
+    }
+    // The strategies beyond the paper (appended last, so the lines above keep their places).
+    for name in ["paper-1", "paper-2", "figure-4"] {
+        let l = named::get(name).unwrap();
+        for s in ["relay", "adaptive"] {
+            for n in 1..=5.min(l.parking().len()) {
+                for seed in 1..=3 {
+                    run(&l, fleet(s, n), seed, d, false);
+                }
+            }
+            run(&l, fleet(s, 3), 5, d, true);
+        }
+    }
+    let text = "tables = 20\nplaces = 20\ncorridor_every = 10\ndestinations = 20\nparking = 41\n";
+    let l = parse_toml("family", "<fingerprint>", text).unwrap();
+    for s in ["relay", "adaptive"] {
+        for n in [5, 20] {
+            run(&l, fleet(s, n), 1, d, false);
         }
     }
 }
