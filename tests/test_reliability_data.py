@@ -311,18 +311,32 @@ def test_grid_size_is_checked_before_the_parameter_combinations(monkeypatch: pyt
     assert len(grid) == 4**5 and len(calls) == 20 + 4**5
 
 
-def test_repeated_value_check_grows_linearly() -> None:
-    def seconds(n: int) -> float:
-        best = float("inf")
-        for _ in range(3):
-            t0 = time.perf_counter()
-            make_grid(["paper-1"], ["individual"], 1, 1, {"gt": list(range(1, n + 1))})
-            best = min(best, time.perf_counter() - t0)
-        return best
+def test_repeated_value_check_grows_linearly(monkeypatch: pytest.MonkeyPatch) -> None:
+    # Counted, not timed (no test may depend on the machine's speed): the old check compared each
+    # value with every one before it, n * (n - 1) / 2 comparisons (2,000,000 for these 2,000);
+    # one pass over a set compares a value only with those of the same hash.
+    from shelfrelay.experiments import grid as grid_module
 
-    small, big = seconds(2000), seconds(16000)
-    # 8 times the values: about 8 times the time when linear, 64 times when quadratic (the old check).
-    assert big / small < 24, f"{small:.3f} s for 2000 values, {big:.3f} s for 16000"
+    class Counted(int):
+        comparisons = 0
+
+        def __eq__(self, other: object) -> bool:
+            Counted.comparisons += 1
+            return int.__eq__(self, other)
+
+        __hash__ = int.__hash__
+
+    n = 2000
+    assert grid_module._first_repeat([Counted(i) for i in range(n)]) is None
+    assert Counted.comparisons <= 4 * n, f"{Counted.comparisons} comparisons for {n} values"
+    assert grid_module._first_repeat([Counted(i) for i in [*range(n), 7]]) == 7
+    # ...and it is the check a grid's values go through.
+    checked: list[int] = []
+    real = grid_module._first_repeat
+    monkeypatch.setattr(grid_module, "_first_repeat", lambda vs: checked.append(len(vs := list(vs))) or real(vs))
+    assert len(make_grid(["paper-1"], ["individual"], 1, 1, {"gt": list(range(1, n + 1))})) == n
+    assert n in checked
+    monkeypatch.undo()
     with pytest.raises(ParameterError, match="parameter gt: value 7 is given twice"):
         make_grid(["paper-1"], ["individual"], 1, 1, {"gt": [*range(1, 16001), 7]})
 

@@ -1,6 +1,15 @@
-//! Parsing time grows linearly with the input (issue 10, H1 and H2). A binary of its own, apart
-//! from `it.rs`, so that no other test of the same run competes with its timings; it asserts only
-//! a ratio of two workloads measured together, with a wide margin, never an absolute time.
+//! The benchmark of issue 10's H1 and H2: parsing time grows linearly with the input. Prints, for
+//! leading blank lines and for parking places, the time of parsing one input 16 times as large as
+//! another against parsing the small one 16 times (linear: a ratio of about 1; the quadratic
+//! parsers of before: about 16), and exits with 1 when a ratio reaches 4:
+//!
+//! ```text
+//! cargo run --release -p shelfrelay-core --example parse_time
+//! ```
+//!
+//! It was a test until the suite ran on loaded machines: a ratio of timings still depends on the
+//! machine (5.9 once, with pytest beside it), and no test may. `tests/parse_large.rs` checks what
+//! such inputs parse to.
 
 use shelfrelay_core::layout::map;
 
@@ -8,8 +17,7 @@ use shelfrelay_core::layout::map;
 /// one 16 times: the two workloads last about as long, so load on the machine slows both alike.
 /// A quadratic parser (`rows.remove(0)` per leading blank line, `parking.contains` per parking
 /// place) takes about 16 times as long for the large one.
-#[test]
-fn parsing_grows_linearly_with_blank_lines_and_parking_places() {
+fn main() {
     const SMALL: usize = 2_000;
     const TIMES: usize = 16;
     let blank_lines = |n: usize| format!("{}+-+D\n|S|.\nP-+.\n", "\n".repeat(n));
@@ -49,10 +57,13 @@ fn parsing_grows_linearly_with_blank_lines_and_parking_places() {
             "{what}: {SMALL} x {TIMES} -> {t_small:.5} s, {} once -> {t_large:.5} s, ratio {ratio:.2}",
             SMALL * TIMES
         );
-        assert!(
-            ratio < 4.0,
-            "{what}: parsing {TIMES} times the input took {ratio:.1} times as long as parsing the \
-             small input {TIMES} times ({t_small:.5} s -> {t_large:.5} s); linear parsing: about 1"
-        );
+        if ratio >= 4.0 {
+            eprintln!(
+                "{what}: parsing {TIMES} times the input took {ratio:.1} times as long as parsing \
+                 the small input {TIMES} times; linear parsing: about 1 (run it again on an idle \
+                 machine before you believe it)"
+            );
+            std::process::exit(1);
+        }
     }
 }
