@@ -86,13 +86,13 @@ def test_run_says_when_its_trace_was_cut(tmp_path, capsys):
     lane.write_text("S|D\nS|D\nS|D\n.P.\n.P.\n.P.\n")
     out = tmp_path / "t.json"
     argv = ["run", "--layout", str(lane), "--robots", "2", "--strategy", "individual", "--seed", "5",
-            "--param", "parking=depot", "--param", "jam_steps=0", "--param", "max_steps=1000000",
+            "--param", "parking=depot", "--param", "jam_steps=0", "--param", "max_steps=1500000",
             "--trace", str(out)]
     assert main(argv) == 3
     trace = json.loads(out.read_text())
     assert len(trace["events"]) == 1_000_000
     cut = trace["truncated_at"]
-    assert f"the trace stops at step {cut} of 1000000" in capsys.readouterr().out
+    assert f"the trace stops at step {cut} of 1500000" in capsys.readouterr().out
 
 
 def test_a_shared_option_means_the_same_in_every_subcommand(capsys):

@@ -4,7 +4,7 @@
 //!
 //! ```text
 //! cargo run --release --example jamdump -- [--layout large-50x50] [--robots 100]
-//!     [--strategy individual] [--flow one-way] [--avoid occupied] [--seed 1] [--jam-steps 50000]
+//!     [--strategy individual] [--flow one-way] (--layout: a preset, or a map/TOML file) [--avoid occupied] [--seed 1] [--jam-steps 50000]
 //!     [--param NAME=VALUE ...]
 //!     [--x0 0]
 //! ```
@@ -14,7 +14,7 @@
 
 use shelfrelay_core::{
     config::Params,
-    layout::{named, params::parse_toml, Pos},
+    layout::{named, Layout, Pos},
     world::{RunConfig, Task, World},
 };
 
@@ -33,12 +33,14 @@ fn main() {
     let strategy = arg(&args, "--strategy", "individual");
     let flow = arg(&args, "--flow", "one-way");
     let x0: u32 = arg(&args, "--x0", "0").parse().expect("--x0 N");
-    let text = named::NAMED
-        .iter()
-        .find(|(k, _)| *k == name)
-        .unwrap_or_else(|| panic!("unknown layout {name}"))
-        .1;
-    let layout = parse_toml(&name, &name, &format!("{text}\nflow = \"{flow}\"\n")).unwrap();
+    // A map or TOML file (a path): as drawn, or with `--flow` given over a family file.
+    let layout = if name.contains('/') || name.contains('.') {
+        let flow = args.iter().any(|a| a == "--flow").then_some(flow.as_str());
+        Layout::from_file_with_flow(std::path::Path::new(&name), flow)
+            .unwrap_or_else(|e| panic!("{e}"))
+    } else {
+        named::get_with_flow(&name, Some(&flow)).unwrap_or_else(|e| panic!("{e}"))
+    };
     let mut params = Params::default();
     params
         .set("replan_avoid", &arg(&args, "--avoid", "occupied"))

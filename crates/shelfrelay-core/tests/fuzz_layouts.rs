@@ -354,3 +354,70 @@ fn random_warehouse_maps_simulate_with_invariants_and_one_robot_always_finishes(
         "the generator draws maps the checker accepts: {accepted} of {drawn}"
     );
 }
+
+#[test]
+fn random_one_way_maps_simulate_with_invariants_and_finish_where_the_two_way_map_does() {
+    // Issue 19's WR-1: one-way maps the checker accepts jammed where the same two-way map
+    // finished (239 of 45,782 fuzzed runs), because giving way drove a robot into a one-way dead
+    // end. The jam sweep's maps with some tracks made one-way: every run keeps the invariants,
+    // one robot always finishes, and a fleet of 2 that finishes on the two-way map finishes on
+    // the one-way one.
+    let count: usize = std::env::var("SHELFRELAY_RANDOM_MAPS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(150);
+    let mut rng = ChaCha8Rng::seed_from_u64(20261217);
+    let (mut accepted, mut drawn, mut worse) = (0, 0, Vec::new());
+    let (mut one_jams, mut two_jams) = (0, 0);
+    while accepted < count {
+        drawn += 1;
+        let two_text = random_map::random_map(&mut rng);
+        let text = random_map::one_way(&mut rng, &two_text, 0.5);
+        let (Ok(two), Ok(layout)) = (
+            map::parse_map("random", "<random>", &two_text),
+            map::parse_map("random", "<random>", &text),
+        ) else {
+            continue;
+        };
+        if !layout.is_one_way() {
+            continue;
+        }
+        accepted += 1;
+        let mut params = Params::default();
+        params.max_steps = 20_000;
+        params.jam_steps = 2_000;
+        let seed: u64 = rng.random();
+        let strategy = ["individual", "cooperative"][rng.random_range(0..2)];
+        for robots in [1, 2.min(layout.parking().len())] {
+            let run = |l: &Layout| {
+                let cfg = RunConfig {
+                    layout: l.clone(),
+                    strategies: vec![strategy.to_string(); robots],
+                    seed,
+                    params,
+                    trace: false,
+                    orders: Default::default(),
+                };
+                catch_unwind(AssertUnwindSafe(|| run_checked(&cfg)))
+                    .unwrap_or_else(|_| Err("panic".into()))
+                    .unwrap_or_else(|e| panic!("{}with {robots} robots: {e}", l.to_map()))
+            };
+            let w = run(&layout);
+            if robots == 1 {
+                assert!(w.is_done(), "one robot did not finish on\n{text}");
+                continue;
+            }
+            let two_done = run(&two).is_done();
+            one_jams += !w.is_done() as usize;
+            two_jams += !two_done as usize;
+            if !w.is_done() && two_done {
+                worse.push(format!("{strategy}, seed {seed}:\n{text}"));
+            }
+        }
+    }
+    eprintln!(
+        "one-way maps: {accepted} accepted of {drawn} drawn; fleets of 2 unfinished: {one_jams} one-way, {two_jams} on the same maps two-way, {} one-way where the two-way map finished",
+        worse.len()
+    );
+    assert!(worse.is_empty(), "{}", worse.join("\n"));
+}

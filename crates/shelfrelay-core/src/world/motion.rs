@@ -10,6 +10,7 @@
 //! then plans the task at hand again".
 
 use super::robot::{Op, Task};
+use super::zones::is_pocket;
 use super::World;
 use crate::graph::{EdgeKind, Node, Port};
 use crate::layout::{Cell, Pos};
@@ -401,6 +402,8 @@ impl World {
     /// target no path reaches) the robot just waits and tries again.
     pub(super) fn withdraw(&mut self, i: usize, blocked: Option<Pos>) {
         let here = self.env.graph.cell_of(self.robots[i].node);
+        // Giving way (nothing to do), it keeps out of pockets (WR-1, `zones::is_pocket`).
+        let giving_way = self.robots[i].is_idle();
         if self.robots[i].in_depot {
             // Still in the depot, its entrance taken: give back the order, wait, plan again.
             if self.env.params.coop_hold_alley {
@@ -446,7 +449,10 @@ impl World {
             let cur_cell = g.cell_of(cur);
             let free = |n: Node| {
                 let c = g.cell_of(n);
-                c != prev && c != cur_cell && self.state.occupant(&self.env, c).is_none()
+                c != prev
+                    && c != cur_cell
+                    && self.state.occupant(&self.env, c).is_none()
+                    && !(giving_way && is_pocket(&self.env, c, cur_cell, blocked))
             };
             let fwd = g
                 .edges(cur)
@@ -552,9 +558,12 @@ impl World {
         if self.robots[i].in_depot {
             return false;
         }
-        self.away_cells(self.robots[i].node, b)
-            .iter()
-            .any(|&c| self.state.occupant(&self.env, c).is_none())
+        let here = self.env.graph.cell_of(self.robots[i].node);
+        let giving_way = self.robots[i].is_idle();
+        self.away_cells(self.robots[i].node, b).iter().any(|&c| {
+            self.state.occupant(&self.env, c).is_none()
+                && !(giving_way && is_pocket(&self.env, c, here, b))
+        })
     }
 
     /// The cells a robot on node `n` could drive onto with its first move of a withdrawal away

@@ -185,8 +185,14 @@ impl World {
         // Having given way, it stays off until the robot it gave way to has got on.
         if let Some((r, then)) = self.robots[i].yield_to {
             let other = &self.robots[r.0 as usize];
-            // (Not once that robot has nothing to do either: parked, stranded or idle.)
-            if other.handlings() == then && !other.is_idle() && !other.is_parked(&self.env) {
+            // (Not once that robot has nothing to do either: parked, stranded or idle; nor on a
+            // dead end, which it would wall off: see `zones::is_dead_end`, WR-1.)
+            let here = self.env.graph.cell_of(at);
+            if other.handlings() == then
+                && !other.is_idle()
+                && !other.is_parked(&self.env)
+                && !super::zones::is_dead_end(&self.env, here)
+            {
                 if self.robots[i].task != Task::Idle {
                     self.robots[i].task = Task::Idle;
                 }

@@ -139,3 +139,34 @@ impl Zones {
         }
     }
 }
+
+/// Whether the cell `c` a robot on `here` would withdraw (or give way) onto is a *pocket* for it
+/// (beyond the paper, issue 19's WR-1): every move out of `c` leads back to its own cell `here`
+/// or to the cell `blocked` of the robot it makes room for. There the robot can only come back
+/// out through the robot it made room for, which may need the very cell it now holds: on a
+/// one-way map a `|` cell above a `^` is one. Read from the map alone (the moves of the graph).
+pub(crate) fn is_pocket(env: &Env, c: Pos, here: Pos, blocked: Pos) -> bool {
+    exits(env, c).all(|y| y == here || y == blocked)
+}
+
+/// The cells the moves out of `c` reach (some more than once).
+fn exits(env: &Env, c: Pos) -> impl Iterator<Item = Pos> + '_ {
+    let g = &env.graph;
+    crate::graph::Port::ALL
+        .into_iter()
+        .map(move |side| g.node(&env.layout, c, side))
+        .filter(move |&n| g.is_node(n))
+        .flat_map(move |n| g.edges(n).iter())
+        .filter(|e| e.kind == crate::graph::EdgeKind::Forward)
+        .map(move |e| g.cell_of(e.to))
+        .filter(move |&y| y != c)
+}
+
+/// Whether `c` is a dead end: the moves out of it reach one cell at most. A robot resting there
+/// walls that cell off for every robot that needs it, and can leave only through the cell in
+/// front of it, where such a robot then waits (on a one-way map, a `|` cell above a `^`).
+pub(crate) fn is_dead_end(env: &Env, c: Pos) -> bool {
+    let mut out = exits(env, c);
+    let first = out.next();
+    out.all(|y| Some(y) == first)
+}

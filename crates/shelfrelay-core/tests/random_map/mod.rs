@@ -81,3 +81,16 @@ pub fn random_map(rng: &mut ChaCha8Rng) -> String {
     }
     text
 }
+
+/// `text` (a map of [`random_map`]) with some plain tracks made one-way: each `|` and `-` cell,
+/// with probability `p`, becomes `^`/`v` or `<`/`>` at random (issue 19's WR-1 fuzzes one-way maps
+/// as two-way ones are). The checker refuses the drawings that cut a cell off.
+pub fn one_way(rng: &mut ChaCha8Rng, text: &str, p: f64) -> String {
+    text.chars()
+        .map(|c| match c {
+            '|' if rng.random_bool(p) => ['^', 'v'][rng.random_range(0..2)],
+            '-' if rng.random_bool(p) => ['<', '>'][rng.random_range(0..2)],
+            c => c,
+        })
+        .collect()
+}
