@@ -96,3 +96,40 @@ def test_sweep_files_take_flows(tmp_path: Path):
     f.write_text('layouts = ["paper-1"]\nflows = ["uphill"]\n')
     with pytest.raises(ParameterError, match=r"invalid flows: 'uphill' is not a flow"):
         load_sweep_file(f)
+
+
+# --- WR-1 of issue 19: giving way never drives a robot into a pocket -----------------------------
+
+
+def test_giving_way_never_parks_a_robot_in_a_one_way_pocket(tmp_path: Path):
+    # owjam.txt: the second robot gave way up through the '^' into the '|' cell above it, whose
+    # only exit is the turntable the other robot then waits on; 2 cooperative robots jammed with
+    # nothing delivered in 19 of seeds 1-40 (1 or 3 robots, and the two-way map, always finished).
+    owjam = tmp_path / "owjam.txt"
+    owjam.write_text("+-+D\n|S|.\n|S^.\nPPP.\n")
+    for seed in range(1, 41):
+        for strategy in ("cooperative", "individual"):
+            r = simulate(str(owjam), strategy, 2, seed, jam_steps=2000)
+            assert r.finished and r.delivered == 2, (strategy, seed, r.reason)
+
+
+# --- the crowd sweep's subset (issue 26 item 4): every preset, flow and strategy -----------------
+
+
+def test_the_crowd_subset_has_no_jam_on_any_preset_flow_or_strategy():
+    from shelfrelay.experiments.crowds import PRESETS, STRATEGIES, classify, run_case, subset
+
+    seen = set()
+    for case in subset():
+        for row in run_case(case, jobs=2):
+            seen.add((case.preset, case.flow, row["strategy"]))
+            assert row["class"] != "jam", (case.label, row["strategy"], row["reason"])
+            assert row["class"] in ("finished", "served", "saturated"), (case.label, row["reason"])
+            if case.preset == "large-20x20":
+                assert row["class"] == "finished" and row["delivered"] == 400
+    assert seen == {(p, f, s) for p in PRESETS for f in ("two-way", "one-way") for s in STRATEGIES}
+    # A lifelong run that keeps up ran to its horizon: served, or saturated when its backlog grew;
+    # neither is a jam.
+    assert classify({"outcome": "horizon", "saturated": True}) == "saturated"
+    assert classify({"outcome": "horizon", "saturated": False}) == "served"
+    assert classify({"outcome": "jam", "saturated": True}) == "jam"

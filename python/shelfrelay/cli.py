@@ -36,6 +36,7 @@ from shelfrelay.simulation import FLOWS, RunResult, resolve_layout, simulate
 PLUGINS = [
     "shelfrelay.experiments.cli",
     "shelfrelay.experiments.readings",
+    "shelfrelay.experiments.crowds",
     "shelfrelay.viewer.cli",
     "shelfrelay.bench",
     "shelfrelay.importmap",
