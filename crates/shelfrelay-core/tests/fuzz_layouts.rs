@@ -302,7 +302,7 @@ fn random_family_layouts_deliver_everything_or_end_honestly() {
 
 #[test]
 fn random_warehouse_maps_simulate_with_invariants_and_one_robot_always_finishes() {
-    // The jam sweep's generator (examples/jams.rs), 200 maps with a fixed seed: every
+    // The jam sweep's generator (examples/jams/main.rs), 200 maps with a fixed seed: every
     // accepted map simulates without a panic and with the invariants holding at every step, with
     // a random fleet of 2-4 robots of both strategies; and a lone robot, which meets no other,
     // finishes every one of them (the sweep's 7,000 maps: no run of one robot failed).

@@ -1,4 +1,4 @@
-//! Random plausible warehouse maps for the jam sweep (`examples/jams.rs`) and the fuzz test
+//! Random plausible warehouse maps for the jam sweep (`examples/jams/main.rs`) and the fuzz test
 //! (`tests/fuzz_layouts.rs`): a member of the paper's family drawn as text (1-5 tables of 1-7
 //! places, alleys with a turntable at each corridor, a destination column on the right, parking on
 //! the bottom corridor; sometimes a middle cross-corridor), then 0-4 random edits: a track cell
@@ -85,6 +85,7 @@ pub fn random_map(rng: &mut ChaCha8Rng) -> String {
 /// `text` (a map of [`random_map`]) with some plain tracks made one-way: each `|` and `-` cell,
 /// with probability `p`, becomes `^`/`v` or `<`/`>` at random (issue 19's WR-1 fuzzes one-way maps
 /// as two-way ones are). The checker refuses the drawings that cut a cell off.
+#[allow(dead_code)] // the fuzz test's, not the jam sweep's
 pub fn one_way(rng: &mut ChaCha8Rng, text: &str, p: f64) -> String {
     text.chars()
         .map(|c| match c {
