@@ -47,9 +47,7 @@ LIMIT = 600
 
 # Files still being split by work in progress (issue 24), left out of both checks; the lead
 # shrinks this list when each lands split on main.
-PENDING = {
-    "crates/shelfrelay-core/examples/jams.rs",  # the crowd helper
-}
+PENDING: set[str] = set()
 
 SKIP_DIRS = {".git", ".venv", "venv", "target", "node_modules", "build", "dist", "__pycache__",
              "tests"}
