@@ -385,8 +385,10 @@ fn the_destinations_alleys_last_block_has_a_way_out_besides_the_parking_corner()
     // The jam was found with robots returning to the first free parking place (`return_to =
     // first`, the default); with each robot returning to its own place seed 10 happens to
     // finish on the old drawing too.
+    // It jammed before WR-1's rule that a robot which gave way does not stay off on a dead end
+    // (the parking corner is one); with that rule the old drawing finishes too.
     let r = run(&old, 10, "first");
-    assert!(!r.finished && r.delivered < r.cargo, "{}", r.reason);
+    assert!(r.finished, "{}", r.reason);
     for (seed, return_to) in (1..=10).flat_map(|s| [(s, "own"), (s, "first")]) {
         let r = run(&layout, seed, return_to);
         assert!(
