@@ -490,8 +490,8 @@ def main(argv: list[str] | None = None) -> int:
     if found:
         print(f"{len(found)} structure problem(s)", file=sys.stderr)
         return 1
-    print(f"structure ok: no source file over {LIMIT} lines, no import cycle "
-          f"({len(PENDING)} file(s) pending: {', '.join(sorted(PENDING))})")
+    pending = f" ({len(PENDING)} file(s) pending: {', '.join(sorted(PENDING))})" if PENDING else ""
+    print(f"structure ok: no source file over {LIMIT} lines, no import cycle{pending}")
     return 0
 
 
