@@ -15,7 +15,12 @@ fn many_leading_blank_lines_are_skipped() {
 #[test]
 fn a_row_of_many_parking_places_is_read_whole() {
     let n = 32_000;
-    let text = format!("+{}+.\n|{}|D\n{}.\n", "-".repeat(n - 2), ".".repeat(n - 2), "P".repeat(n));
+    let text = format!(
+        "+{}+.\n|{}|D\n{}.\n",
+        "-".repeat(n - 2),
+        ".".repeat(n - 2),
+        "P".repeat(n)
+    );
     let l = map::parse_map("m", "<test>", &text).unwrap();
     assert_eq!(l.parking().len(), n);
     assert_eq!(l.to_map(), text);

@@ -66,7 +66,6 @@ type Suspender = Arc<AtomicPtr<Yielder<u32, Decision>>>;
 /// The stack of an episode's coroutine (mapped lazily; the world's thread used to have 2 MiB).
 const STACK_BYTES: usize = 4 << 20;
 
-
 /// One episode of a dispatched world (see the module's doc). Python drives it with `next`.
 #[pyclass(module = "shelfrelay._core")]
 pub struct Dispatch {
@@ -228,4 +227,3 @@ impl Dispatch {
 pub fn dispatch_observation_size(k: usize) -> usize {
     observation_size(k)
 }
-

@@ -216,7 +216,6 @@ struct Case {
     detail: String,
 }
 
-
 /// Runs one fleet on one map; `None` when it finished.
 fn one(
     layout: &Layout,

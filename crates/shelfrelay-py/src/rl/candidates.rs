@@ -18,7 +18,6 @@ pub(super) struct Candidate {
     pub(super) cost: u32,
 }
 
-
 /// The pick candidates from node `at`: `first` and then the other free cargo nearest by path cost
 /// (ties: the smaller cargo id), `k` at most, each with its cost (the cheapest of its pick nodes,
 /// obstacles ignored). One Dijkstra's search from `at`, stopped once `first` and `k - 1` others
@@ -90,7 +89,6 @@ pub(super) fn drop_candidates(
         .map(|(cell, cost)| Candidate { cell, dest, cost })
         .collect()
 }
-
 
 /// The shelf a cargo lies on, if it lies on one.
 pub(super) fn shelf_of(state: &State, c: CargoId) -> Option<Pos> {
@@ -239,4 +237,3 @@ mod tests {
         assert!(checked > 100, "{checked}");
     }
 }
-

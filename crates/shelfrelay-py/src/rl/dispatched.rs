@@ -155,7 +155,6 @@ fn frame(env: &Env, state: &State, robots: usize) -> Vec<u32> {
     out
 }
 
-
 /// The free cargo on shelves as `(id, y, x)` keys (the order a declined list is sorted in).
 fn free_places(state: &State) -> impl Iterator<Item = (u32, u32, u32)> + '_ {
     state
@@ -268,4 +267,3 @@ impl Strategy for Dispatched {
         }
     }
 }
-
