@@ -60,3 +60,17 @@ def test_every_public_name_of_the_api_is_documented() -> None:
     for name in docs.API_MODULES:
         walk(pdoc_doc.Module(importlib.import_module(name)), set(), variables=name != "shelfrelay.rl")
     assert missing == []
+
+
+def test_the_readme_is_short_enough_for_a_newcomer() -> None:
+    # A README for users, at most about 1,200 words of text: generated output and code blocks are
+    # what a user runs and sees, not reading, so they are not counted; tables are.
+    import re
+
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    prose = re.sub(r"```.*?```", "", readme, flags=re.S)
+    words = len(prose.split())
+    assert words <= 1200, f"README.md has {words} words outside code blocks (at most 1,200)"
+    # Measurements and their history belong in docs/, not in the user's path.
+    for internal in ("issue ", "Issue ", "on main", "before the fidelity"):
+        assert internal not in prose, f"README.md mentions {internal!r}: internal history goes to docs/"
