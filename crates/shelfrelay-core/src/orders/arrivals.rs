@@ -4,6 +4,7 @@
 //! lead times, counters) the order statistics (`orders/stats.rs`) are made of. Uses `env`,
 //! `layout`, `state` and the order settings (`orders/spec.rs`).
 
+use super::leads::{ArrivalSteps, Leads};
 use super::spec::{OrderModel, OrderSpec};
 use crate::env::Env;
 use crate::layout::Pos;
@@ -39,10 +40,11 @@ pub struct Arrivals {
     specific: usize,
     /// Arrival numbers given so far (the order in which waiting orders are served).
     seq: u64,
-    /// Per cargo: the step its order arrived.
-    pub(super) arrived_at: Vec<u32>,
-    /// Lead times (arrival to delivery) of the orders delivered after the warm-up.
-    pub(super) leads: Vec<u32>,
+    /// Per cargo not delivered yet: the step its order arrived.
+    pub(super) arrived_at: ArrivalSteps,
+    /// Lead times (arrival to delivery) of the orders delivered after the warm-up, as an exact
+    /// histogram (`orders/leads.rs`: memory does not grow with the run).
+    pub(super) leads: Leads,
     pub(super) arrived: u64,
     pub(super) delivered: u64,
     pub(super) window_arrived: u64,
@@ -68,8 +70,8 @@ impl Arrivals {
             by_shelf: HashMap::new(),
             specific: 0,
             seq: 0,
-            arrived_at: Vec::new(),
-            leads: Vec::new(),
+            arrived_at: ArrivalSteps::default(),
+            leads: Leads::default(),
             arrived: 0,
             delivered: 0,
             window_arrived: 0,
@@ -273,7 +275,7 @@ impl Arrivals {
                     match self.draw_free(candidates, &|p| free(state, p)) {
                         Some(p) => {
                             self.pending.pop_front();
-                            self.arrived_at.push(o.arrived as u32);
+                            self.arrived_at.push(o.arrived);
                             placed.push((state.add_cargo(env, p, o.to), p));
                         }
                         None => none_free = true,
@@ -292,7 +294,7 @@ impl Arrivals {
                             self.by_shelf.remove(&p);
                         }
                         self.specific -= 1;
-                        self.arrived_at.push(o.arrived as u32);
+                        self.arrived_at.push(o.arrived);
                         placed.push((state.add_cargo(env, p, o.to), p));
                     }
                 }
@@ -319,10 +321,10 @@ impl Arrivals {
     /// Cargo `c` was delivered at step `t`.
     pub(crate) fn delivered(&mut self, c: CargoId, t: u64) {
         self.delivered += 1;
+        let arrived = self.arrived_at.deliver(c);
         if t > self.spec.warmup_steps() {
             self.window_delivered += 1;
-            self.leads
-                .push((t - self.arrived_at[c.0 as usize] as u64) as u32);
+            self.leads.push((t - arrived) as u32);
         }
     }
 

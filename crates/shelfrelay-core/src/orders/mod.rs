@@ -12,11 +12,13 @@
 //! are those of a run with the same seed and the same arrivals.
 //!
 //! The files: `spec.rs` (the settings, [`set_param`]), `file.rs` (the order file),
-//! `arrivals.rs` (the arrival process and its bookkeeping), `stats.rs` (the order statistics).
+//! `arrivals.rs` (the arrival process and its bookkeeping), `leads.rs` (lead times and arrival
+//! steps in memory that does not grow with the run), `stats.rs` (the order statistics).
 //! This file only re-exports them; the parameter list [`ORDER_PARAMS`] lives in `config`.
 
 mod arrivals;
 mod file;
+mod leads;
 mod spec;
 mod stats;
 

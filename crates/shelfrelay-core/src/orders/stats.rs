@@ -38,26 +38,20 @@ impl Arrivals {
                 1000.0 * n as f64 / window as f64
             }
         };
-        let mut leads = self.leads.clone();
+        let mut ages = Vec::new();
         let waiting = state
             .cargo_list()
             .iter()
             .filter(|c| !matches!(c.place, Place::Delivered(_)))
-            .map(|c| self.arrived_at[c.id.0 as usize] as u64)
+            .map(|c| self.arrived_at.get(c.id))
             .chain(self.waiting_since());
         let mut oldest = None;
         for arrived in waiting {
             let age = (t - arrived) as u32;
             oldest = oldest.max(Some(age));
-            leads.push(age);
+            ages.push(age);
         }
-        leads.sort_unstable();
-        let pct = |q: f64| -> Option<u32> {
-            // The nearest-rank percentile.
-            (!leads.is_empty()).then(|| {
-                leads[((q * leads.len() as f64).ceil() as usize).clamp(1, leads.len()) - 1]
-            })
-        };
+        let leads = self.leads.summary(ages);
         let backlog = self.backlog();
         let growth = backlog.saturating_sub(if t >= warmup {
             self.backlog_at_warmup
@@ -85,11 +79,10 @@ impl Arrivals {
             window_delivered: self.window_delivered,
             offered: per_k(self.window_arrived),
             throughput: per_k(self.window_delivered),
-            lead_mean: (!leads.is_empty())
-                .then(|| leads.iter().map(|&l| l as f64).sum::<f64>() / leads.len() as f64),
-            lead_p50: pct(0.5),
-            lead_p95: pct(0.95),
-            lead_max: leads.last().copied(),
+            lead_mean: leads.mean,
+            lead_p50: leads.p50,
+            lead_p95: leads.p95,
+            lead_max: leads.max,
             backlog,
             oldest_waiting: oldest,
             at_dock: self.at_dock() as u64,
