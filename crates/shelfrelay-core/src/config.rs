@@ -204,9 +204,9 @@ pub const PARAMS: &[(&str, &str)] = &[
     ("withdraw_away", "blocked | destination: a withdrawal drives away from the cell found blocked, or its first step away from the robot's own destination (the text; always so with withdrawal=deadlock)"),
     ("return_to", "first | own: with no work a robot returns to the first free parking place, or to its own (the text)"),
     ("eu_count", "tr | steps: %EU is the share of what TR counts done without cargo, or of the busy steps"),
-    ("adapt_window", "adaptive, before issue 21: the last N tasks over which a robot counted its waits (no effect now; default 5)"),
-    ("adapt_up", "adaptive, before issue 21: waits at which a robot turned cooperative (no effect now; default 5)"),
-    ("adapt_down", "adaptive, before issue 21: waits at or below which it turned back (no effect now; default 1)"),
+    ("adapt_window", "adaptive, its former rule: the last N tasks over which a robot counted its waits (no effect now; default 5)"),
+    ("adapt_up", "adaptive, its former rule: waits at which a robot turned cooperative (no effect now; default 5)"),
+    ("adapt_down", "adaptive, its former rule: waits at or below which it turned back (no effect now; default 1)"),
     ("jam_steps", "steps without progress after which a run ends as jammed, 0 = never (default 50000)"),
     ("max_steps", "step budget of a run (default 1000000)"),
 ];
