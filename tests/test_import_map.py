@@ -55,12 +55,12 @@ def test_both_strategies_deliver_every_cargo_on_the_lorr_warehouse(strategy: str
     assert r.finished and r.delivered == r.cargo == 600, r.reason
 
 
-@pytest.mark.xfail(reason="20 robots jam in the crop's one-cell alleys with the current give-way rules "
-                   "(crowd rules, issue 13); remove this mark when they pass", strict=True)
 @pytest.mark.parametrize("strategy", ["individual", "cooperative"])
 def test_twenty_robots_on_the_lorr_crop(strategy: str) -> None:
+    # They jammed in the rooms at the crop's left edge (two corridors to a column serving two
+    # destinations) until pocket control (docs/model.md, "Crowds that never gridlock").
     r = shelfrelay.simulate(layout=LORR, strategy=strategy, robots=20, seed=1)
-    assert r.finished, r.reason
+    assert r.finished and r.delivered == r.cargo == 600, r.reason
 
 
 def test_import_map_command_writes_a_map_that_loads(tmp_path: Path, capsys: Any) -> None:

@@ -11,6 +11,7 @@
 //! ([`crate::strategy`]) see only the map and the orders list.
 
 mod motion;
+mod pockets;
 mod robot;
 mod series;
 mod tasks;
@@ -87,6 +88,8 @@ pub struct World {
     arrivals: Option<Box<Arrivals>>,
     /// The one-lane zones and the end each is entered by (`zone_control`).
     zones: zones::Zones,
+    /// The pockets of the layout (`zone_control`): dead-end parts admitting few working robots.
+    pockets: pockets::Pockets,
 }
 
 /// Largest fleet a run accepts.
@@ -170,6 +173,11 @@ impl World {
         }
         let planner = Planner::new(env.graph.node_slots());
         let zones = zones::Zones::new(&env);
+        let pockets = if env.params.zone_control {
+            pockets::Pockets::new(&env)
+        } else {
+            pockets::Pockets::default()
+        };
         let mut w = World {
             env,
             state,
@@ -187,6 +195,7 @@ impl World {
             series: None,
             arrivals,
             zones,
+            pockets,
         };
         // A run with nothing to move and every robot parked is done before it starts.
         if w.arrivals.is_none()

@@ -549,6 +549,9 @@ impl World {
         let working = |o: RobotId| !self.robots[o.0 as usize].is_idle();
         self.zones
             .may_enter(&self.env, &self.state, here, cell, working)
+            && self
+                .pockets
+                .may_enter(&self.env, &self.state, here, cell, working)
     }
 
     /// Whether robot `i` could start a withdrawal away from `blocked`: some cell it would drive

@@ -67,7 +67,7 @@ impl Zones {
     }
 
     /// The cells a move of the graph joins to `c`, either way.
-    fn joined(env: &Env, c: Pos) -> Vec<Pos> {
+    pub(crate) fn joined(env: &Env, c: Pos) -> Vec<Pos> {
         let g = &env.graph;
         let mut out = Vec::new();
         for side in crate::graph::Port::ALL {
