@@ -128,18 +128,18 @@ def test_parameters_panel_marks_changes_and_hides_what_the_run_does_not_use(serv
     open_trace_file(page, ind)
     rows = page.eval_on_selector_all("#params tr[data-param]", "els => els.map(e => [e.dataset.param, e.className])")
     names = [n for n, _ in rows]
-    assert "gt" in names and not {"adapt_window", "adapt_up", "adapt_down", "coop_pick", "coop_hold"} & set(names)
+    assert "gt" in names and not {"coop_pick", "coop_hold"} & set(names)
     assert [n for n, cls in rows if "changed" in cls] == ["gt", "max_steps"]
     assert page.text_content("#params tr[data-param=gt] td") == "10"
     page.click("#params-all")
     shown = page.eval_on_selector_all("#params tr.unused", "els => els.map(e => e.dataset.param)")
-    assert {"adapt_window", "coop_hold"} <= set(shown)
+    assert {"coop_pick", "coop_hold"} <= set(shown)
     # The form: only what the chosen strategy uses; a field set differently from its default is marked.
     page.click("#param-box summary")
     page.select_option("#strategy", "individual")
-    assert page.is_hidden("#param-grid [data-param=adapt_up]") and page.is_hidden("#param-grid [data-param=coop_hold]")
+    assert page.is_hidden("#param-grid [data-param=coop_pick]") and page.is_hidden("#param-grid [data-param=coop_hold]")
     page.select_option("#strategy", "adaptive")
-    assert page.is_visible("#param-grid [data-param=adapt_up]") and page.is_visible("#param-grid [data-param=coop_hold]")
+    assert page.is_visible("#param-grid [data-param=coop_pick]") and page.is_visible("#param-grid [data-param=coop_hold]")
     assert "changed" in page.get_attribute("xpath=//*[@data-param='gt']/ancestor::label", "class")
     assert console.errors == []
 

@@ -135,12 +135,6 @@ pub struct Params {
     /// board"); `false` ("tr", default): the share of what `TR` counts.
     #[serde(default)]
     pub eu_steps: bool,
-    /// `adaptive`: tasks over which a robot counts its waits.
-    pub adapt_window: u32,
-    /// `adaptive`: waits in the window at which a robot turns cooperative.
-    pub adapt_up: u32,
-    /// `adaptive`: waits in the window at or below which it turns back to relay mode.
-    pub adapt_down: u32,
     /// The step budget: a run that has not delivered every cargo and parked every robot by then
     /// ends as "did not finish".
     pub max_steps: u64,
@@ -171,9 +165,6 @@ impl Default for Params {
             replan_avoid_occupied: true,
             boxed_replan_path: true,
             zone_control: true,
-            adapt_window: 5,
-            adapt_up: 5,
-            adapt_down: 1,
             max_steps: 1_000_000,
         }
     }
@@ -206,9 +197,6 @@ pub const PARAMS: &[(&str, &str)] = &[
     ("withdraw_away", "blocked | destination: a withdrawal drives away from the cell found blocked, or its first step away from the robot's own destination (the text; always so with withdrawal=deadlock)"),
     ("return_to", "first | own: with no work a robot returns to the first free parking place, or to its own (the text)"),
     ("eu_count", "tr | steps: %EU is the share of what TR counts done without cargo, or of the busy steps"),
-    ("adapt_window", "adaptive, its former rule: the last N tasks over which a robot counted its waits (no effect now; default 5)"),
-    ("adapt_up", "adaptive, its former rule: waits at which a robot turned cooperative (no effect now; default 5)"),
-    ("adapt_down", "adaptive, its former rule: waits at or below which it turned back (no effect now; default 1)"),
     ("jam_steps", "steps without progress after which a run ends as jammed, 0 = never (default 50000)"),
     ("max_steps", "step budget of a run (default 1000000)"),
 ];
@@ -287,9 +275,6 @@ impl Params {
             "withdraw_after" => self.withdraw_after = int(0, 10_000)? as u32,
             "max_steps" => self.max_steps = int(1, 1_000_000_000)?,
             "jam_steps" => self.jam_steps = int(0, 1_000_000_000)?,
-            "adapt_window" => self.adapt_window = int(1, 10_000)? as u32,
-            "adapt_up" => self.adapt_up = int(0, 1_000_000)? as u32,
-            "adapt_down" => self.adapt_down = int(0, 1_000_000)? as u32,
             "replan_avoid" => {
                 self.replan_avoid_occupied =
                     word(name, value, &[("occupied", true), ("blocked", false)])?
@@ -335,6 +320,13 @@ impl Params {
                     &[("corridor", Parking::Corridor), ("depot", Parking::Depot)],
                 )?
             }
+            "adapt_window" | "adapt_up" | "adapt_down" => {
+                return Err(Error::param(
+                    name,
+                    "retired: the adaptive strategy no longer counts its waits \
+                     (it chooses by the robots it sees, docs/model.md); remove the setting",
+                ))
+            }
             _ => {
                 return Err(Error::UnknownName {
                     kind: "parameter",
@@ -363,9 +355,6 @@ impl Params {
             "withdraw_after" => self.withdraw_after.to_string(),
             "max_steps" => self.max_steps.to_string(),
             "jam_steps" => self.jam_steps.to_string(),
-            "adapt_window" => self.adapt_window.to_string(),
-            "adapt_up" => self.adapt_up.to_string(),
-            "adapt_down" => self.adapt_down.to_string(),
             "replan_avoid" => pick(self.replan_avoid_occupied, "occupied", "blocked"),
             "boxed_replan" => pick(self.boxed_replan_path, "path", "wait"),
             "zone_control" => pick(self.zone_control, "on", "off"),
@@ -442,15 +431,6 @@ impl Params {
             if lo > hi {
                 return Err(Error::param(a, format!("{lo} is above {b} = {hi}")));
             }
-        }
-        if self.adapt_down >= self.adapt_up {
-            return Err(Error::param(
-                "adapt_down",
-                format!(
-                    "{} is not below adapt_up = {}; a robot would switch back and forth",
-                    self.adapt_down, self.adapt_up
-                ),
-            ));
         }
         if self.max_steps == 0 {
             return Err(Error::param(

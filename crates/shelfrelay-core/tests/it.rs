@@ -823,8 +823,9 @@ fn the_run_parameters_round_trip_through_their_text() {
         .unwrap_err()
         .to_string()
         .contains("allowed: alley, task"));
-    p.adapt_down = 9;
-    assert!(p.check().unwrap_err().to_string().contains("adapt_down"));
+    // Retired (they had no effect): a clear error, not a silent no-op.
+    let e = p.set("adapt_up", "5").unwrap_err().to_string();
+    assert!(e.contains("adapt_up") && e.contains("retired"), "{e}");
 }
 
 #[test]

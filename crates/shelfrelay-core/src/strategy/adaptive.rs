@@ -11,15 +11,16 @@
 //! A robot starts in relay mode: it picks as `individual` does and hands cargo over as `relay`
 //! does when it sees another robot at work (off its parking place) that may take the next leg;
 //! alone, only when its own path costs say the hand-over saves travel ([`handover_if_it_pays`]:
-//! it must come back for the cargo it left). At each task it looks at the tracks: when it sees
+//! it must come back for the cargo it left, and carrying the cargo on from shelf to shelf all the
+//! way must cost less than delivering it and coming back). At each task it looks at the tracks: when it sees
 //! as many robots as the layout has alleys a brigade robot can hold (alleys with shelves on their
 //! left), the brigade is fully staffed and the robot turns cooperative ("if the increasing number
 //! of robots causes congestion and collisions, it is better to use the cooperative strategy");
 //! nearest-cargo robots would crowd the alleys. In cooperative mode a robot that finds no alley
 //! free returns to parking and is asked again only when an alley opens, as a cooperative robot.
 //! Its waits (the collisions it observed, the paper's example) are not used: turning cooperative
-//! on them made it slower than relay (docs/model.md), so `adapt_window`, `adapt_up` and
-//! `adapt_down` no longer change a run.
+//! on them made it slower than relay (docs/model.md); the parameters of that rule (`adapt_window`,
+//! `adapt_up`, `adapt_down`) are retired.
 
 use super::cooperative::Cooperative;
 use super::individual::Individual;

@@ -129,6 +129,28 @@ impl Strategy for Relay {
     }
 }
 
+/// What carrying a cargo from node `at` to `dest` by hand-overs costs a robot alone, estimated
+/// from its first leg: one leg per column with an empty hand-over shelf on the way (the cargo
+/// hops to the nearest such shelf each time), each costing the first leg's travel `h1` plus a
+/// drop and a pick (`handling`), and a last leg into the destination with a drop only.
+fn by_handovers(
+    env: &Env,
+    state: &State,
+    at: Node,
+    dest: Pos,
+    avoid: Option<Pos>,
+    h1: u64,
+    handling: u64,
+) -> u64 {
+    let mut cols: Vec<u32> = handover_shelves(env, state, env.graph.cell_of(at).x, dest, avoid)
+        .iter()
+        .map(|p| p.x)
+        .collect();
+    cols.sort_unstable();
+    cols.dedup();
+    cols.len() as u64 * (h1 + handling) + h1 + handling / 2
+}
+
 /// The nearest hand-over shelf when handing over there costs the team less travel than
 /// delivering, by the robot's own path costs (obstacles ignored): hand over when
 /// `to the shelf + from the shelf to the destination + one more drop and pick + from the shelf to
@@ -136,7 +158,8 @@ impl Strategy for Relay {
 /// nearest free cargo`. The first sum is what the cargo and this robot's next trip cost with the
 /// hand-over, the second without it. `alone`: no other robot will take the next leg, so the robot
 /// must come back for the cargo it left: the trip between the shelf and its next cargo counts
-/// twice. `None`: deliver.
+/// twice, and handing the cargo on from shelf to shelf all the way ([`by_handovers`]) must also
+/// cost less than the second sum. `None`: deliver.
 pub fn handover_if_it_pays(ctx: &mut Ctx, to: u32, alone: bool) -> Option<Pos> {
     let (env, state) = (ctx.env, ctx.state);
     let cands = handover_candidates(ctx.planner, env, state, ctx.at, to, ctx.avoid, 2);
@@ -166,5 +189,10 @@ pub fn handover_if_it_pays(ctx: &mut Ctx, to: u32, alone: bool) -> Option<Pos> {
     let handling = 2 * env.params.weights.handling() as u64;
     let with = h1 as u64 + h2 + handling + next_after_handover * (1 + alone as u64);
     let without = direct as u64 + next_after_delivery;
+    if alone && by_handovers(env, state, ctx.at, dest, ctx.avoid, h1 as u64, handling) >= without {
+        // Alone, every leg is this robot's: handing the cargo on from shelf to shelf must cost
+        // less than carrying it straight there and coming back.
+        return None;
+    }
     (with < without).then_some(shelf)
 }

@@ -10,15 +10,12 @@
   "use strict";
 
   /**
-   * The parameters only some runs use (docs/model.md): the adaptive strategy's window and
-   * thresholds; the cooperative rules (an adaptive robot turns cooperative, so it uses them too);
+   * The parameters only some runs use (docs/model.md): the cooperative rules (an adaptive robot
+   * turns cooperative, so it uses them too);
    * the order model's settings (a Poisson stream's rate and fill; any arriving orders' inbound
    * shelves, horizon and warm-up). Every other parameter is used by every run.
    */
   const USED_BY = {
-    adapt_window: { strategies: ["adaptive"] },
-    adapt_up: { strategies: ["adaptive"] },
-    adapt_down: { strategies: ["adaptive"] },
     coop_pick: { strategies: ["cooperative", "adaptive"] },
     coop_hold: { strategies: ["cooperative", "adaptive"] },
     order_rate: { orders: ["poisson"] },
