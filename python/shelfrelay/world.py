@@ -133,7 +133,8 @@ class World:
         turntable ``port`` or ``None``, ``heading`` ``"x"``/``"y"``, ``task`` and ``task_cargo``,
         ``carrying``, ``activity``, held alley ``hold``, ``moves``, ``waits``, ...); ``cargo``
         (``place`` ``"shelf"``/``"robot"``/``"delivered"`` with its cell, ``robot``, destination
-        ``to``, ``taken_by``); ``alleys`` (column ``x`` and ``holder``)."""
+        ``to``, ``taken_by``; a run with arriving orders lists the orders from the oldest one not
+        delivered on, as it keeps no others); ``alleys`` (column ``x`` and ``holder``)."""
         return json.loads(self._w.snapshot())
 
     def series(self, every: int | None = None) -> TimeSeries:

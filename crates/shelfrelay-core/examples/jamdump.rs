@@ -69,7 +69,7 @@ fn main() {
         "{outcome:?} at step {}, delivered {}/{}, last progress {}",
         w.state.t,
         w.state.delivered(),
-        w.state.cargo_list().len(),
+        w.state.cargo_count(),
         w.last_progress()
     );
     let l = &w.env.layout;

@@ -85,7 +85,7 @@ pub fn result_of(w: &world::World, config: &world::RunConfig) -> RunResult {
     let outcome = w.outcome();
     let m = w.metrics();
     let delivered = w.state.delivered();
-    let cargo = w.state.cargo_list().len();
+    let cargo = w.state.cargo_count();
     let stranded = w.robots.iter().filter(|r| r.is_stranded()).count();
     let reason = match outcome {
         world::Outcome::Finished if stranded > 0 => format!(

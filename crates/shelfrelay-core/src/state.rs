@@ -51,7 +51,15 @@ pub struct Cargo {
 pub struct State {
     /// The current step (0 before the first `step()`).
     pub t: u64,
+    /// The orders from id `base` on (every one, unless delivered cargo are retired).
     cargo: Vec<Cargo>,
+    /// The id of `cargo[0]`: orders before it were delivered and retired.
+    base: u32,
+    /// How many orders at the front of `cargo` are delivered.
+    front: usize,
+    /// Whether delivered orders at the front are dropped (a run with arriving orders, whose
+    /// list would otherwise grow with the run).
+    retire: bool,
     shelf: Vec<Option<CargoId>>,
     occupant: Vec<Option<RobotId>>,
     holders: Vec<Option<RobotId>>,
@@ -73,7 +81,8 @@ struct Counts {
     open: usize,
     /// Per robot: the alley it holds (`u32::MAX`: none).
     held: Vec<u32>,
-    /// The free cargo (on a shelf, not taken), in no particular order, and each one's index in it.
+    /// The free cargo (on a shelf, not taken), in no particular order, and each one's index in it
+    /// (by position in `State::cargo`).
     free: Vec<CargoId>,
     free_at: Vec<u32>,
     /// Per column x: cargo on the shelves of that column.
@@ -83,14 +92,36 @@ struct Counts {
 }
 
 impl State {
-    /// The global orders list.
+    /// The global orders list: every order, except in a run with arriving orders, which keeps
+    /// the orders from the oldest one not delivered on (delivered ones before it are retired, so
+    /// that memory does not grow with the run); the first one's id is [`State::first_kept`].
     pub fn cargo_list(&self) -> &[Cargo] {
         &self.cargo
     }
 
-    /// One order.
+    /// How many orders there have been in all (delivered and retired ones too): the next id.
+    pub fn cargo_count(&self) -> usize {
+        self.base as usize + self.cargo.len()
+    }
+
+    /// The id of the first order [`State::cargo_list`] keeps (0 unless orders were retired).
+    pub fn first_kept(&self) -> u32 {
+        self.base
+    }
+
+    /// Whether order `c` is kept (it exists and was not retired after its delivery).
+    pub fn has_cargo(&self, c: CargoId) -> bool {
+        c.0 >= self.base && ((c.0 - self.base) as usize) < self.cargo.len()
+    }
+
+    /// One order (one that is kept: see [`State::has_cargo`]).
     pub fn cargo(&self, c: CargoId) -> &Cargo {
-        &self.cargo[c.0 as usize]
+        &self.cargo[self.at(c)]
+    }
+
+    /// The position of order `c` in `cargo` (and `free_at`).
+    fn at(&self, c: CargoId) -> usize {
+        (c.0 - self.base) as usize
     }
 
     /// `ON_SHELF(C, S)`: the cargo on the shelf at `p`, if any.
@@ -199,7 +230,7 @@ impl State {
     /// Marks the cargo `c`, on the shelf at `p`, free (`true`: on the shelf and taken by no
     /// robot) or not, keeping `free_on_shelves`, the free list and the per-alley counts.
     fn set_free(&mut self, env: &Env, c: CargoId, p: Pos, free: bool) {
-        let ci = c.0 as usize;
+        let ci = self.at(c);
         if free {
             self.free_on_shelves += 1;
             self.counts.free_at[ci] = self.counts.free.len() as u32;
@@ -209,7 +240,8 @@ impl State {
             let at = self.counts.free_at[ci] as usize;
             self.counts.free.swap_remove(at);
             if let Some(&moved) = self.counts.free.get(at) {
-                self.counts.free_at[moved.0 as usize] = at as u32;
+                let mi = self.at(moved);
+                self.counts.free_at[mi] = at as u32;
             }
             self.counts.free_at[ci] = u32::MAX;
         }
@@ -254,6 +286,9 @@ impl State {
         let mut state = State {
             t: 0,
             cargo,
+            base: 0,
+            front: 0,
+            retire: false,
             shelf: vec![None; layout.len()],
             occupant: vec![None; layout.len()],
             holders: vec![None; n_alleys],
@@ -284,7 +319,7 @@ impl State {
     /// A new order arrives (a run with arriving orders): a cargo for destination `to` on the empty
     /// shelf at `p`, free, with the next id.
     pub(crate) fn add_cargo(&mut self, env: &Env, p: Pos, to: u32) -> CargoId {
-        let c = CargoId(self.cargo.len() as u32);
+        let c = CargoId(self.cargo_count() as u32);
         self.cargo.push(Cargo {
             id: c,
             to,
@@ -305,16 +340,18 @@ impl State {
     /// Robot `r` takes the order `c`, a free cargo on a shelf (`GOTO_PICK`): no other robot
     /// chooses it.
     pub(crate) fn take(&mut self, env: &Env, c: CargoId, r: RobotId) {
-        let Place::Shelf(p) = self.cargo[c.0 as usize].place else {
+        let ci = self.at(c);
+        let Place::Shelf(p) = self.cargo[ci].place else {
             unreachable!("strategies choose cargo on shelves")
         };
-        self.cargo[c.0 as usize].taken_by = Some(r);
+        self.cargo[ci].taken_by = Some(r);
         self.set_free(env, c, p, false);
     }
 
     /// Robot `r` gives back the order `c` if it had taken it and the cargo is still on its shelf.
     pub(crate) fn give_back(&mut self, env: &Env, c: CargoId, r: RobotId) {
-        let cargo = &mut self.cargo[c.0 as usize];
+        let ci = self.at(c);
+        let cargo = &mut self.cargo[ci];
         if let (Some(by), Place::Shelf(p)) = (cargo.taken_by, cargo.place) {
             if by == r {
                 cargo.taken_by = None;
@@ -328,12 +365,14 @@ impl State {
         if let Place::Shelf(p) = self.cargo(c).place {
             self.set_shelf(env, p, None);
         }
-        self.cargo[c.0 as usize].place = Place::Robot(r);
+        let ci = self.at(c);
+        self.cargo[ci].place = Place::Robot(r);
     }
 
     /// The drop of `DROP_RIGHT` takes effect: the cargo lies on the shelf at `p`, free again.
     pub(crate) fn drop_on_shelf(&mut self, env: &Env, c: CargoId, p: Pos) {
-        let cargo = &mut self.cargo[c.0 as usize];
+        let ci = self.at(c);
+        let cargo = &mut self.cargo[ci];
         cargo.taken_by = None;
         cargo.place = Place::Shelf(p);
         self.set_shelf(env, p, Some(c));
@@ -342,10 +381,28 @@ impl State {
 
     /// `DROP_CARGO(R, D)` takes effect: the cargo is delivered to destination `d`.
     pub(crate) fn deliver(&mut self, c: CargoId, d: u32) {
-        let cargo = &mut self.cargo[c.0 as usize];
+        let ci = self.at(c);
+        let cargo = &mut self.cargo[ci];
         cargo.taken_by = None;
         cargo.place = Place::Delivered(d);
         self.delivered += 1;
+        while matches!(self.cargo.get(self.front), Some(k) if matches!(k.place, Place::Delivered(_)))
+        {
+            self.front += 1;
+        }
+        // Drop the delivered front once it is half the list (amortized O(1) per order).
+        if self.retire && self.front >= RETIRE_MIN && 2 * self.front >= self.cargo.len() {
+            self.cargo.drain(..self.front);
+            self.counts.free_at.drain(..self.front);
+            self.base += self.front as u32;
+            self.front = 0;
+        }
+    }
+
+    /// From now on, delivered orders before the oldest one not delivered are dropped from the
+    /// list (a run with arriving orders; see [`State::cargo_list`]).
+    pub(crate) fn retire_delivered(&mut self) {
+        self.retire = true;
     }
 
     /// Checks the orders list and its counters, for tests (see
@@ -379,11 +436,21 @@ impl State {
         }
         let on_shelves = self.shelf.iter().filter(|s| s.is_some()).count();
         let carried = carrying.iter().filter(|c| c.is_some()).count();
-        if on_shelves + carried + delivered != self.cargo.len() || delivered != self.delivered {
+        // Retired orders were all delivered.
+        let delivered = delivered + self.base as usize;
+        if on_shelves + carried + delivered != self.cargo_count() || delivered != self.delivered {
             return Err(format!(
                 "cargo not conserved: {on_shelves} on shelves + {carried} carried + {delivered} delivered != {}",
-                self.cargo.len()
+                self.cargo_count()
             ));
+        }
+        if self
+            .cargo
+            .iter()
+            .enumerate()
+            .any(|(i, c)| c.id.0 != self.base + i as u32)
+        {
+            return Err("the kept orders' ids do not follow their positions".into());
         }
         let free = self
             .cargo
@@ -424,6 +491,9 @@ impl State {
         Ok(())
     }
 }
+
+/// Delivered orders are retired only once this many are at the front of the list.
+const RETIRE_MIN: usize = 1024;
 
 /// The orders a run starts with: a cargo on every stocked shelf, in the layout's shelf order, each
 /// with a destination `TO(C, D)` drawn uniformly from `rng`.

@@ -158,6 +158,11 @@ impl World {
             (None, initial_orders(&env, &mut rng))
         };
         let mut state = State::new(&env, cargo, n);
+        if arrivals.is_some() {
+            // A run with arriving orders keeps only the orders not yet behind the oldest one
+            // still in the warehouse: its memory does not grow with the run (issue 25 item 6).
+            state.retire_delivered();
+        }
         let layout = &env.layout;
         let mut robots = Vec::new();
         let depot = env.params.parking == Parking::Depot;
@@ -232,8 +237,7 @@ impl World {
                 self.last_progress = self.state.t;
             }
             self.arrivals = Some(a);
-        } else if self.t_total.is_none() && self.state.delivered() == self.state.cargo_list().len()
-        {
+        } else if self.t_total.is_none() && self.state.delivered() == self.state.cargo_count() {
             self.t_total = Some(self.state.t);
         }
         if self.t_total.is_some()

@@ -1288,6 +1288,37 @@ mod orders {
     }
 
     #[test]
+    fn a_lifelong_run_retires_delivered_orders_and_keeps_its_list_short() {
+        // About 3,000 orders over the run: the delivered ones before the oldest still in the
+        // warehouse are dropped from the list (in steps of at least 1,024), the ids of those kept
+        // follow their positions, and the counters still add up.
+        let o = spec(&[
+            ("orders", "poisson"),
+            ("order_rate", "15"),
+            ("horizon", "200000"),
+        ]);
+        let mut w = World::new(&lifelong("paper-1", "individual", 4, 3, o)).unwrap();
+        while !w.is_over() {
+            w.step();
+            if w.state.t.is_multiple_of(101) {
+                w.check_invariants().unwrap();
+            }
+        }
+        let (kept, all) = (w.state.cargo_list().len(), w.state.cargo_count());
+        assert!(w.state.first_kept() >= 1024, "{kept} of {all} kept");
+        assert_eq!(kept + w.state.first_kept() as usize, all);
+        assert!(all > 2500 && kept < all - 1024, "{kept} of {all} kept");
+        let first = w.state.cargo_list()[0].id;
+        assert!(
+            w.state.has_cargo(first)
+                && !w
+                    .state
+                    .has_cargo(shelfrelay_core::world::CargoId(first.0 - 1))
+        );
+        assert!(w.order_stats().unwrap().window_delivered > 2000);
+    }
+
+    #[test]
     fn a_rate_beyond_the_fleet_is_saturated_and_says_so() {
         let o = spec(&[
             ("orders", "poisson"),

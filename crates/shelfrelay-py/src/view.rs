@@ -107,11 +107,17 @@ impl ViewData {
     }
 
     pub(crate) fn cargo_id_or(&self, c: i64) -> Result<CargoId, String> {
-        let n = self.state.cargo_list().len();
+        let n = self.state.cargo_count();
         if c < 0 || c as usize >= n {
             return Err(format!(
                 "there is no cargo {c}; allowed: 0 to {}",
                 n as i64 - 1
+            ));
+        }
+        if !self.state.has_cargo(CargoId(c as u32)) {
+            return Err(format!(
+                "cargo {c} was delivered and is no longer kept: a run with arriving orders keeps the orders from {} on (the oldest not delivered)",
+                self.state.first_kept()
             ));
         }
         Ok(CargoId(c as u32))
@@ -200,7 +206,7 @@ impl View {
 
     /// How many cargo there are in all, and how many are delivered.
     fn cargo_count(&self) -> PyResult<(usize, usize)> {
-        self.with(|d| Ok((d.state.cargo_list().len(), d.state.delivered())))
+        self.with(|d| Ok((d.state.cargo_count(), d.state.delivered())))
     }
 
     /// One order of the global orders list: `{"id", "to", "place", "cell", "robot",

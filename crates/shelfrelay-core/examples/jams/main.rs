@@ -247,7 +247,7 @@ fn one(
         seed,
         steps: w.map_or(0, |w| w.state.t),
         delivered: w.map_or(0, |w| w.state.delivered()),
-        cargo: w.map_or(0, |w| w.state.cargo_list().len()),
+        cargo: w.map_or(0, |w| w.state.cargo_count()),
         resolves: false,
         movable: None,
         own: None,

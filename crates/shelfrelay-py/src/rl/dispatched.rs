@@ -68,7 +68,7 @@ impl Dispatched {
         let l = &env.layout;
         let (w, h) = (l.width() as f32, l.height() as f32);
         let at = env.graph.cell_of(ctx.at);
-        let n = ctx.state.cargo_list().len().max(1) as f32;
+        let n = ctx.state.cargo_count().max(1) as f32;
         let wts = env.params.weights;
         let scale = (2 * (l.width() + l.height()) * (wts.gt + wts.gf)).max(1) as f32;
         let mut o = Vec::with_capacity(observation_size(self.k));
