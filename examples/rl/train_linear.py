@@ -12,7 +12,8 @@ drops, and a score for "return to parking" (a bias and the share of free cargo);
 allowed action. The cross-entropy method samples weight vectors around a Gaussian, keeps the best
 quarter by mean T_total on fresh training seeds each iteration (every sample on the same seeds),
 and refits the Gaussian to them; the result is the best of the iterations' means on separate
-validation seeds (a sample kept for its luck on one draw of seeds does poorly on others). Held-out
+validation seeds (a sample kept for its luck on one draw of seeds does poorly on others; 100 of
+them, as 30 let a mean worse than the start win by its luck). Held-out
 seeds (101-130) are used only for the final comparison. ``--start relay`` (the default) centres the first Gaussian on the weights of the
 built-in relay rule (candidate 0 on a pick, candidate 1 on a drop when allowed), so the search
 looks for what improves on the best built-in; ``--start zero`` starts from nothing.
@@ -126,10 +127,10 @@ def main() -> None:
     p.add_argument("--iterations", type=int, default=16, help="CEM iterations (default 16)")
     p.add_argument("--population", type=int, default=24, help="weight vectors per iteration (default 24)")
     p.add_argument("--train-seeds", default="1001-1256", help="the pool of training seeds (default 1001-1256)")
-    p.add_argument("--seeds-per-iteration", type=int, default=16,
-                   help="fresh training seeds each iteration scores its samples on (default 16)")
-    p.add_argument("--validation-seeds", default="2001-2030",
-                   help="seeds that choose among the iterations' means (default 2001-2030)")
+    p.add_argument("--seeds-per-iteration", type=int, default=32,
+                   help="fresh training seeds each iteration scores its samples on (default 32)")
+    p.add_argument("--validation-seeds", default="2001-2100",
+                   help="seeds that choose among the iterations' means (default 2001-2100)")
     p.add_argument("--start", choices=("relay", "zero"), default="relay",
                    help="the first Gaussian's centre: the relay rule's weights (default) or zero")
     p.add_argument("--test-seeds", default="101-130", help="held-out seeds (default 101-130)")
