@@ -49,6 +49,20 @@ def test_both_strategies_deliver_every_cargo_on_the_movingai_warehouse(strategy:
     assert r.finished and r.delivered == r.cargo == 2000, r.reason
 
 
+@pytest.mark.parametrize(("strategy", "seed"), [("individual", 1), ("individual", 2), ("individual", 3),
+                                             ("cooperative", 1)])
+def test_every_robot_returns_to_its_own_place_on_the_movingai_warehouse(strategy: str, seed: int) -> None:
+    # return_to = own: 20 individual robots on seed 1 jammed here after the last delivery (robots
+    # on each other's places in the parking corridor) until places deeper in the corridor
+    # were filled first (docs/model.md, "Which parking place").
+    w = shelfrelay.World(MOVINGAI, strategy, robots=20, seed=seed, return_to="own")
+    r = w.run()
+    assert r.finished and r.delivered == 2000, r.reason
+    places = Layout.from_file(MOVINGAI).parking
+    at = {rob["id"]: (rob["x"], rob["y"]) for rob in w.snapshot()["robots"]}
+    assert at == {i: tuple(places[i]) for i in range(20)}
+
+
 @pytest.mark.parametrize("strategy", ["individual", "cooperative"])
 def test_both_strategies_deliver_every_cargo_on_the_lorr_warehouse(strategy: str) -> None:
     r = shelfrelay.simulate(layout=LORR, strategy=strategy, robots=10, seed=1)

@@ -451,6 +451,7 @@ impl World {
                 if self.robots[i].task == Task::Idle
                     && self.robots[i].is_parked(&self.env)
                     && !self.has_work(i)
+                    && !self.parked_in_a_door(i)
                 {
                     return;
                 }

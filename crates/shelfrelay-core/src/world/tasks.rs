@@ -12,7 +12,7 @@ use super::robot::{Op, Task};
 use super::World;
 use crate::config::Parking;
 use crate::graph::planner::Path;
-use crate::graph::{Node, Port};
+use crate::graph::{EdgeKind, Node, Port};
 use crate::layout::Pos;
 use crate::state::{CargoId, Place, RobotId};
 use crate::strategy::{self, Ctx, DropTarget};
@@ -276,6 +276,12 @@ impl World {
                 // a robot with nothing to do in another's way does). Left where it stood, it
                 // walled in whatever came behind it (the destinations' alley of a one-way
                 // family ends on the parking corridor).
+                if let Some(o) = own {
+                    if self.closes_door(i, parking[o]) {
+                        self.wait_for_door(i);
+                        return;
+                    }
+                }
                 let free = |n: Node| {
                     let c = env.graph.cell_of(n);
                     match own {
@@ -303,12 +309,24 @@ impl World {
             }
         };
         let Some(target) = target else {
+            // On its own place: it stays, unless it stands in the door of a place still to be
+            // filled (it came while another robot closed the way round).
+            if let (Some(o), Some(_)) = (own, mine) {
+                if self.closes_door(i, parking[o]) {
+                    self.wait_for_door(i);
+                    return;
+                }
+            }
             if self.robots[i].task != Task::Idle {
                 self.robots[i].task = Task::Idle;
                 self.note_task(i, "PARKED", Some(here), false);
             }
             return;
         };
+        if own.is_some() && self.closes_door(i, target) {
+            self.wait_for_door(i);
+            return;
+        }
         let goals: Vec<Node> = Port::ALL
             .iter()
             .map(|&s| self.env.graph.node(&self.env.layout, target, s))
@@ -323,6 +341,96 @@ impl World {
                 self.note_task(i, "RETURN_TO_ORIGIN", Some(target), avoid.is_some());
             }
             None => self.withdraw(i, avoid),
+        }
+    }
+
+    /// `return_to = own`: whether robot `i` parking on its own place `p` now would wall off the
+    /// own place of a robot not parked yet: that place would no longer connect, through parking
+    /// places neither `p` nor taken by a parked robot, to a cell outside the parking places (the
+    /// way in): the door rule. Places deeper in the parking corridor are filled first, so that no
+    /// robot parks in the door of another's place (its end phase jammed otherwise: robots on each
+    /// other's places, and each swap a chain of robots giving way).
+    fn closes_door(&self, i: usize, p: Pos) -> bool {
+        let env = &self.env;
+        let parking = env.layout.parking();
+        let mut blocked = vec![p];
+        for (j, r) in self.robots.iter().enumerate() {
+            if j != i && r.is_parked(env) {
+                blocked.push(env.graph.cell_of(r.node));
+            }
+        }
+        self.robots.iter().enumerate().any(|(j, r)| {
+            j != i
+                && j < parking.len()
+                && !r.is_parked(env)
+                && !blocked.contains(&parking[j])
+                && !self.opens_out(parking[j], &blocked)
+        })
+    }
+
+    /// `return_to = own`: whether parked robot `i` stands in the door of a place still to be
+    /// filled (see [`World::closes_door`]); it then plans again and drives out.
+    pub(super) fn parked_in_a_door(&self, i: usize) -> bool {
+        let parking = self.env.layout.parking();
+        self.env.params.return_own && i < parking.len() && self.closes_door(i, parking[i])
+    }
+
+    /// Whether a robot outside the parking places can drive to parking place `q` through parking
+    /// places not in `blocked` (a flood fill backwards over the parking places from `q`).
+    fn opens_out(&self, q: Pos, blocked: &[Pos]) -> bool {
+        let (g, lay) = (&self.env.graph, &self.env.layout);
+        let mut seen = vec![q];
+        let mut stack = vec![q];
+        while let Some(c) = stack.pop() {
+            for s in Port::ALL {
+                let n = g.node(lay, c, s);
+                if !g.is_node(n) {
+                    continue;
+                }
+                for e in g.edges_in(n) {
+                    let d = g.cell_of(e.to);
+                    if e.kind != EdgeKind::Forward || blocked.contains(&d) || seen.contains(&d) {
+                        continue;
+                    }
+                    if !self.env.is_parking(d) {
+                        return true;
+                    }
+                    seen.push(d);
+                    stack.push(d);
+                }
+            }
+        }
+        false
+    }
+
+    /// `return_to = own`, its place's door to be left open (see [`World::closes_door`]): the robot
+    /// waits with nothing to do where it is (a robot that needs its cell asks it to give way) and
+    /// decides again.
+    ///
+    /// Standing in the pocket itself, on a parking place not its own, it first drives out of the
+    /// parking places (to the nearest cell that is none, past no parked robot), so that the
+    /// robot whose place is behind it can get in.
+    fn wait_for_door(&mut self, i: usize) {
+        let at = self.robots[i].node;
+        let env = &self.env;
+        if env.is_parking(env.graph.cell_of(at)) {
+            let (state, robots) = (&self.state, &self.robots);
+            let out = |n: Node| !env.is_parking(env.graph.cell_of(n));
+            let parked = |c: Pos| {
+                state
+                    .occupant(env, c)
+                    .is_some_and(|o| o.0 as usize != i && robots[o.0 as usize].is_parked(env))
+            };
+            if let Some(path) = self.planner.shortest_path(&env.graph, at, out, parked) {
+                let p = env.graph.cell_of(*path.nodes.last().expect("a path ends"));
+                self.queue_path(i, &path);
+                self.robots[i].task = Task::ReturnToOrigin;
+                self.note_task(i, "RETURN_TO_ORIGIN", Some(p), false);
+                return;
+            }
+        }
+        if self.robots[i].task != Task::Idle {
+            self.robots[i].task = Task::Idle;
         }
     }
 
