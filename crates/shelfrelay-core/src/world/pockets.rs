@@ -281,7 +281,13 @@ mod tests {
     #[test]
     fn the_papers_layouts_and_the_presets_have_no_pocket() {
         // So the rule never acts there: Table 3's runs are those of before.
-        for name in ["paper-1", "paper-2", "large-20x20"] {
+        for name in [
+            "paper-1",
+            "paper-2",
+            "large-20x20",
+            "large-50x50",
+            "large-100x50",
+        ] {
             for flow in ["two-way", "one-way"] {
                 let (_, p) = pockets(named::get_with_flow(name, Some(flow)).unwrap());
                 assert_eq!(p.cells.len(), 0, "{name} {flow}");
