@@ -8,7 +8,12 @@
 //! cargo run --release --example bench -- --quick    # a short version
 //! cargo run --release --example bench -- --json out.json
 //! cargo run --release --example bench -- --only large-100x50   # the cases whose name has it
+//! cargo run --release --example bench -- --trace    # each run writes a version-2 trace
 //! ```
+//!
+//! `--trace` streams every run's trace (`trace::StreamWriter`, gzip level 2 on its own thread)
+//! into a sink that discards the bytes: the `cpu s` column is then the simulating thread with the
+//! trace's encoding, the compressor's thread not counted (compare with a run without `--trace`).
 //!
 //! CPU time is the simulating thread's own (`/proc/thread-self/schedstat`, Linux; 0 elsewhere): the
 //! machines are shared, and wall time counts the other work too. The kernel updates it at scheduler
@@ -207,6 +212,7 @@ fn thread_cpu_s() -> f64 {
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let quick = args.iter().any(|a| a == "--quick");
+    let traced = args.iter().any(|a| a == "--trace");
     let json_out = args
         .iter()
         .position(|a| a == "--json")
@@ -265,7 +271,17 @@ fn main() {
             };
             let mut w = World::new(&cfg).unwrap();
             w.set_plan_timing(true);
+            if traced {
+                let head = serde_json::Map::new();
+                let sink = shelfrelay_core::trace::StreamWriter::new(std::io::sink(), &head)
+                    .expect("the trace thread starts");
+                w.stream_trace(Box::new(sink));
+            }
             w.run();
+            if let Some(shelfrelay_core::trace::Recorder::Stream(sink)) = w.take_trace() {
+                sink.end(&serde_json::Value::Null)
+                    .expect("a sink does not fail");
+            }
             let r = result_of(&w, &cfg);
             steps += r.steps;
             rsteps += r.steps * n;

@@ -149,8 +149,26 @@ impl<W: Write + Send + 'static> EventSink for StreamWriter<W> {
     }
 }
 
-/// Appends `v` in decimal.
+/// Appends `v` in decimal. Most numbers of a line (kind, steps since the event before, robot,
+/// cell, duration) have one to three digits: those are pushed byte by byte, without the call to
+/// copy a slice of varying length that the general case makes.
+#[inline(always)]
 fn push_num(out: &mut Vec<u8>, v: u64) {
+    if v < 10 {
+        out.push(b'0' + v as u8);
+        return;
+    }
+    if v < 100 {
+        out.push(b'0' + (v / 10) as u8);
+        out.push(b'0' + (v % 10) as u8);
+        return;
+    }
+    if v < 1000 {
+        out.push(b'0' + (v / 100) as u8);
+        out.push(b'0' + (v / 10 % 10) as u8);
+        out.push(b'0' + (v % 10) as u8);
+        return;
+    }
     let mut buf = [0u8; 20];
     let mut i = buf.len();
     let mut v = v;
@@ -173,6 +191,7 @@ fn push_name(out: &mut Vec<u8>, name: &str) {
     out.push(b'"');
 }
 
+#[inline(always)]
 fn push_opt(out: &mut Vec<u8>, v: Option<u32>) {
     out.push(b',');
     match v {
@@ -197,6 +216,8 @@ impl Event {
             Event::Arrive { t, .. } => (7, t, None),
             Event::Truncated { .. } => return,
         };
+        // One growth check for the line (at most about 100 bytes), so the pushes below find room.
+        out.reserve(128);
         out.push(b'[');
         push_num(out, k);
         out.push(b',');
