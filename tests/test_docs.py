@@ -74,3 +74,16 @@ def test_the_readme_is_short_enough_for_a_newcomer() -> None:
     # Measurements and their history belong in docs/, not in the user's path.
     for internal in ("issue ", "Issue ", "on main", "before the fidelity"):
         assert internal not in prose, f"README.md mentions {internal!r}: internal history goes to docs/"
+
+
+@pytest.mark.parametrize(
+    "name", ["tutorial", "layouts", "model", "sweeps", "stepping", "rl", "viewer", "trace", "readings"]
+)
+def test_user_documents_cite_no_internal_issue_numbers(name: str) -> None:
+    # A user reads what the software does, not the project's history; the engineering logs
+    # (performance.md, robustness.md) and architecture.md, for contributors, may cite issues.
+    import re
+
+    text = (ROOT / "docs" / f"{name}.md").read_text(encoding="utf-8")
+    found = re.findall(r"\bissues? \d+", text, flags=re.I)
+    assert found == [], f"docs/{name}.md cites {found}: say what it is, not which issue built it"

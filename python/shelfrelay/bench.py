@@ -12,7 +12,7 @@ peak memory:
   in turn (cargo grows by stocking more of the same shelves), and a table of the growth factors;
 * ``large-*``: the large presets with fleets of 20 to 100 robots;
 * ``large-100x50/individual/200/defaults`` and ``docks-500x20/<strategy>/1000``: the scale cases
-  (issue 25), with the project's defaults: 200 individual robots on one-way large-100x50, and
+  with the project's defaults: 200 individual robots on one-way large-100x50, and
   1,000 robots on a one-way family of 500 tables x 20 places with 200 destinations along the
   bottom (``destination_side = "bottom"``, 1,001 parking places), its first 3,000 steps and its
   whole run (left out of ``--quick``);

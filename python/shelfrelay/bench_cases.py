@@ -102,7 +102,7 @@ def cases(quick: bool = False, jobs: int = 1) -> list[Case]:
             out.append(Case(f"{name}/{s}/{robots}", "large", [(lay, [(fleet(s, robots), 1, [])])]))
     if not quick:
         out.extend(scale_cases())
-    # A lifelong run (issue 14): Poisson orders, 20 per 1000 steps, on large-20x20 with 20
+    # A lifelong run: Poisson orders, 20 per 1000 steps, on large-20x20 with 20
     # cooperative robots (a rate they keep up with), over 1,000,000 steps (100,000 quick).
     horizon = 100_000 if quick else 1_000_000
     lifelong = [("orders", "poisson"), ("order_rate", "20"), ("horizon", str(horizon))]
@@ -111,7 +111,7 @@ def cases(quick: bool = False, jobs: int = 1) -> list[Case]:
     return out
 
 
-#: The scale cases' warehouse (issue 25): a one-way family of 500 tables x 20 places, 200
+#: The scale cases' warehouse: a one-way family of 500 tables x 20 places, 200
 #: destinations along the bottom, the whole bottom corridor parking places.
 DOCKS_TOML = (
     'tables = 500\nplaces = 20\ncorridor_every = 10\ndestinations = 200\nparking = 1001\n'
@@ -120,7 +120,7 @@ DOCKS_TOML = (
 
 
 def scale_cases() -> list[Case]:
-    """The scale cases (issue 25), with the defaults: 200 individual robots on large-100x50, and
+    """The scale cases, with the defaults: 200 individual robots on large-100x50, and
     1,000 robots of each strategy on the docks family, its first 3,000 steps and its whole run."""
     out = [Case("large-100x50/individual/200/defaults", "scale",
                 [(_core.Layout.named("large-100x50"), [(fleet("individual", 200), 1, [])])])]

@@ -1,4 +1,4 @@
-"""``shelfrelay crowds``: the crowd sweep of issue 26, large fleets with the defaults.
+"""``shelfrelay crowds``: the crowd sweep: large fleets with the defaults.
 
 Every large preset (``large-20x20``, ``large-50x50``, ``large-100x50``) x flow (two-way,
 one-way) x strategy (individual, cooperative, adaptive) x robots (20, 50, 100, 200 where the
