@@ -11,6 +11,7 @@
 //! ([`crate::strategy`]) see only the map and the orders list.
 
 mod motion;
+mod one_way;
 mod pockets;
 mod robot;
 mod series;

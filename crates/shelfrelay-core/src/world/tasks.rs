@@ -115,7 +115,7 @@ impl World {
             DropTarget::Shelf(p) => (p, "DROP_RIGHT"),
         };
         let goals = self.env.handling_nodes(cell, -1);
-        if self.path(i, at, &goals, avoid) {
+        if self.path_off_parking(i, at, &goals, avoid) || self.path(i, at, &goals, avoid) {
             self.queue_planned(i);
             self.robots[i].moves.push_back(Op::Drop(c));
             self.robots[i].task = Task::GotoDrop(c);
