@@ -5,6 +5,7 @@ reference builds with pdoc without warnings, every public name documented."""
 from __future__ import annotations
 
 import importlib
+import re
 import sys
 from pathlib import Path
 
@@ -65,8 +66,6 @@ def test_every_public_name_of_the_api_is_documented() -> None:
 def test_the_readme_is_short_enough_for_a_newcomer() -> None:
     # A README for users, at most about 1,200 words of text: generated output and code blocks are
     # what a user runs and sees, not reading, so they are not counted; tables are.
-    import re
-
     readme = (ROOT / "README.md").read_text(encoding="utf-8")
     prose = re.sub(r"```.*?```", "", readme, flags=re.S)
     words = len(prose.split())
@@ -82,8 +81,6 @@ def test_the_readme_is_short_enough_for_a_newcomer() -> None:
 def test_user_documents_cite_no_internal_issue_numbers(name: str) -> None:
     # A user reads what the software does, not the project's history; the engineering logs
     # (performance.md, robustness.md) and architecture.md, for contributors, may cite issues.
-    import re
-
     text = (ROOT / "docs" / f"{name}.md").read_text(encoding="utf-8")
     found = re.findall(r"\bissues? \d+", text, flags=re.I)
     assert found == [], f"docs/{name}.md cites {found}: say what it is, not which issue built it"
