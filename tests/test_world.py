@@ -149,3 +149,16 @@ def test_series_counts_what_each_robot_did_in_each_step():
     lone = shelfrelay.simulate("paper-1", "individual", 1, seed=2, series=1).series()
     busy = [i for i in range(1, lone.rows) if lone["parked"][i] == 0]
     assert all(lone["idle"][i] == 0 for i in busy)
+
+
+def test_occupied_cost_prices_the_tracks_other_robots_are_on():
+    # Two individual robots on Configuration 2, seed 1: without a price their fresh plans run
+    # into each other head on (160 waits); priced at a wait's mean, plans pass round (52).
+    runs = {v: shelfrelay.simulate("paper-2", "individual", 2, 1, occupied_cost=v) for v in ("none", "plans", "all")}
+    for v, r in runs.items():
+        assert r.outcome == "finished" and r.params["occupied_cost"] == v
+    assert runs["plans"].metrics["waits"] < runs["none"].metrics["waits"]
+    assert runs["plans"].metrics["t_total"] < runs["none"].metrics["t_total"]
+    assert shelfrelay.simulate("paper-2", "individual", 2, 1) == runs["none"]
+    with pytest.raises(ParameterError, match="occupied_cost.*allowed: none, plans, all"):
+        shelfrelay.simulate("paper-2", "individual", 2, 1, occupied_cost="wall")

@@ -50,6 +50,23 @@ pub enum TrCount {
     MoveHandling,
 }
 
+/// What a plan adds for an occupied track (the paper's `EMPTY(T)` read as a price, not a wall).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum OccupiedCost {
+    /// Nothing: a fresh plan ignores the other robots; a replan keeps out of the tracks
+    /// `replan_avoid` names.
+    #[default]
+    None,
+    /// A fresh plan adds, for every track another robot is on now, the mean of the wait the
+    /// robot would take there ("a counter set to random number of cycles that immobilizes
+    /// robot": 3 cycles without cargo, 7.5 with); replans as with `None`.
+    Plans,
+    /// As `Plans`, and a replan too prices the occupied tracks instead of keeping out of them
+    /// (it still keeps out of the cell it found blocked).
+    All,
+}
+
 /// Where robots park: "Robots are parked at the bottom-left side".
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -135,6 +152,9 @@ pub struct Params {
     /// board"); `false` ("tr", default): the share of what `TR` counts.
     #[serde(default)]
     pub eu_steps: bool,
+    /// See [`OccupiedCost`].
+    #[serde(default)]
+    pub occupied_cost: OccupiedCost,
     /// The step budget: a run that has not delivered every cargo and parked every robot by then
     /// ends as "did not finish".
     pub max_steps: u64,
@@ -162,6 +182,7 @@ impl Default for Params {
             withdraw_from_destination: false,
             return_own: false,
             eu_steps: false,
+            occupied_cost: OccupiedCost::None,
             replan_avoid_occupied: true,
             boxed_replan_path: true,
             zone_control: true,
@@ -196,6 +217,7 @@ pub const PARAMS: &[(&str, &str)] = &[
     ("withdrawal", "conflict | deadlock: a robot blocked again after withdraw_after replans withdraws, or every robot of a deadlock withdraws (the text's trigger); where to: withdraw_away"),
     ("withdraw_away", "blocked | destination: a withdrawal drives away from the cell found blocked, or its first step away from the robot's own destination (the text; always so with withdrawal=deadlock)"),
     ("return_to", "first | own: with no work a robot returns to the first free parking place, or to its own (the text)"),
+    ("occupied_cost", "none | plans | all: a fresh plan (plans), or every plan (all: replans price instead of avoiding), adds for each track another robot is on the mean of the wait a robot there takes (1-5 or 5-10 cycles)"),
     ("eu_count", "tr | steps: %EU is the share of what TR counts done without cargo, or of the busy steps"),
     ("jam_steps", "steps without progress after which a run ends as jammed, 0 = never (default 50000)"),
     ("max_steps", "step budget of a run (default 1000000)"),
@@ -295,6 +317,17 @@ impl Params {
                     &[("retry", AfterWait::Retry), ("replan", AfterWait::Replan)],
                 )?
             }
+            "occupied_cost" => {
+                self.occupied_cost = word(
+                    name,
+                    value,
+                    &[
+                        ("none", OccupiedCost::None),
+                        ("plans", OccupiedCost::Plans),
+                        ("all", OccupiedCost::All),
+                    ],
+                )?
+            }
             "coop_pick" => {
                 self.coop_pick_nearest = word(name, value, &[("first", false), ("nearest", true)])?
             }
@@ -371,6 +404,12 @@ impl Params {
             "withdraw_away" => pick(self.withdraw_from_destination, "destination", "blocked"),
             "return_to" => pick(self.return_own, "own", "first"),
             "eu_count" => pick(self.eu_steps, "steps", "tr"),
+            "occupied_cost" => match self.occupied_cost {
+                OccupiedCost::None => "none",
+                OccupiedCost::Plans => "plans",
+                OccupiedCost::All => "all",
+            }
+            .to_string(),
             _ => return None,
         })
     }

@@ -13,6 +13,7 @@
 mod motion;
 mod one_way;
 mod pockets;
+mod priced;
 mod robot;
 mod series;
 mod tasks;

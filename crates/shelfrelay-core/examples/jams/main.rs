@@ -5,7 +5,7 @@
 //!
 //! ```text
 //! cargo run --release --example jams -- --layouts 7000 --seed 1 [--threads 2] [--jam-steps 5000]
-//!     [--max-steps 100000] [--confirm 50000] [--show N] [--write DIR]
+//!     [--max-steps 100000] [--confirm 50000] [--show N] [--write DIR] [--param NAME=VALUE ...]
 //! ```
 //!
 //! **Maps.** A member of the paper's family drawn as text (1-5 tables of 1-7 places, alleys with a
@@ -15,10 +15,11 @@
 //! empty shelf, a destination or a wall, a track made a parking place. At most 12 x 9 cells. Maps the
 //! checker refuses are drawn again; every accepted map counts.
 //!
-//! **Runs.** `Params::default()` with `jam_steps` (default 5,000) and `max_steps` (default
-//! 100,000); seeds derived from `--seed`, the map's number, the robot count and the strategy, and
-//! printed, so every run is reproduced by `shelfrelay run --layout MAP.txt --robots N --strategy S
-//! --seed X --param jam_steps=5000 --param max_steps=100000` (or with the defaults: the jam window
+//! **Runs.** `Params::default()` (each `--param NAME=VALUE` set over it, to sweep a reading) with
+//! `jam_steps` (default 5,000) and `max_steps` (default 100,000); seeds derived from `--seed`, the
+//! map's number, the robot count and the strategy, and printed, so every run is reproduced by
+//! `shelfrelay run --layout MAP.txt --robots N --strategy S --seed X --param jam_steps=5000
+//! --param max_steps=100000` (plus the sweep's `--param`s) (or with the defaults: the jam window
 //! does not change what the robots do, only when the run is stopped). The world's invariants are
 //! checked after every step; a panic or a broken invariant is reported and counted.
 //!
@@ -101,6 +102,8 @@ struct Args {
     confirm: u64,
     show: usize,
     write: Option<String>,
+    /// `--param NAME=VALUE` settings applied over the defaults (checked when read).
+    params: Vec<(String, String)>,
 }
 
 fn parse_args() -> Args {
@@ -113,6 +116,7 @@ fn parse_args() -> Args {
         confirm: 50_000,
         show: 1,
         write: None,
+        params: Vec::new(),
     };
     let argv: Vec<String> = std::env::args().skip(1).collect();
     let mut i = 0;
@@ -136,6 +140,17 @@ fn parse_args() -> Args {
             "--confirm" => a.confirm = num(&v),
             "--show" => a.show = num(&v) as usize,
             "--write" => a.write = Some(v),
+            "--param" => {
+                let (name, value) = v.split_once('=').unwrap_or_else(|| {
+                    eprintln!("jams: error: --param takes NAME=VALUE, not {v:?}");
+                    std::process::exit(2)
+                });
+                if let Err(e) = Params::default().set(name, value) {
+                    eprintln!("jams: error: {e}");
+                    std::process::exit(2)
+                }
+                a.params.push((name.to_string(), value.to_string()));
+            }
             other => {
                 eprintln!("jams: error: unknown option {other}; see the opening comment of examples/jams/main.rs");
                 std::process::exit(2)
@@ -227,6 +242,9 @@ fn one(
     a: &Args,
 ) -> Option<Case> {
     let mut params = Params::default();
+    for (name, value) in &a.params {
+        params.set(name, value).expect("checked when read");
+    }
     params.jam_steps = a.jam_steps;
     params.max_steps = a.max_steps;
     let mut cfg = RunConfig {

@@ -20,6 +20,7 @@ mod astar;
 mod cache;
 mod cells;
 mod dijkstra;
+mod priced;
 
 pub use cells::GoalCells;
 

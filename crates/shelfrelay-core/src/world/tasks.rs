@@ -146,15 +146,18 @@ impl World {
             let goals = self.env.handling_nodes(shelf, 1);
             // The strategy's search for the nearest cargo (same start, same avoided cell) has
             // found the path already when it was the only search since.
-            let blocked = strategy::avoids(&self.env, &self.state, rid, avoid);
-            let reused = self.planner.path_of_last_nearest_into(
-                &self.env.graph,
-                at,
-                &goals,
-                blocked,
-                searches_before,
-                &mut self.path_buf,
-            );
+            let priced = self.prices_occupied(avoid);
+            let reused = !priced && {
+                let blocked = strategy::avoids(&self.env, &self.state, rid, avoid);
+                self.planner.path_of_last_nearest_into(
+                    &self.env.graph,
+                    at,
+                    &goals,
+                    blocked,
+                    searches_before,
+                    &mut self.path_buf,
+                )
+            };
             if reused || self.path(i, at, &goals, avoid) {
                 self.state.take(&self.env, choice.cargo, rid);
                 if let Some(a) = choice.hold {
@@ -487,6 +490,9 @@ impl World {
     /// Returns whether a path was found; the path is in `path_buf` (queue it with
     /// [`World::queue_planned`]).
     fn path(&mut self, i: usize, from: Node, goals: &[Node], avoid: Option<Pos>) -> bool {
+        if self.prices_occupied(avoid) {
+            return self.priced_path(i, from, goals, avoid);
+        }
         let g = &self.env.graph;
         if avoid.is_none() || !self.env.params.replan_avoid_occupied {
             return self
