@@ -133,3 +133,31 @@ def test_the_crowd_subset_has_no_jam_on_any_preset_flow_or_strategy():
     assert classify({"outcome": "horizon", "saturated": True}) == "saturated"
     assert classify({"outcome": "horizon", "saturated": False}) == "served"
     assert classify({"outcome": "jam", "saturated": True}) == "jam"
+    assert classify({"outcome": "livelock", "saturated": False}) == "livelock"
+
+
+class _Shuffler:
+    """Picks the nearest free cargo and drops it back onto an empty shelf: picks and drops go on,
+    no cargo ever reaches its destination."""
+
+    name = "shuffler"
+
+    def choose_pick(self, view):
+        return view.nearest_free_cargo()
+
+    def choose_drop(self, view, cargo):
+        shelves = [(x, y) for x in range(1, 10, 2) for y in range(1, 11)]  # paper-1's 5 x 10
+        return next(p for p in shelves if view.on_shelf(p) is None)
+
+
+def test_a_run_that_picks_and_drops_but_never_delivers_ends_as_a_livelock_not_at_the_budget():
+    # The jam check sees picks and drops as progress; the livelock check ends the run once no
+    # cargo was delivered for its window (one trip over every track cell at a turn's cost, here
+    # longer than the jam window of 1,000 steps), long before the step budget.
+    r = simulate("paper-1", _Shuffler(), 1, 1, jam_steps=1000)
+    assert r.outcome == "livelock", r.reason
+    assert r.delivered == 0 and not r.finished
+    assert 1000 < r.steps < 10_000, r.steps
+    assert "livelock detected, no cargo delivered for" in r.reason
+    # The paper's strategy on the same run delivers everything.
+    assert simulate("paper-1", "individual", 1, 1, jam_steps=1000).outcome == "finished"

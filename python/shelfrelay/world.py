@@ -110,7 +110,8 @@ class World:
 
     @property
     def outcome(self) -> str | None:
-        """``"finished"``, ``"jam"``, ``"step_budget"`` or ``"strategy_error"`` once :attr:`done`,
+        """``"finished"``, ``"jam"``, ``"livelock"``, ``"step_budget"`` or ``"strategy_error"`` once
+        :attr:`done`,
         else ``None``."""
         return self._w.outcome
 

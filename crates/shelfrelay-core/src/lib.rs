@@ -97,6 +97,11 @@ pub fn result_of(w: &world::World, config: &world::RunConfig) -> RunResult {
             config.params.jam_window(),
             w.last_progress()
         ),
+        world::Outcome::Livelock => format!(
+            "did not finish: livelock detected, no cargo delivered for {} steps (since step {}) while robots kept moving, {delivered} of {cargo} cargo delivered",
+            w.livelock_window(),
+            w.last_delivery()
+        ),
         world::Outcome::Horizon => {
             let o = w.order_stats().expect("a horizon is a lifelong run's");
             format!(

@@ -10,6 +10,7 @@
 //! operations and collisions in `motion.rs`, task planning in `tasks.rs`; the strategies
 //! ([`crate::strategy`]) see only the map and the orders list.
 
+mod livelock;
 mod motion;
 mod one_way;
 mod pockets;
@@ -49,6 +50,9 @@ pub enum Outcome {
     StepBudget,
     /// No progress for `jam_steps` steps: the robots are jammed ("did not finish").
     Jam,
+    /// No cargo delivered for the livelock window while robots kept on ("did not finish"; see
+    /// `world/livelock.rs`).
+    Livelock,
     /// A run with arriving orders reached its `horizon` (its normal end).
     Horizon,
 }
@@ -84,6 +88,8 @@ pub struct World {
     /// The last step a cargo was picked or dropped, or a robot parked.
     last_progress: u64,
     jammed: bool,
+    /// The livelock check (`world/livelock.rs`).
+    livelock: livelock::Watch,
     /// The time series, when asked for ([`World::record_series`]).
     series: Option<Series>,
     /// The arrival process of a run with arriving orders (`None`: the batch model).
@@ -185,6 +191,7 @@ impl World {
         } else {
             pockets::Pockets::default()
         };
+        let livelock = livelock::Watch::new(&env);
         let mut w = World {
             env,
             state,
@@ -199,6 +206,7 @@ impl World {
             t_parked: None,
             last_progress: 0,
             jammed: false,
+            livelock,
             series: None,
             arrivals,
             zones,
@@ -255,6 +263,7 @@ impl World {
         if jam > 0 && self.t_parked.is_none() && self.state.t - self.last_progress >= jam {
             self.jammed = true;
         }
+        self.watch_livelock();
         if self
             .series
             .as_ref()
@@ -269,9 +278,12 @@ impl World {
     /// itself stops here too.
     pub fn is_over(&self) -> bool {
         if let Some(h) = self.horizon() {
-            return self.jammed || self.state.t >= h;
+            return self.jammed || self.is_livelocked() || self.state.t >= h;
         }
-        self.is_done() || self.jammed || self.state.t >= self.env.params.max_steps
+        self.is_done()
+            || self.jammed
+            || self.is_livelocked()
+            || self.state.t >= self.env.params.max_steps
     }
 
     /// The horizon of a run with arriving orders (`None`: the batch model, which ends when all
@@ -326,6 +338,7 @@ impl World {
 
     /// Records that cargo `c` reached its destination now (the lifelong metrics' lead time).
     pub(crate) fn note_delivery(&mut self, c: CargoId) {
+        self.note_delivered_now();
         if let Some(a) = self.arrivals.as_mut() {
             a.delivered(c, self.state.t);
         }
@@ -356,12 +369,15 @@ impl World {
 
     /// The outcome so far.
     pub fn outcome(&self) -> Outcome {
-        if !self.jammed && self.horizon().is_some_and(|h| self.state.t >= h) {
+        let stuck = self.jammed || self.is_livelocked();
+        if !stuck && self.horizon().is_some_and(|h| self.state.t >= h) {
             Outcome::Horizon
         } else if self.is_done() {
             Outcome::Finished
         } else if self.jammed {
             Outcome::Jam
+        } else if self.is_livelocked() {
+            Outcome::Livelock
         } else {
             Outcome::StepBudget
         }

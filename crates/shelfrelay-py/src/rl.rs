@@ -139,6 +139,8 @@ impl Dispatch {
                 "finished"
             } else if w.is_jammed() {
                 "jam"
+            } else if w.is_livelocked() {
+                "livelock"
             } else {
                 "step_budget"
             };

@@ -131,6 +131,7 @@ impl WorldInner {
         match self.w.outcome() {
             core::world::Outcome::Finished => "finished",
             core::world::Outcome::Jam => "jam",
+            core::world::Outcome::Livelock => "livelock",
             core::world::Outcome::StepBudget => "step_budget",
             core::world::Outcome::Horizon => "horizon",
         }
@@ -263,7 +264,7 @@ impl World {
         Ok(self.inner()?.is_over())
     }
 
-    /// `finished`, `jam` or `step_budget` once the run is over, else `None`.
+    /// `finished`, `jam`, `livelock` or `step_budget` once the run is over, else `None`.
     #[getter]
     fn outcome(&self) -> PyResult<Option<&'static str>> {
         let g = self.inner()?;

@@ -9,9 +9,11 @@ and strategy, at a rate the fleet can serve (:data:`LIFELONG_RATE`).
 Each run is classified (:func:`classify`): ``finished`` (batch: every cargo delivered),
 ``served`` (lifelong: ran to its horizon keeping up), ``saturated`` (lifelong: ran to its horizon
 with the orders outrunning the fleet, its backlog growing: a capacity limit, not a gridlock),
-``jam`` (no robot made progress for ``jam_steps``) or ``unfinished`` (the step budget ran out).
-The command writes ``DIR/crowds.csv`` (one row per run, ``results.csv``'s columns and ``class``)
-as each case ends, and prints a table per case; it exits 3 when a run jammed.
+``jam`` (no robot made progress for ``jam_steps``), ``livelock`` (robots kept picking, dropping
+or moving, but no cargo was delivered for the livelock window: docs/model.md) or ``unfinished``
+(the step budget ran out while cargo still reached destinations). The command writes
+``DIR/crowds.csv`` (one row per run, ``results.csv``'s columns and ``class``) as each case ends,
+and prints a table per case; it exits 3 when a run jammed or livelocked.
 
 :func:`subset` is the part the test suite runs (tests/test_crowds.py): every preset, flow and
 strategy once.
@@ -93,9 +95,10 @@ def subset() -> list[Case]:
 
 
 def classify(row: dict[str, Any]) -> str:
-    """``finished``, ``served``, ``saturated``, ``jam`` or ``unfinished`` (see the module)."""
-    if row["outcome"] == "jam":
-        return "jam"
+    """``finished``, ``served``, ``saturated``, ``jam``, ``livelock`` or ``unfinished`` (see the
+    module)."""
+    if row["outcome"] in ("jam", "livelock"):
+        return row["outcome"]
     if row["outcome"] == "finished":
         return "finished"
     if row["outcome"] == "horizon":
@@ -146,9 +149,9 @@ def cmd_crowds(args: argparse.Namespace) -> int:
                 writer.writerow({"case": case.label, **r})
             f.flush()
             os.fsync(f.fileno())
-            jams += sum(r["class"] == "jam" for r in rows)
+            jams += sum(r["class"] in ("jam", "livelock") for r in rows)
             print("\n".join(table(case, rows)), flush=True)
-    print(f"\n{jams} jam(s); every run in {path}")
+    print(f"\n{jams} jam(s) or livelock(s); every run in {path}")
     return 3 if jams else 0
 
 
@@ -162,9 +165,10 @@ def register(subparsers: Any) -> None:
             "one-way) with every strategy (individual, cooperative, adaptive), 20/50/100/200 robots where "
             "the parking places allow, the paper's batch orders, then lifelong Poisson runs of 20 robots "
             "at a rate the fleet can serve, all with the defaults. Each run is classified: finished, "
-            "served or saturated (lifelong: the orders outrun the fleet; not a jam), jam, unfinished. "
-            "Writes DIR/crowds.csv as each case ends and prints a table per case; exit status 3 if a run "
-            "jammed. The whole sweep takes CPU hours (large-100x50 with 200 robots): use --only and "
+            "served or saturated (lifelong: the orders outrun the fleet; not a jam), jam, livelock (no "
+            "delivery for the livelock window while robots kept on), unfinished (the step budget ran out "
+            "while deliveries went on). Writes DIR/crowds.csv as each case ends and prints a table per "
+            "case; exit status 3 if a run jammed or livelocked. The whole sweep takes CPU hours (large-100x50 with 200 robots): use --only and "
             "--seeds for a part."
         ),
     )

@@ -85,7 +85,7 @@ def format_cell(s: Stat, decimals: int) -> str:
 
 
 #: How an unfinished run's ``outcome`` reads in a table.
-OUTCOME_WORDS = {"jam": "jam", "step_budget": "step budget"}
+OUTCOME_WORDS = {"jam": "jam", "livelock": "livelock", "step_budget": "step budget"}
 
 
 def outcomes_of(unfinished: Sequence[dict[str, Any]]) -> str:

@@ -76,8 +76,8 @@ class Frame:
 
 @dataclass(frozen=True)
 class End:
-    """The episode's end: ``finished`` (every cargo delivered: ``t`` is ``T_total``), ``jam`` or
-    ``step_budget``; the step, cargo delivered, and the run's result (a dict)."""
+    """The episode's end: ``finished`` (every cargo delivered: ``t`` is ``T_total``), ``jam``,
+    ``livelock`` or ``step_budget``; the step, cargo delivered, and the run's result (a dict)."""
 
     outcome: str
     t: int
