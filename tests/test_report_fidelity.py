@@ -376,6 +376,13 @@ def test_contradictions_section(small: tuple[Path, str]) -> None:
         tr4, tr5 = paper[("TR", s, lay, 4)], paper[("TR", s, lay, 5)]
         assert f"{tr4:.0f} -> {tr5:.0f}, +{100 * (tr5 / tr4 - 1):.1f}%" in five
         assert f"{paper[('TRtotal', s, lay, 5)] - paper[('TRtotal', s, lay, 4)]:.0f}" in five
+    c2_ind = paper_mod.UNREACHED[-1].paper
+    t = [paper[("T_total", "individual", "paper-2", rn)] for rn in (1, 2, 3, 4, 5)]
+    assert " -> ".join(f"{v:.0f}" for v in t[1:]) in c2_ind
+    for a, b in ((1, 2), (2, 3), (3, 4)):
+        assert f"{100 * (1 - t[b] / t[a]):.1f}%" in c2_ind
+    t1 = [paper[("T_total", "individual", "paper-1", rn)] for rn in (1, 2)]
+    assert f"T(2)/T(1) {t1[1] / t1[0]:.3f} there, {t[1] / t[0]:.3f} here" in c2_ind
 
 
 def test_findings_in_report_name_their_test(small: tuple[Path, str]) -> None:

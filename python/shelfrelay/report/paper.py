@@ -265,4 +265,18 @@ UNREACHED = [
         "which the model does). Of the readings of how a cooperative robot chooses, coop_hold = task "
         "doubles the time and coop_pick = nearest shortens it (shelfrelay readings)",
     ),
+    Unreached(
+        "Individual, Configuration 2, 3-5 robots: T_total 16-36% above the paper on every seed set "
+        "(2 robots, out under the defaults too, is reached by the reading occupied_cost = plans)",
+        "the paper's individual robots in Configuration 2 gain 13.0% from 2 to 3 robots and 3.4% and "
+        "1.2% more with 4 and 5 (T_total 3776 -> 3285 -> 3172 -> 3134), the same 2-robot speed-up as "
+        "in Configuration 1 (T(2)/T(1) 0.669 there, 0.667 here)",
+        "Plans that price each occupied track at the mean of the wait there (occupied_cost = plans, "
+        "the text's \"counter set to random number of cycles that immobilizes robot\") bring 2 robots "
+        "from 27-37% above to 4-9% above, and leave 3 robots 15-25%, 4 robots 18-24% and 5 robots "
+        "16-21% above; keeping every plan out of occupied tracks makes 3-5 robots worse (39-52% "
+        "above); the time goes to meetings and detours in the one-lane alleys of the long, low "
+        "Configuration 2 and to waits at the alley ends (shelfrelay readings --seeds 1-10 --sets 5 "
+        "--only occupied_cost)",
+    ),
 ]
