@@ -72,10 +72,8 @@ pub struct Planner {
     /// The last many-goal A* search (`nearest`, `nearest_in_columns`): its serial number (the
     /// `searches` count after it), start, goal found and distance.
     last_nearest: Option<(u64, Node, Node, u32)>,
-    /// The distance field of [`Planner::nearest_in_cells`] (its heuristic), and whether the
-    /// search under way queues in a heap (keys not monotone within a ring).
+    /// The distance field of [`Planner::nearest_in_cells`] (its heuristic).
     field: CellField,
-    heap_only: bool,
     /// The exact distance fields of [`Planner::astar_to`], to the goal sets asked for last.
     goal_fields: GoalFields,
     /// [`Planner::cut_off`]'s marks and stack.
@@ -119,7 +117,6 @@ impl Planner {
             col_other: Vec::new(),
             last_nearest: None,
             field: CellField::default(),
-            heap_only: false,
             goal_fields: GoalFields::default(),
             fill: Vec::new(),
             fill_gen: 0,

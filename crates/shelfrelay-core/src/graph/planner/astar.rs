@@ -5,14 +5,14 @@
 
 mod field;
 mod goal_field;
+mod queue;
 
 use super::{Path, Planner};
 use crate::graph::{Graph, Node};
 use crate::layout::Pos;
 pub(super) use field::CellField;
 pub(super) use goal_field::GoalFields;
-use std::cmp::Reverse;
-use std::collections::BinaryHeap;
+pub(super) use queue::MonotoneQueue;
 
 /// The axis a robot on a node faces: along x (a horizontal track, a turntable's E or W side) or
 /// along y. Moving along x needs the first, along y the second; a turn switches them.
@@ -21,77 +21,6 @@ pub(super) struct Geo {
     pub(super) x: i32,
     pub(super) y: i32,
     pub(super) vertical: bool,
-}
-
-/// A* keys grow monotonically and, with a consistent heuristic on a symmetric graph (or one with
-/// moves left out, as one-way tracks do: the grid heuristics are consistent on every move), a key pushed
-/// is at most `2 * max edge cost` above the key popped last: a ring of that many buckets gives
-/// O(1) pushes and pops (Dial's queue). Within a key, the order does not matter to A*'s result.
-/// Weights too large for a small ring fall back to a binary heap.
-#[derive(Debug, Clone, Default)]
-pub(super) struct MonotoneQueue {
-    buckets: Vec<Vec<u32>>,
-    /// The key of the bucket being emptied; every key queued is in `cur..cur + buckets.len()`.
-    cur: u64,
-    /// `buckets.len() - 1` (the length is a power of two).
-    mask: u64,
-    len: usize,
-    heap: BinaryHeap<Reverse<(u64, u32)>>,
-    use_heap: bool,
-}
-
-/// Largest ring [`MonotoneQueue`] uses (a power of two); above it, the heap.
-const MAX_BUCKETS: u64 = 4096;
-
-impl MonotoneQueue {
-    /// Empties the queue for keys from `first` on, at most `2 max_edge` above the last popped
-    /// (or, `heap_only`, any keys).
-    fn reset(&mut self, max_edge: u64, first: u64, heap_only: bool) {
-        // A power of two, so a key's bucket is `key & mask` (no division per push and pop).
-        let ring = (2 * max_edge + 1).next_power_of_two();
-        self.use_heap = heap_only || ring > MAX_BUCKETS;
-        self.heap.clear();
-        for b in &mut self.buckets {
-            b.clear();
-        }
-        if !self.use_heap && self.buckets.len() as u64 != ring {
-            self.buckets = vec![Vec::new(); ring as usize];
-        }
-        self.mask = ring - 1;
-        self.cur = first;
-        self.len = 0;
-    }
-
-    #[inline]
-    fn push(&mut self, key: u64, n: u32) {
-        if self.use_heap {
-            self.heap.push(Reverse((key, n)));
-            return;
-        }
-        debug_assert!(
-            key >= self.cur && key < self.cur + self.buckets.len() as u64,
-            "A* keys stay in the ring"
-        );
-        self.buckets[(key & self.mask) as usize].push(n);
-        self.len += 1;
-    }
-
-    #[inline]
-    fn pop(&mut self) -> Option<(u64, u32)> {
-        if self.use_heap {
-            return self.heap.pop().map(|Reverse(x)| x);
-        }
-        if self.len == 0 {
-            return None;
-        }
-        loop {
-            if let Some(n) = self.buckets[(self.cur & self.mask) as usize].pop() {
-                self.len -= 1;
-                return Some((self.cur, n));
-            }
-            self.cur += 1;
-        }
-    }
 }
 
 /// What A* knows of one node in the current search (one record, so one cache line per node):
@@ -394,7 +323,7 @@ impl Planner {
             dist: 0,
             estimate: h as u32,
         };
-        heap.reset(w.gt.max(w.gs).max(w.gf) as u64, h, self.heap_only);
+        heap.reset(w.gt.max(w.gs).max(w.gf) as u64, h);
         heap.push(h, s);
         let mut found: Option<(u32, u32)> = None;
         let mut settled = 0u64;

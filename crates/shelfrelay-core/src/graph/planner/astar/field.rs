@@ -234,10 +234,8 @@ impl Planner {
             v.vertical && cells.contains(v.x as usize, v.y as usize) && is_goal(nodes[n as usize])
         };
         // An exact distance may rise by more than an edge's cost along an edge (one-way tracks):
-        // the keys are not within a ring of the last one, so the queue is a heap.
-        self.heap_only = true;
+        // keys may jump past the queue's ring (they overflow into its heap).
         let found = self.astar_core(graph, &net, start, estimate, goal, &blocked);
-        self.heap_only = false;
         self.last_nearest = found.map(|(g, d)| (self.searches, start, g, d));
         self.net = net;
         self.field = field;

@@ -155,10 +155,8 @@ impl Planner {
             let estimate = |n: u32| h[n as usize] as u64;
             let is_goal = |n: u32| h[n as usize] == 0 && targets.contains(&n);
             // Exact distances may rise by more than an edge's cost along an edge (one-way
-            // tracks): the keys are not within a ring of the last one, so the queue is a heap.
-            self.heap_only = true;
+            // tracks): keys may jump past the queue's ring (they overflow into its heap).
             let found = self.astar_core(graph, &net, start, estimate, is_goal, blocked);
-            self.heap_only = false;
             found
         };
         self.goal_fields = fields;
