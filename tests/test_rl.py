@@ -163,3 +163,27 @@ def test_episodes_abandoned_mid_way_and_resumed_from_another_thread():
     ep2.start(3)
     ep2.act(0)
     del ep2
+
+
+@pytest.mark.parametrize(("layout", "robots", "seed"), [("paper-1", 4, 3), ("paper-2", 5, 8)])
+def test_alley_robots_field_counts_the_other_robots_in_the_handling_alley(layout, robots, seed):
+    """Each candidate's last field is the other robots on the vertical tracks (``|`` on the map) of
+    the column it is handled from (a pick from the shelf's right, a drop from its left) / 10,
+    checked against the picture of the world at every decision."""
+    from shelfrelay.rl.core import CANDIDATE_FIELDS, End, Episode
+
+    ep = Episode(layout, robots, 4, frames=True)
+    rows = ep.layout.to_map().splitlines()
+    per, head = len(CANDIDATE_FIELDS), 7 + 8
+    d, seen = ep.start(seed), 0
+    while not isinstance(d, End):
+        cands = d.obs[head:].reshape(4, per)
+        for i in range(4):
+            if not d.mask[i]:
+                continue
+            col = int(round(cands[i, 2] * len(rows[0]))) + (-1 if d.drop else 1)
+            others = {r for x, y, r in d.frame.occupied if x == col and rows[y][x] == "|" and r != d.robot}
+            assert round(float(cands[i, 6]) * 10) == len(others)
+            seen += len(others)
+        d = ep.act(1 if d.drop and d.mask[1] else 0)
+    assert seen > 0, "some candidate had another robot in its alley"

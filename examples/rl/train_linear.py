@@ -1,22 +1,30 @@
 """A learner that runs with the test tools only (numpy; no neural network, CPU only): learn a linear
-dispatching rule with the cross-entropy method, then compare its T_total with every built-in
-strategy on held-out seeds (Welch's t-test at 95%). See docs/rl.md, "A learner".
+dispatching rule by a pattern search (or the cross-entropy method), then compare its T_total with
+every built-in strategy on held-out seeds (Welch's t-test at 95%, and paired by seed). See
+docs/rl.md, "A learner".
 
     python examples/rl/train_linear.py [--layout paper-1] [--robots 4] [--iterations 16] [--save W.json]
     python examples/rl/train_linear.py --layout paper-1 --weights W.json   # evaluate saved weights only
 
 The policy scores every allowed candidate by a weighted sum of features computed from its
 observation (path cost; how far the candidate is from the robot in x and y; how far the cargo still
-is from its destination in x and y; which candidate it is), with separate weights for picks and
-drops, and a score for "return to parking" (a bias and the share of free cargo); it takes the best
-allowed action. The cross-entropy method samples weight vectors around a Gaussian, keeps the best
-quarter by mean T_total on fresh training seeds each iteration (every sample on the same seeds),
-and refits the Gaussian to them; the result is the best of the iterations' means on separate
-validation seeds (a sample kept for its luck on one draw of seeds does poorly on others; 100 of
-them, as 30 let a mean worse than the start win by its luck). Held-out
-seeds (101-130) are used only for the final comparison. ``--start relay`` (the default) centres the first Gaussian on the weights of the
-built-in relay rule (candidate 0 on a pick, candidate 1 on a drop when allowed), so the search
-looks for what improves on the best built-in; ``--start zero`` starts from nothing.
+is from its destination in x and y; how many other robots are in the alley it is handled from;
+which candidate it is), with separate weights for picks and drops; it takes the best allowed
+candidate, and parks only when none is allowed (a parked robot is not asked again until new work
+appears, so parking with work left can stall the fleet).
+
+``--method pattern`` (the default) changes one weight at a time: each iteration scores the current
+weights and every move of one weight by +-step on fresh training seeds (all on the same seeds) and
+takes the best move when it beats the current weights there, else halves the step. ``--method
+cem``, the cross-entropy method, samples whole weight vectors around a Gaussian, keeps the best
+quarter and refits the Gaussian to them (most of its samples change every weight at once and are
+worse than their centre). Either way the result is the best of the iterations' weights on separate
+validation seeds (a rule kept for its luck on one draw of seeds does poorly on others; 100 of them,
+as 30 let a rule worse than the start win by its luck). Held-out seeds (3001-3200: 200, so a gain
+of about 3% is detectable) are used only for the final comparison. ``--start relay`` (the default)
+starts from the weights of the built-in relay rule (candidate 0 on a pick, candidate 1 on a drop
+when allowed), so the search looks for what improves on the best built-in; ``--start zero``
+starts from nothing.
 """
 
 from __future__ import annotations
@@ -31,58 +39,56 @@ import shelfrelay
 from shelfrelay.report.stats import mean_ci, welch
 from shelfrelay.rl import DispatchEnv
 
-HEAD, AROUND, PER = 7, 8, 6
+HEAD, AROUND, PER = 7, 8, 7
 K = 4
-#: Per candidate: cost, dx to it, |dy| to it, its cargo's x still to go, |y| still to go, and
-#: which candidate it is (one-hot).
-NF = 5 + K
-#: Weights: picks, drops, then parking (bias, free share).
-NW = 2 * NF + 2
+#: Per candidate: cost, dx to it, |dy| to it, its cargo's x still to go, |y| still to go, the
+#: other robots in the alley it is handled from, and which candidate it is (one-hot).
+NF = 6 + K
+#: Weights: picks, then drops. The rule parks only when no candidate is allowed: a parked robot
+#: is not asked again until new work appears, so a rule that parks while work is left can stall
+#: the fleet (in training, such rules ran whole episodes into the step budget).
+NW = 2 * NF
 
 
-def features(obs: np.ndarray) -> np.ndarray:
-    """The ``(K, NF)`` candidate features of one observation."""
-    c = obs[HEAD + AROUND:].reshape(K, PER)
-    rx, ry = obs[1], obs[2]
-    f = np.empty((K, NF), np.float64)
-    f[:, 0] = c[:, 1] * 10
-    f[:, 1] = (c[:, 2] - rx) * 10
-    f[:, 2] = np.abs(c[:, 3] - ry) * 10
-    f[:, 3] = (c[:, 4] - c[:, 2]) * 10
-    f[:, 4] = np.abs(c[:, 5] - c[:, 3]) * 10
-    f[:, 5:] = np.eye(K)
-    return f
+def features(o: list[float], i: int) -> tuple[float, ...]:
+    """Candidate ``i``'s first six features (before the one-hot) from an observation ``o`` (as a
+    list): cost, dx to it, |dy| to it, its cargo's x still to go, |y| still to go, the other
+    robots in the alley it is handled from; each on a scale of about 1 per unit."""
+    allowed, cost, x, y, dx, dy, alley = o[HEAD + AROUND + PER * i: HEAD + AROUND + PER * (i + 1)]
+    return (cost * 10, (x - o[1]) * 10, abs(y - o[2]) * 10, (dx - x) * 10, abs(dy - y) * 10, alley * 10)
 
 
-def act(w: np.ndarray, obs: dict[str, np.ndarray]) -> int:
-    """The allowed action with the best score under weights ``w``."""
-    o, mask = obs["observation"], obs["action_mask"]
-    drop = o[0] > 0.5
-    wc = w[NF:2 * NF] if drop else w[:NF]
-    scores = np.empty(K + 1)
-    scores[:K] = features(o) @ wc
-    scores[K] = w[2 * NF] + w[2 * NF + 1] * o[4]
-    scores[mask == 0] = -np.inf
-    return int(np.argmax(scores))
+def act(w: np.ndarray, obs: dict[str, np.ndarray], wl: list[float] | None = None) -> int:
+    """The allowed action with the best score under weights ``w`` (``wl``: ``w`` as a list, to
+    skip converting it at every decision)."""
+    o, mask = obs["observation"].tolist(), obs["action_mask"].tolist()
+    wl = w.tolist() if wl is None else wl
+    base = NF if o[0] > 0.5 else 0
+    best, arg = -np.inf, K
+    for i in range(K):
+        if mask[i]:
+            score = sum(a * b for a, b in zip(wl[base:base + 6], features(o, i))) + wl[base + 6 + i]
+            if score > best:
+                best, arg = score, i
+    return arg
 
 
 def t_total(env: DispatchEnv, w: np.ndarray, seed: int) -> float:
     """One episode's T_total (the steps run when it did not finish)."""
     obs, _ = env.reset(seed=seed)
-    done = False
+    done, wl = False, w.tolist()
     while not done:
-        obs, _, term, trunc, info = env.step(act(w, obs))
+        obs, _, term, trunc, info = env.step(act(w, obs, wl))
         done = term or trunc
     return float(info["t"])
 
 
 def relay_weights() -> np.ndarray:
     """Weights under which :func:`act` is the relay rule: candidate 0 on a pick, candidate 1 on a
-    drop when allowed, never park while a candidate is allowed."""
+    drop when allowed."""
     w = np.zeros(NW)
-    w[5] = 1.0  # pick: candidate 0
-    w[NF + 6] = 1.0  # drop: candidate 1 (the nearest hand-over shelf)
-    w[2 * NF] = -1.0  # parking
+    w[6] = 1.0  # pick: candidate 0
+    w[NF + 7] = 1.0  # drop: candidate 1 (the nearest hand-over shelf)
     return w
 
 
@@ -119,13 +125,52 @@ def train(env: DispatchEnv, pool: list[int], per_iteration: int, validation: lis
     return means[best]
 
 
+def pattern(env: DispatchEnv, pool: list[int], per_iteration: int, validation: list[int], iterations: int,
+            start: np.ndarray, step0: float) -> np.ndarray:
+    """A pattern search (one weight at a time) from ``start``: each iteration scores the current
+    weights and every single-weight move of ``+-step`` on the next ``per_iteration`` seeds of
+    ``pool`` (all on the same seeds, fresh each iteration) and takes the best move when it beats
+    the current weights there, else halves the step. Returns the best, by mean T_total on the
+    ``validation`` seeds, of the start and each iteration's weights."""
+    w, step = start.copy(), step0
+    kept = [start.copy()]
+    for it in range(iterations):
+        lo = (it * per_iteration) % max(1, len(pool) - per_iteration + 1)
+        seeds = pool[lo:lo + per_iteration]
+        here = mean_t(env, w, seeds)
+        moves = [(j, sign * step) for j in range(NW) for sign in (1.0, -1.0)]
+        scores = []
+        for j, dw in moves:
+            v = w.copy()
+            v[j] += dw
+            scores.append(mean_t(env, v, seeds))
+        best = int(np.argmin(scores))
+        if scores[best] < here:
+            j, dw = moves[best]
+            w = w.copy()
+            w[j] += dw
+            kept.append(w.copy())
+            what = f"weight {j} {dw:+.2f}: {scores[best]:.0f}"
+        else:
+            step /= 2
+            what = f"no move better; step now {step:.2f}"
+        print(f"iteration {it + 1}: current {here:.0f}, {what} (seeds {seeds[0]}-{seeds[-1]})", flush=True)
+    valid = [mean_t(env, v, validation) for v in kept]
+    best = int(np.argmin(valid))
+    print(f"validation (seeds {validation[0]}-{validation[-1]}): start {valid[0]:.0f}, "
+          f"chosen: {'the start' if best == 0 else f'move {best}'}'s weights, {valid[best]:.0f}", flush=True)
+    return kept[best]
+
+
 def main() -> None:
     """Trains, then prints T_total of the learned rule and of the built-ins on held-out seeds."""
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--layout", default="paper-1", help="layout (default paper-1)")
     p.add_argument("--robots", type=int, default=4, help="robots (default 4)")
-    p.add_argument("--iterations", type=int, default=16, help="CEM iterations (default 16)")
-    p.add_argument("--population", type=int, default=24, help="weight vectors per iteration (default 24)")
+    p.add_argument("--method", choices=("pattern", "cem"), default="pattern",
+                   help="the search: one weight at a time (pattern, the default) or the cross-entropy method")
+    p.add_argument("--iterations", type=int, default=16, help="iterations of the search (default 16)")
+    p.add_argument("--population", type=int, default=24, help="CEM: weight vectors per iteration (default 24)")
     p.add_argument("--train-seeds", default="1001-1256", help="the pool of training seeds (default 1001-1256)")
     p.add_argument("--seeds-per-iteration", type=int, default=32,
                    help="fresh training seeds each iteration scores its samples on (default 32)")
@@ -133,7 +178,7 @@ def main() -> None:
                    help="seeds that choose among the iterations' means (default 2001-2100)")
     p.add_argument("--start", choices=("relay", "zero"), default="relay",
                    help="the first Gaussian's centre: the relay rule's weights (default) or zero")
-    p.add_argument("--test-seeds", default="101-130", help="held-out seeds (default 101-130)")
+    p.add_argument("--test-seeds", default="3001-3200", help="held-out seeds (default 3001-3200)")
     p.add_argument("--save", metavar="FILE", help="write the learned weights to FILE (JSON)")
     p.add_argument("--weights", metavar="FILE",
                    help="skip training: evaluate the weights in FILE (written by --save) on the held-out seeds")
@@ -157,8 +202,11 @@ def main() -> None:
     else:
         cpu = time.process_time()
         start, sd0 = (relay_weights(), 0.3) if a.start == "relay" else (np.zeros(NW), 1.0)
-        w = train(env, train_seeds, a.seeds_per_iteration, validation, a.iterations, a.population,
-                  np.random.default_rng(0), start, sd0)
+        if a.method == "pattern":
+            w = pattern(env, train_seeds, a.seeds_per_iteration, validation, a.iterations, start, 1.0)
+        else:
+            w = train(env, train_seeds, a.seeds_per_iteration, validation, a.iterations, a.population,
+                      np.random.default_rng(0), start, sd0)
         print(f"training: {time.process_time() - cpu:.0f} CPU-seconds")
         print("weights:", np.array2string(w, precision=2, max_line_width=200))
         if a.save:

@@ -29,8 +29,10 @@ OBSERVATION_FIELDS = (
     "free cargo / cargo", "delivered / cargo", "step / max_steps",
     "around: NW", "N", "NE", "W", "E", "SW", "S", "SE (1 robot, 0 free track, -1 no track)",
 )
-#: Per candidate, after those: allowed, cost / scale, cell x / width, y / height, destination x / width, y / height.
-CANDIDATE_FIELDS = ("allowed", "cost", "x", "y", "dest_x", "dest_y")
+#: Per candidate, after those: allowed, cost / scale, cell x / width, y / height, destination x / width, y / height,
+#: the other robots on the vertical tracks of the alley it is handled from / 10 (at most 1; a pick from
+#: the shelf's right, a drop from its left).
+CANDIDATE_FIELDS = ("allowed", "cost", "x", "y", "dest_x", "dest_y", "alley_robots")
 #: The reward schemes.
 REWARDS = ("steps", "deliveries")
 

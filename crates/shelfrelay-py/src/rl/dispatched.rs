@@ -10,7 +10,7 @@ use std::sync::Arc;
 
 use core::env::Env;
 use core::graph::planner::Planner;
-use core::layout::Pos;
+use core::layout::{Axis, Cell, Pos};
 use core::state::{CargoId, Place, State};
 use core::strategy::{Ctx, DropTarget, PickChoice, Strategy};
 
@@ -21,8 +21,9 @@ const OBS_HEAD: usize = 7;
 /// The 8 cells around the robot: 1 another robot is there, 0 a free track, -1 no track.
 const OBS_AROUND: usize = 8;
 /// Per candidate: allowed (0/1), path cost / scale (at most 1), its cell x / width and y / height,
-/// its cargo's destination x / width and y / height.
-const OBS_PER_CANDIDATE: usize = 6;
+/// its cargo's destination x / width and y / height, and the other robots in the alley the robot
+/// handles it from / 10 (at most 1; see [`robots_in_alley`]).
+const OBS_PER_CANDIDATE: usize = 7;
 
 /// The length of the observation with `k` candidates.
 pub fn observation_size(k: usize) -> usize {
@@ -115,12 +116,47 @@ impl Dispatched {
                     c.cell.y as f32 / h,
                     c.dest.x as f32 / w,
                     c.dest.y as f32 / h,
+                    // A pick is handled from the shelf's right (as `individual` picks), a drop
+                    // (a destination or a hand-over shelf) from its left.
+                    (robots_in_alley(
+                        env,
+                        ctx,
+                        if drop {
+                            c.cell.x.wrapping_sub(1)
+                        } else {
+                            c.cell.x + 1
+                        },
+                    ) as f32
+                        / 10.0)
+                        .min(1.0),
                 ]),
                 None => o.extend([0.0; OBS_PER_CANDIDATE]),
             }
         }
         o
     }
+}
+
+/// The number of robots other than the deciding one on the vertical tracks (an alley's cells, not the
+/// turntables where it meets a corridor) of column `x`: what the robot observes of the occupied
+/// tracks (`EMPTY(T)`) about the alley a candidate is handled from. 0 for a column outside the
+/// layout.
+fn robots_in_alley(env: &Env, ctx: &Ctx, x: u32) -> usize {
+    let l = &env.layout;
+    if x >= l.width() {
+        return 0;
+    }
+    let mut seen: Vec<u32> = (0..l.height())
+        .map(|y| Pos::new(x, y))
+        .filter(|&p| matches!(l.cell(p), Cell::Track(Axis::Vertical, _)))
+        .filter_map(|p| ctx.state.occupant(env, p))
+        .filter(|&r| r != ctx.robot)
+        .map(|r| r.0)
+        .collect();
+    // A robot moving between two cells occupies both: count it once.
+    seen.sort_unstable();
+    seen.dedup();
+    seen.len()
 }
 
 /// A picture of the world for `render`, as `u32`s: the number of occupied cells, then `x, y,
