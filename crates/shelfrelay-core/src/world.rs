@@ -17,6 +17,7 @@ mod pockets;
 mod priced;
 mod robot;
 mod series;
+mod siding;
 mod tasks;
 mod withdrawal;
 mod zones;

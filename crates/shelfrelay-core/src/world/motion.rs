@@ -431,6 +431,10 @@ impl World {
                 self.release(i);
             }
         }
+        // Off the way of the robot in its way, where straight on stays on it (`siding.rs`).
+        if self.withdraw_off_path(i, blocked) {
+            return;
+        }
         let (lo, hi) = (self.env.params.withdraw_min, self.env.params.withdraw_max);
         let k = self.rng.random_range(lo..=hi);
         let g = &self.env.graph;
@@ -552,49 +556,5 @@ impl World {
             && self
                 .pockets
                 .may_enter(&self.env, &self.state, here, cell, working)
-    }
-
-    /// Whether robot `i` could start a withdrawal away from `blocked`: some cell it would drive
-    /// onto first is free.
-    pub(super) fn can_drive_away(&self, i: usize, blocked: Option<Pos>) -> bool {
-        let Some(b) = blocked else { return false };
-        if self.robots[i].in_depot {
-            return false;
-        }
-        let here = self.env.graph.cell_of(self.robots[i].node);
-        let giving_way = self.robots[i].is_idle();
-        self.away_cells(self.robots[i].node, b).iter().any(|&c| {
-            self.state.occupant(&self.env, c).is_none()
-                && !(giving_way && is_pocket(&self.env, c, here, b))
-        })
-    }
-
-    /// The cells a robot on node `n` could drive onto with its first move of a withdrawal away
-    /// from `blocked`: ahead, straight across a turntable and on, or turned to a side and on, in
-    /// the order [`World::withdraw`] tries them (not `blocked` nor its own cell).
-    fn away_cells(&self, n: Node, blocked: Pos) -> Vec<Pos> {
-        let g = &self.env.graph;
-        let here = g.cell_of(n);
-        let out = |m: Node| {
-            g.edges(m)
-                .iter()
-                .filter(|e| e.kind == EdgeKind::Forward)
-                .map(|e| g.cell_of(e.to))
-                .collect::<Vec<_>>()
-        };
-        let mut cells = out(n);
-        for e in g.edges(n) {
-            if matches!(e.kind, EdgeKind::Straight) {
-                cells.extend(out(e.to));
-            }
-        }
-        for e in g.edges(n) {
-            if matches!(e.kind, EdgeKind::Turn) {
-                cells.extend(out(e.to));
-            }
-        }
-        cells.retain(|&c| c != blocked && c != here);
-        cells.dedup();
-        cells
     }
 }

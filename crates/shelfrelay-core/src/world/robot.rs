@@ -118,6 +118,9 @@ pub struct Robot {
     /// stays off its parking place until that robot has picked or dropped once more (or parked),
     /// so that it does not drive straight back into its way.
     pub(super) yield_to: Option<(RobotId, u64)>,
+    /// It gave way into a siding off the asker's way (`siding.rs`): it stays there, even on a
+    /// dead end, until the asker has got on.
+    pub(super) sided: bool,
     /// A pick or a drop finished since it last parked: parking again then counts as progress.
     pub(super) worked: bool,
     /// With `withdrawal = deadlock`: another robot of a deadlock it is in withdrew, and so does it
@@ -166,6 +169,7 @@ impl Robot {
             in_depot,
             give_way: None,
             yield_to: None,
+            sided: false,
             worked: false,
             withdraw_now: false,
             last: Activity::Idle,

@@ -194,7 +194,7 @@ impl World {
             if other.handlings() == then
                 && !other.is_idle()
                 && !other.is_parked(&self.env)
-                && !super::zones::is_dead_end(&self.env, here)
+                && (self.robots[i].sided || !super::zones::is_dead_end(&self.env, here))
             {
                 if self.robots[i].task != Task::Idle {
                     self.robots[i].task = Task::Idle;
@@ -202,6 +202,7 @@ impl World {
                 return;
             }
             self.robots[i].yield_to = None;
+            self.robots[i].sided = false;
         }
         // No work for this robot: RETURN_TO_ORIGIN, to the first parking place (in the layout's
         // order, from the bottom-left) that no other robot is on and that it can reach without
@@ -552,7 +553,7 @@ impl World {
 
     /// Appends the primary operations that follow `path` to the robot's moves queue: a `MOVE`
     /// between cells, straight across or a 90° turn between the nodes of one turntable.
-    fn queue_path(&mut self, i: usize, path: &Path) {
+    pub(super) fn queue_path(&mut self, i: usize, path: &Path) {
         let g = &self.env.graph;
         let r = &mut self.robots[i];
         if r.in_depot {
