@@ -351,26 +351,44 @@ impl Planner {
         budget: usize,
     ) -> Option<bool> {
         self.searches += 1;
+        self.ensure_net(graph);
+        let net = &self.net;
         self.fill_gen = self.fill_gen.wrapping_add(1);
-        if self.fill_gen == 0 || self.fill.len() != graph.node_slots() {
-            self.fill = vec![0; graph.node_slots()];
+        if self.fill_gen == 0 || self.fill.len() != net.len() {
+            self.fill = vec![0; net.len()];
             self.fill_gen = 1;
         }
         let gen = self.fill_gen;
+        let fill = &mut self.fill;
+        // The fill over the dense ids of the `Net` and its edges in (in `Graph::edges_in`'s order,
+        // so the nodes are visited in the same order, and the count is the same, as over the
+        // graph). A slot of `from` that is no node (a plain track's turntable sides) has no edges:
+        // it is stacked as its slot, with the top bit set, and only counted when it comes off.
+        const SLOT: u32 = 1 << 31;
         let mut stack = std::mem::take(&mut self.fill_stack);
         stack.clear();
-        for &n in from {
-            if self.fill[n.0 as usize] != gen {
-                self.fill[n.0 as usize] = gen;
-                stack.push(n.0);
+        for (k, &n) in from.iter().enumerate() {
+            let d = net.id(n);
+            if d == u32::MAX {
+                if !from[..k].contains(&n) {
+                    stack.push(SLOT | n.0);
+                }
+            } else if fill[d as usize] != gen {
+                fill[d as usize] = gen;
+                stack.push(d);
             }
         }
         let mut seen = 0usize;
         let mut answer = Some(true);
-        while let Some(n) = stack.pop() {
+        while let Some(d) = stack.pop() {
             seen += 1;
             self.settled += 1;
-            if graph.cell_of(Node(n)) == target {
+            let here = if d & SLOT != 0 {
+                graph.cell_of(Node(d & !SLOT))
+            } else {
+                net.pos(d)
+            };
+            if here == target {
                 answer = Some(false);
                 break;
             }
@@ -378,17 +396,22 @@ impl Planner {
                 answer = None;
                 break;
             }
-            for e in graph.edges_in(Node(n)) {
-                let ti = e.to.0 as usize;
-                if self.fill[ti] == gen {
+            if d & SLOT != 0 {
+                continue;
+            }
+            for a in net.fill_in(d) {
+                let ti = a.node() as usize;
+                if fill[ti] == gen {
                     continue;
                 }
-                let there = graph.cell_of(e.to);
-                if there != graph.cell_of(Node(n)) && there != target && blocked(there) {
-                    continue;
+                if a.leaves_cell() {
+                    let there = net.pos(a.node());
+                    if there != target && blocked(there) {
+                        continue;
+                    }
                 }
-                self.fill[ti] = gen;
-                stack.push(e.to.0);
+                fill[ti] = gen;
+                stack.push(a.node());
             }
         }
         self.fill_stack = stack;

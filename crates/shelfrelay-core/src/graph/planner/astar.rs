@@ -57,8 +57,13 @@ impl Arc {
         self.packed & !LEAVES_CELL
     }
     #[inline]
-    fn leaves_cell(self) -> bool {
+    pub(super) fn leaves_cell(self) -> bool {
         self.packed & LEAVES_CELL != 0
+    }
+    /// The node at the arc's other end (dense id).
+    #[inline]
+    pub(super) fn node(self) -> u32 {
+        self.node
     }
 }
 
@@ -80,6 +85,10 @@ pub(super) struct Net {
     out: Vec<Arc>,
     in_at: Vec<u32>,
     inn: Vec<Arc>,
+    /// [`Graph::edges_in`] per node, in its order (their `to` as the arc's node), for
+    /// [`Planner::cut_off`]'s fill; cost left out.
+    fill_at: Vec<u32>,
+    fill_arcs: Vec<Arc>,
 }
 
 impl Net {
@@ -135,6 +144,17 @@ impl Net {
             inn.extend(list);
             in_at.push(inn.len() as u32);
         }
+        let (mut fill_at, mut fill_arcs) = (vec![0u32], Vec::new());
+        for &n in &node {
+            for e in graph.edges_in(n) {
+                let leaves = graph.cell_of(n) != graph.cell_of(e.to);
+                fill_arcs.push(Arc {
+                    node: dense[e.to.0 as usize],
+                    packed: if leaves { LEAVES_CELL } else { 0 },
+                });
+            }
+            fill_at.push(fill_arcs.len() as u32);
+        }
         Net {
             slots,
             dense,
@@ -144,7 +164,27 @@ impl Net {
             out,
             in_at,
             inn,
+            fill_at,
+            fill_arcs,
         }
+    }
+
+    /// Number of nodes (dense ids `0..len`).
+    pub(super) fn len(&self) -> usize {
+        self.node.len()
+    }
+
+    /// The cell of dense node `d`.
+    #[inline]
+    pub(super) fn pos(&self, d: u32) -> Pos {
+        let g = self.geo[d as usize];
+        Pos::new(g.x as u32, g.y as u32)
+    }
+
+    /// [`Graph::edges_in`] of dense node `d`, in its order, as arcs (their cost left out).
+    #[inline]
+    pub(super) fn fill_in(&self, d: u32) -> &[Arc] {
+        &self.fill_arcs[self.fill_at[d as usize] as usize..self.fill_at[d as usize + 1] as usize]
     }
 
     #[inline]
@@ -191,12 +231,17 @@ impl Planner {
     /// heuristics use, `(gf, gt)`.
     fn begin_geo_search(&mut self, graph: &Graph) -> (u64, u64) {
         self.searches += 1;
+        self.ensure_net(graph);
+        let w = graph.weights();
+        (w.gf as u64, w.gt as u64)
+    }
+
+    /// Builds the [`Net`] of `graph` (and A*'s records) if the planner has none of it yet.
+    pub(super) fn ensure_net(&mut self, graph: &Graph) {
         if self.net.slots != graph.node_slots() || self.net.node.is_empty() {
             self.net = Net::new(graph);
             self.astate = vec![AState::default(); self.net.node.len()];
         }
-        let w = graph.weights();
-        (w.gf as u64, w.gt as u64)
     }
 
     /// A* towards the current `targets` (see [`Planner::astar`]).
