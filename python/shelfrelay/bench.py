@@ -11,8 +11,9 @@ peak memory:
 * ``grow/<strategy>/...``: a base warehouse, then its cells, its robots and its cargo each doubled
   in turn (cargo grows by stocking more of the same shelves), and a table of the growth factors;
 * ``large-*``: the large presets with fleets of 20 to 100 robots;
-* ``large-100x50/individual/200/defaults`` and ``docks-500x20/<strategy>/1000``: the scale cases
-  with the project's defaults: 200 individual robots on one-way large-100x50, and
+* ``large-100x50/individual/200/defaults``, ``large-100x50/one-way/individual/200`` and
+  ``docks-500x20/<strategy>/1000``: the scale cases with the project's defaults: 200 individual
+  robots on large-100x50 (its two-way layout, and its one-way reading: issue 25's case), and
   1,000 robots on a one-way family of 500 tables x 20 places with 200 destinations along the
   bottom (``destination_side = "bottom"``, 1,001 parking places), its first 3,000 steps and its
   whole run (left out of ``--quick``);

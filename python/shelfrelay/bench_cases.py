@@ -120,10 +120,14 @@ DOCKS_TOML = (
 
 
 def scale_cases() -> list[Case]:
-    """The scale cases, with the defaults: 200 individual robots on large-100x50, and
-    1,000 robots of each strategy on the docks family, its first 3,000 steps and its whole run."""
+    """The scale cases, with the defaults: 200 individual robots on large-100x50 (two-way, and
+    one-way: issue 25's case), and 1,000 robots of each strategy on the docks family, its first
+    3,000 steps and its whole run."""
     out = [Case("large-100x50/individual/200/defaults", "scale",
-                [(_core.Layout.named("large-100x50"), [(fleet("individual", 200), 1, [])])])]
+                [(_core.Layout.named("large-100x50"), [(fleet("individual", 200), 1, [])])]),
+           Case("large-100x50/one-way/individual/200", "scale",
+                [(_core.Layout.named("large-100x50", flow="one-way"),
+                  [(fleet("individual", 200), 1, [])])])]
     docks = _core.Layout.from_text(DOCKS_TOML, fmt="toml", name="docks-500x20")
     for s in ("individual", "cooperative"):
         out.append(Case(f"docks-500x20/{s}/1000/3000-steps", "scale",

@@ -168,7 +168,8 @@ fn cases(quick: bool) -> Vec<Case> {
     out
 }
 
-/// The scale cases (issue 25), with the defaults: 200 individual robots on large-100x50, and
+/// The scale cases (issue 25), with the defaults: 200 individual robots on large-100x50 (two-way
+/// and one-way), and
 /// 1,000 robots of each strategy on a one-way family of 500 tables x 20 places with 200
 /// destinations along the bottom, its first 3,000 steps and its whole run (as `shelfrelay bench`).
 fn scale_cases() -> Vec<Case> {
@@ -179,6 +180,14 @@ fn scale_cases() -> Vec<Case> {
         runs: vec![(fleet("individual", 200), 1)],
         params: vec![],
     }];
+    // Issue 25's case: the same on the one-way reading of the layout.
+    out.push(Case {
+        name: "large-100x50/one-way/individual/200".into(),
+        group: "scale",
+        layout: named::get_with_flow("large-100x50", Some("one-way")).unwrap(),
+        runs: vec![(fleet("individual", 200), 1)],
+        params: vec![],
+    });
     let text = "tables = 500\nplaces = 20\ncorridor_every = 10\ndestinations = 200\nparking = 1001\nflow = \"one-way\"\ndestination_side = \"bottom\"\n";
     let docks = params::parse_toml("docks-500x20", "<bench>", text).unwrap();
     for (suffix, limit) in [("/3000-steps", Some("3000")), ("", None)] {
