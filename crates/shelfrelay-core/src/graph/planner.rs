@@ -80,6 +80,9 @@ pub struct Planner {
     fill: Vec<u32>,
     fill_gen: u32,
     fill_stack: Vec<u32>,
+    /// [`Planner::astar_into_unless_walled`]: how often its questions had no answer lately (0 to
+    /// 8; from 4 on, it fills first).
+    walled_lately: u8,
     /// The paths of [`Planner::astar_avoiding`], when `cache_on`.
     cache: PathCache,
     /// Whether [`Planner::astar_avoiding`] answers from its cache (on by default; off searches
@@ -121,6 +124,7 @@ impl Planner {
             fill: Vec::new(),
             fill_gen: 0,
             fill_stack: Vec::new(),
+            walled_lately: 4,
             cache: PathCache::default(),
             cache_on: true,
             cache_hits: 0,
@@ -216,6 +220,92 @@ impl Planner {
             }
             None => false,
         })
+    }
+
+    /// [`Planner::astar_into`] for questions whose answer is often "no path" (a failed A* search
+    /// closes every node `start` reaches): while most of them failed lately, a plain fill from
+    /// `start` over the moves `blocked` leaves looks for a goal first, in any order and without a
+    /// queue. A fill that reaches no goal is the answer, counted as the failed search it stands
+    /// for (one search, every node it reached settled: the nodes that search closes); one that
+    /// reaches a goal stops there and A* runs as in [`Planner::astar_into`]. So the answer, the
+    /// path and the counters are those of [`Planner::astar_into`]; a failure found by the fill
+    /// leaves [`Planner::closed_in_last_search`] as it was.
+    ///
+    /// Arguments and Returns: as [`Planner::astar_into`].
+    /// Complexity: O(V' + E') for the V' nodes the fill reaches (where the failed A* search
+    /// queues them all), then A* when a goal is reached. Memory: the planner's fill buffers.
+    pub fn astar_into_unless_walled(
+        &mut self,
+        graph: &Graph,
+        start: Node,
+        goals: &[Node],
+        blocked: impl Fn(Pos) -> bool,
+        out: &mut Path,
+    ) -> bool {
+        if self.walled_lately >= 4 {
+            if let Some(reached) = self.timed(|p| p.fill_misses(graph, start, goals, &blocked)) {
+                self.searches += 1;
+                self.settled += reached;
+                self.walled_lately = (self.walled_lately + 1).min(8);
+                return false;
+            }
+        }
+        let found = self.astar_into(graph, start, goals, &blocked, out);
+        self.walled_lately = if found {
+            self.walled_lately.saturating_sub(2)
+        } else {
+            (self.walled_lately + 1).min(8)
+        };
+        found
+    }
+
+    /// The nodes a fill from `start` reaches over the moves `blocked` leaves (a move into another
+    /// cell only where that cell is not blocked, as in A*), when it reaches none of `goals`;
+    /// `None` as soon as it reaches one.
+    fn fill_misses(
+        &mut self,
+        graph: &Graph,
+        start: Node,
+        goals: &[Node],
+        blocked: &impl Fn(Pos) -> bool,
+    ) -> Option<u64> {
+        self.ensure_net(graph);
+        let net = &self.net;
+        self.fill_gen = self.fill_gen.wrapping_add(1);
+        if self.fill_gen == 0 || self.fill.len() != net.len() {
+            self.fill = vec![0; net.len()];
+            self.fill_gen = 1;
+        }
+        let gen = self.fill_gen;
+        let fill = &mut self.fill;
+        let mut targets = std::mem::take(&mut self.back);
+        targets.clear();
+        targets.extend(goals.iter().map(|&g| net.id(g)).filter(|&d| d != u32::MAX));
+        let mut stack = std::mem::take(&mut self.fill_stack);
+        stack.clear();
+        let s = net.id(start);
+        fill[s as usize] = gen;
+        stack.push(s);
+        let mut reached = 0u64;
+        let mut hit = false;
+        while let Some(d) = stack.pop() {
+            reached += 1;
+            if targets.contains(&d) {
+                hit = true;
+                break;
+            }
+            for a in net.arcs_out(d) {
+                let t = a.node();
+                if fill[t as usize] == gen || (a.leaves_cell() && blocked(net.pos(t))) {
+                    continue;
+                }
+                fill[t as usize] = gen;
+                stack.push(t);
+            }
+        }
+        self.fill_stack = stack;
+        self.back = targets;
+        (!hit).then_some(reached)
     }
 
     /// The goal [`Planner::first_goal`] would find among `goals` (the nearest, ties to the smallest
@@ -448,5 +538,44 @@ mod tests {
             p.shortest_path(&g, w, |n| n == s, |_| false).unwrap().cost,
             22
         );
+    }
+
+    /// Property: on one-way and two-way layouts, with many random walls (so that most answers
+    /// are "no path"), the fill-first search gives A*'s answer, path and counters.
+    #[test]
+    fn the_fill_first_search_answers_and_counts_as_astar() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(26);
+        for flow in ["one-way", "two-way"] {
+            let l = named::get_with_flow("large-20x20", Some(flow)).unwrap();
+            let g = Graph::new(&l, Weights::default());
+            let nodes: Vec<Node> = (0..g.node_slots() as u32)
+                .map(Node)
+                .filter(|&n| g.is_node(n))
+                .collect();
+            let (mut a, mut b) = (Planner::new(g.node_slots()), Planner::new(g.node_slots()));
+            let (mut pa, mut pb) = (Path::default(), Path::default());
+            let mut misses = 0;
+            for _ in 0..300 {
+                let start = nodes[rng.random_range(0..nodes.len())];
+                let goals: Vec<Node> = (0..rng.random_range(1..4))
+                    .map(|_| nodes[rng.random_range(0..nodes.len())])
+                    .collect();
+                let walls: Vec<Pos> = (0..rng.random_range(0..40))
+                    .map(|_| g.cell_of(nodes[rng.random_range(0..nodes.len())]))
+                    .collect();
+                let blocked = |c: Pos| walls.contains(&c);
+                let want = a.astar_into(&g, start, &goals, blocked, &mut pa);
+                let got = b.astar_into_unless_walled(&g, start, &goals, blocked, &mut pb);
+                assert_eq!(got, want);
+                if want {
+                    assert_eq!(pb, pa);
+                } else {
+                    misses += 1;
+                }
+                assert_eq!((b.searches, b.settled), (a.searches, a.settled));
+            }
+            assert!(misses > 20, "{flow}: {misses} questions without a path");
+        }
     }
 }

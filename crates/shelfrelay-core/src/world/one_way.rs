@@ -28,7 +28,8 @@ impl World {
         }
         let env = &self.env;
         let base = strategy::avoids(env, &self.state, RobotId(i as u32), avoid);
-        self.planner.astar_into(
+        // Often no such path (docks beside the parking corridor): a fill proves it first.
+        self.planner.astar_into_unless_walled(
             &env.graph,
             from,
             goals,

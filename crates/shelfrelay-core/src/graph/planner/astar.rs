@@ -169,6 +169,12 @@ impl Net {
         }
     }
 
+    /// The arcs out of dense node `d`.
+    #[inline]
+    pub(super) fn arcs_out(&self, d: u32) -> &[Arc] {
+        self.out(d)
+    }
+
     /// Number of nodes (dense ids `0..len`).
     pub(super) fn len(&self) -> usize {
         self.node.len()
