@@ -69,11 +69,14 @@ def test_both_strategies_deliver_every_cargo_on_the_lorr_warehouse(strategy: str
     assert r.finished and r.delivered == r.cargo == 600, r.reason
 
 
+@pytest.mark.parametrize("seed", [1, 2, 3])
 @pytest.mark.parametrize("strategy", ["individual", "cooperative"])
-def test_twenty_robots_on_the_lorr_crop(strategy: str) -> None:
+def test_twenty_robots_on_the_lorr_crop(strategy: str, seed: int) -> None:
     # They jammed in the rooms at the crop's left edge (two corridors to a column serving two
-    # destinations) until pocket control (docs/model.md, "Crowds that never gridlock").
-    r = shelfrelay.simulate(layout=LORR, strategy=strategy, robots=20, seed=1)
+    # destinations) until pocket control (seed 1), and two robots swapping ends of a room's
+    # column (individual seed 2, cooperative seed 3) until making room off the other's way and
+    # stepping aside (docs/model.md, "Crowds that never gridlock").
+    r = shelfrelay.simulate(layout=LORR, strategy=strategy, robots=20, seed=seed)
     assert r.finished and r.delivered == r.cargo == 600, r.reason
 
 

@@ -18,6 +18,7 @@ mod priced;
 mod robot;
 mod series;
 mod siding;
+mod step_aside;
 mod tasks;
 mod withdrawal;
 mod zones;

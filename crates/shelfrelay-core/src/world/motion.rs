@@ -35,6 +35,11 @@ impl World {
                     let r = &mut self.robots[i];
                     if r.waited {
                         r.waited = false;
+                        // A robot with nothing to do boxed in by this one: step aside first.
+                        if self.step_aside(i, cell) {
+                            return self.robots[i].moves.is_empty();
+                        }
+                        let r = &mut self.robots[i];
                         // "Withdrawal maneuvers are incorporated, for cases when robots are
                         // unable to resolve a conflict of movement": the new path chosen to
                         // resolve a conflict ran into one again.

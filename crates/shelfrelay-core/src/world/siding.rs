@@ -41,6 +41,26 @@ impl World {
         None
     }
 
+    /// The cells of robot `o`'s way to its work (see [`World::work_goals`]), its own cell first,
+    /// as a mask over the layout: the shortest path on the map. `None` for a robot without work.
+    pub(super) fn way_cells(&mut self, o: usize) -> Option<Vec<bool>> {
+        let goals = self.work_goals(o)?;
+        let mut way = Path::default();
+        let g = &self.env.graph;
+        if !self
+            .planner
+            .astar_avoiding_into(g, self.robots[o].node, &goals, None, &mut way)
+        {
+            return None;
+        }
+        let layout = &self.env.layout;
+        let mut on_way = vec![false; layout.len()];
+        for &n in &way.nodes {
+            on_way[layout.index(g.cell_of(n))] = true;
+        }
+        Some(on_way)
+    }
+
     /// Robot `i`, with nothing to do, gives way to the working robot on `from` that waits for its
     /// cell: it plans the shortest way, over free tracks, to the nearest free cell off that
     /// robot's way to its work (see the module), and queues it as a `WITHDRAWAL_MOVE`. Returns
@@ -70,22 +90,10 @@ impl World {
         if o == i {
             return false;
         }
-        let Some(goals) = self.work_goals(o) else {
+        let Some(mut on_way) = self.way_cells(o) else {
             return false;
         };
-        let mut way = Path::default();
-        let g = &self.env.graph;
-        if !self
-            .planner
-            .astar_avoiding_into(g, self.robots[o].node, &goals, None, &mut way)
-        {
-            return false;
-        }
-        let layout = &self.env.layout;
-        let mut on_way = vec![false; layout.len()];
-        for &n in &way.nodes {
-            on_way[layout.index(g.cell_of(n))] = true;
-        }
+        let (g, layout) = (&self.env.graph, &self.env.layout);
         let here = g.cell_of(self.robots[i].node);
         on_way[layout.index(here)] = true;
         on_way[layout.index(from)] = true;
