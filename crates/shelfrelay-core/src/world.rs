@@ -10,6 +10,7 @@
 //! operations and collisions in `motion.rs`, task planning in `tasks.rs`; the strategies
 //! ([`crate::strategy`]) see only the map and the orders list.
 
+mod admission;
 mod livelock;
 mod motion;
 mod one_way;
@@ -92,6 +93,7 @@ pub struct World {
     jammed: bool,
     /// The livelock check (`world/livelock.rs`).
     livelock: livelock::Watch,
+    release: admission::Release, // release control (`world/admission.rs`)
     /// The time series, when asked for ([`World::record_series`]).
     series: Option<Series>,
     /// The arrival process of a run with arriving orders (`None`: the batch model).
@@ -209,6 +211,7 @@ impl World {
             last_progress: 0,
             jammed: false,
             livelock,
+            release: Default::default(),
             series: None,
             arrivals,
             zones,

@@ -41,6 +41,9 @@ const CUT_OFF_BUDGET: usize = 256;
 impl World {
     /// Whether robot `i`'s strategy sees work it could take now (a cheap check, no path search).
     pub(super) fn has_work(&mut self, i: usize) -> bool {
+        if !self.released(i) {
+            return false;
+        }
         let ctx = robot_ctx!(self, i, self.robots[i].node, None);
         self.strategies[i].has_work(&ctx)
     }
@@ -132,12 +135,7 @@ impl World {
         let rid = RobotId(i as u32);
         let at = self.robots[i].node;
         let searches_before = self.planner.searches;
-        let choice = if self.strategies[i].has_work(&robot_ctx!(self, i, at, avoid)) {
-            let mut ctx = robot_ctx!(self, i, at, avoid);
-            self.strategies[i].choose_pick(&mut ctx)
-        } else {
-            None
-        };
+        let choice = self.choose_released(i, at, avoid);
         if let Some(choice) = choice {
             let shelf = match self.state.cargo(choice.cargo).place {
                 Place::Shelf(p) => p,
