@@ -9,7 +9,9 @@
 //! 150,000; `large-100x50` with 200: 188 of 200). The release rule of AGV systems and CONWIP
 //! lines: the work in progress is capped, the rest of the fleet waits parked, out of the way.
 //! Read from what a robot sees (the robots out of the parking places, the orders list); no
-//! message between robots.
+//! message between robots. Not on layouts with a one-way track, whose crowds finish without it
+//! (their flow and the one-way drop rule of `one_way.rs`), and where it made 200 robots on
+//! one-way `large-100x50` end in a jam of the parking phase.
 
 use super::World;
 use crate::graph::Node;
@@ -26,11 +28,13 @@ pub(super) struct Release {
 
 impl World {
     /// Whether robot `i` may take a new order under release control (always with
-    /// `zone_control = off`, and when the fleet is no larger than the destinations, where the cap
-    /// cannot bind): it is at work already, or fewer robots than destinations are.
+    /// `zone_control = off`, on a layout with a one-way track, and when the fleet is no larger
+    /// than the destinations, where the cap cannot bind): it is at work already, or fewer robots
+    /// than destinations are.
     pub(super) fn released(&mut self, i: usize) -> bool {
         let cap = self.env.layout.destinations().len();
-        if !self.env.params.zone_control || self.robots[i].worked || self.robots.len() <= cap {
+        let skip = !self.env.params.zone_control || self.env.layout.is_one_way();
+        if skip || self.robots[i].worked || self.robots.len() <= cap {
             return true;
         }
         let t = self.state.t;
