@@ -91,8 +91,7 @@ pub struct World {
     /// The last step a cargo was picked or dropped, or a robot parked.
     last_progress: u64,
     jammed: bool,
-    /// The livelock check (`world/livelock.rs`).
-    livelock: livelock::Watch,
+    livelock: livelock::Watch,   // the livelock check (`world/livelock.rs`)
     release: admission::Release, // release control (`world/admission.rs`)
     /// The time series, when asked for ([`World::record_series`]).
     series: Option<Series>,
