@@ -259,6 +259,17 @@ impl Planner {
         found
     }
 
+    /// Starts a new fill over the `Net`: the generation that marks this fill's visited nodes in
+    /// `fill` (sized to the `Net`, and cleared only when the generation wraps around).
+    fn next_fill_gen(&mut self) -> u32 {
+        self.fill_gen = self.fill_gen.wrapping_add(1);
+        if self.fill_gen == 0 || self.fill.len() != self.net.len() {
+            self.fill = vec![0; self.net.len()];
+            self.fill_gen = 1;
+        }
+        self.fill_gen
+    }
+
     /// The nodes a fill from `start` reaches over the moves `blocked` leaves (a move into another
     /// cell only where that cell is not blocked, as in A*), when it reaches none of `goals`;
     /// `None` as soon as it reaches one.
@@ -270,13 +281,8 @@ impl Planner {
         blocked: &impl Fn(Pos) -> bool,
     ) -> Option<u64> {
         self.ensure_net(graph);
+        let gen = self.next_fill_gen();
         let net = &self.net;
-        self.fill_gen = self.fill_gen.wrapping_add(1);
-        if self.fill_gen == 0 || self.fill.len() != net.len() {
-            self.fill = vec![0; net.len()];
-            self.fill_gen = 1;
-        }
-        let gen = self.fill_gen;
         let fill = &mut self.fill;
         let mut targets = std::mem::take(&mut self.back);
         targets.clear();
@@ -442,13 +448,8 @@ impl Planner {
     ) -> Option<bool> {
         self.searches += 1;
         self.ensure_net(graph);
+        let gen = self.next_fill_gen();
         let net = &self.net;
-        self.fill_gen = self.fill_gen.wrapping_add(1);
-        if self.fill_gen == 0 || self.fill.len() != net.len() {
-            self.fill = vec![0; net.len()];
-            self.fill_gen = 1;
-        }
-        let gen = self.fill_gen;
         let fill = &mut self.fill;
         // The fill over the dense ids of the `Net` and its edges in (in `Graph::edges_in`'s order,
         // so the nodes are visited in the same order, and the count is the same, as over the
