@@ -402,6 +402,25 @@ impl World {
         );
     }
 
+    /// Whether a withdrawing robot on `cur_cell`, come from `prev`, may drive on into node `n`:
+    /// its cell is neither of those two and free, and a robot giving way (`giving_way`: nothing to
+    /// do) keeps out of pockets beside the cell `blocked` it makes room from (`zones::is_pocket`).
+    /// Shared by the withdrawal's walk and `siding.rs`'s prediction of it.
+    pub(super) fn may_withdraw_into(
+        &self,
+        n: Node,
+        prev: Pos,
+        cur_cell: Pos,
+        blocked: Pos,
+        giving_way: bool,
+    ) -> bool {
+        let c = self.env.graph.cell_of(n);
+        c != prev
+            && c != cur_cell
+            && self.state.occupant(&self.env, c).is_none()
+            && !(giving_way && is_pocket(&self.env, c, cur_cell, blocked))
+    }
+
     /// `WITHDRAWAL_MOVE`: drive away from the blocked cell by a random number of cells, straight
     /// along the track (no turns), then plan the task at hand again. Without a blocked cell (a
     /// target no path reaches) the robot just waits and tries again.
@@ -456,13 +475,7 @@ impl World {
         }
         for _ in done..k {
             let cur_cell = g.cell_of(cur);
-            let free = |n: Node| {
-                let c = g.cell_of(n);
-                c != prev
-                    && c != cur_cell
-                    && self.state.occupant(&self.env, c).is_none()
-                    && !(giving_way && is_pocket(&self.env, c, cur_cell, blocked))
-            };
+            let free = |n: Node| self.may_withdraw_into(n, prev, cur_cell, blocked, giving_way);
             let fwd = g
                 .edges(cur)
                 .iter()

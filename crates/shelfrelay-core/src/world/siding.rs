@@ -137,13 +137,7 @@ impl World {
         let (mut prev, mut cur) = (from, self.robots[i].node);
         for _ in 0..self.env.params.withdraw_max {
             let cur_cell = g.cell_of(cur);
-            let free = |n: Node| {
-                let c = g.cell_of(n);
-                c != prev
-                    && c != cur_cell
-                    && self.state.occupant(&self.env, c).is_none()
-                    && !(giving_way && is_pocket(&self.env, c, cur_cell, from))
-            };
+            let free = |n: Node| self.may_withdraw_into(n, prev, cur_cell, from, giving_way);
             let ahead = g
                 .edges(cur)
                 .iter()
