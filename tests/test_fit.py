@@ -52,3 +52,24 @@ def test_bad_input_is_a_clear_error(args: list[str], message: str, capsys: pytes
     assert fit.main(args) == 2
     err = capsys.readouterr().err
     assert err.startswith("error: ") and message in err and "Traceback" not in err
+
+
+def test_cells_lists_every_cell_out_of_its_band_on_some_set(capsys: pytest.CaptureFixture[str]) -> None:
+    from shelfrelay.report.paper import UNREACHED
+
+    assert fit.main(["--seeds", "1-2", "--sets", "2", "--cells"]) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert lines[0] == "| cell | paper | band | 1-2 | 3-4 | out | listed as |"
+    fits = fit.fit_sets("1-2", 2, {})
+    want = []
+    for cells in zip(*(f.cells for f in fits), strict=True):
+        c = cells[0]
+        n = sum(not x.in_band for x in cells)
+        if n:
+            want.append((f"{c.metric} C{c.layout[-1]} {c.strategy} {c.robots}", n, c.key))
+    assert [line.split(" | ")[0].lstrip("| ") for line in lines[2:]] == [w[0] for w in want]
+    for line, (_, n, key) in zip(lines[2:], want, strict=True):
+        assert f"| {n} of 2 |" in line
+        entry = next((i for i, u in enumerate(UNREACHED) if key in u.keys), None)
+        assert line.endswith("| not listed |" if entry is None else f"| {entry + 1}: {UNREACHED[entry].kind.lower()} |")
+        assert line.count("**") == 2 * n  # each deviation outside the band in bold

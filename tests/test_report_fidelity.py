@@ -367,22 +367,87 @@ def test_contradictions_section(small: tuple[Path, str]) -> None:
     assert "(size: " in lines[0] and "(size: " in lines[1]
 
     # The cells no reading reaches: in both files, and their paper numbers are Table 3's.
-    assert "## Inconsistencies of the paper: cells of Table 3 no reading of the text reaches" in text
+    from shelfrelay.report.table import UNREACHED_HEADING
+
+    assert f"## {UNREACHED_HEADING}" in text and f"<h2>{html.escape(UNREACHED_HEADING)}</h2>" in page
     for u in paper_mod.UNREACHED:
-        assert f"- {u.line()}" in text and f"<li>{html.escape(u.line())}</li>" in page
-    five = paper_mod.UNREACHED[0].paper
+        assert f"- {u.line()} On this run outside their band: " in text
+        assert f"<li>{html.escape(u.line())} On this run outside their band: " in page
+    # Every value of a series "a -> b -> c" is a cell of Table 3.
+    pairs = [p for u in paper_mod.UNREACHED for p in re.findall(r"\b(\d{3,5}) -> (\d{3,5})\b", u.paper)]
+    series = {int(n) for p in pairs for n in p}
+    assert series and series <= given
+
+    def entry(key: tuple[str, str, str, int]) -> paper_mod.Unreached:
+        (u,) = [u for u in paper_mod.UNREACHED if key in u.keys]
+        return u
+
+    five = entry(("TR", "individual", "paper-1", 5)).paper
     for lay, s in (("paper-1", "individual"), ("paper-1", "cooperative"), ("paper-2", "individual"),
                    ("paper-2", "cooperative")):
         tr4, tr5 = paper[("TR", s, lay, 4)], paper[("TR", s, lay, 5)]
         assert f"{tr4:.0f} -> {tr5:.0f}, +{100 * (tr5 / tr4 - 1):.1f}%" in five
         assert f"{paper[('TRtotal', s, lay, 5)] - paper[('TRtotal', s, lay, 4)]:.0f}" in five
-    c2_ind = paper_mod.UNREACHED[-1].paper
+    c2_ind = entry(("T_total", "individual", "paper-2", 3)).paper
     t = [paper[("T_total", "individual", "paper-2", rn)] for rn in (1, 2, 3, 4, 5)]
     assert " -> ".join(f"{v:.0f}" for v in t[1:]) in c2_ind
     for a, b in ((1, 2), (2, 3), (3, 4)):
         assert f"{100 * (1 - t[b] / t[a]):.1f}%" in c2_ind
     t1 = [paper[("T_total", "individual", "paper-1", rn)] for rn in (1, 2)]
     assert f"T(2)/T(1) {t1[1] / t1[0]:.3f} there, {t[1] / t[0]:.3f} here" in c2_ind
+    c1_ind = entry(("T_total", "individual", "paper-1", 4)).paper
+    tr = [paper[("TR", "individual", "paper-1", rn)] for rn in (2, 3, 4)]
+    tt = [paper[("T_total", "individual", "paper-1", rn)] for rn in (2, 3, 4)]
+    assert " -> ".join(f"{v:.0f}" for v in tr) in c1_ind and " -> ".join(f"{v:.0f}" for v in tt) in c1_ind
+    c2_coop = entry(("T_total", "cooperative", "paper-2", 4)).paper
+    tc = [paper[("T_total", "cooperative", "paper-2", rn)] for rn in (3, 4, 5)]
+    assert " -> ".join(f"{v:.0f}" for v in tc) in c2_coop
+    assert f"{100 * (1 - tc[1] / tc[0]):.1f}%" in c2_coop and f"{100 * (1 - tc[2] / tc[1]):.1f}%" in c2_coop
+    one = entry(("T_total", "individual", "paper-2", 1)).paper
+    assert f"{paper[('T_total', 'individual', 'paper-2', 1)]:.0f}" in one
+    assert f"{paper[('TR', 'individual', 'paper-2', 1)]:.0f}" in one
+
+
+def test_no_cell_of_the_reproduce_run_is_out_of_its_band_unlisted() -> None:
+    # The shipped reproduce run (shelfrelay reproduce: the paper's grid, seeds 1-10, the defaults):
+    # every cell outside its band (15%, 5% for one robot) is listed by an entry of UNREACHED, so the
+    # list cannot go stale when a rule moves the results. A cell that comes inside may stay listed
+    # (it is out on other seed sets; shelfrelay readings --sets 5 shows on which).
+    import shelfrelay
+
+    rows = shelfrelay.sweep(["paper-1", "paper-2"], ["individual", "cooperative"], "1-5", list(range(1, 11)))
+    assert all(r["finished"] for r in rows)
+    cells = paper_mod.compare(rows, ["T_total", "TR", "TRtotal"])
+    out = [c for c in cells if not c.in_band]
+    assert out, "the defaults put no cell outside its band: the list of cells no reading reaches may shrink"
+    missing = paper_mod.unlisted(cells)
+    assert not missing, "cells outside their band that no entry of UNREACHED lists (add them, with the evidence): " + \
+        ", ".join(f"{c.metric} {c.layout} {c.strategy} {c.robots} {c.deviation:+.1f}%" for c in missing)
+    lines = paper_mod.unreached_lines(cells)
+    assert len(lines) == len(paper_mod.UNREACHED)  # no line of unlisted cells
+    for c in out:
+        assert sum(f"{c.metric} C{c.layout[-1]} {c.strategy} {c.robots} {c.deviation:+.1f}%" in line
+                   for line in lines) == 1
+
+
+def test_unreached_entries_name_cells_of_table3_once_and_the_check_can_fail() -> None:
+    paper = paper_mod.paper_values()
+    keys = [k for u in paper_mod.UNREACHED for k in u.keys]
+    assert len(keys) == len(set(keys)) and set(keys) <= set(paper)
+    assert {u.kind for u in paper_mod.UNREACHED} == {paper_mod.INCONSISTENT, paper_mod.MISSED}
+    # A cell outside its band that no entry lists is named, one that is inside or listed is not.
+    from shelfrelay.report.stats import mean_ci
+
+    def cell(key: tuple[str, str, str, int], factor: float) -> paper_mod.Cell:
+        m, s, lay, rn = key
+        return paper_mod.Cell(m, lay, s, rn, mean_ci([paper[key] * factor] * 3), paper[key])
+
+    free = next(k for k in paper if k not in set(keys) and k[3] == 1)
+    listed = keys[0]
+    cells = [cell(free, 1.06), cell(listed, 1.5), cell(("T_total", "individual", "paper-1", 2), 1.14)]
+    assert [c.key for c in paper_mod.unlisted(cells)] == [free]
+    assert paper_mod.unreached_lines(cells)[-1].startswith("Outside their band on this run and listed above by no entry: ")
+    assert paper_mod.unlisted(cells[1:]) == []
 
 
 def test_findings_in_report_name_their_test(small: tuple[Path, str]) -> None:
@@ -552,3 +617,38 @@ def test_seed_sets_shift_by_their_span() -> None:
 
     with pytest.raises(ParameterError, match="invalid sets: 0; allowed: 1 to 20"):
         seed_sets([1], 0)
+
+
+def test_readings_name_each_cell_out_of_its_band_and_what_brings_it_in(tmp_path: Path,
+                                                                        capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "sets"
+    assert cli.main(["readings", "--seeds", "1", "--sets", "2", "--only", "C2 destinations", "--out", str(out),
+                     "--jobs", "2"]) == 0
+    printed = capsys.readouterr().out
+    assert "cells outside their band with the defaults" in printed
+    assert max(len(line) for line in printed.splitlines()) <= 80
+    by = {}
+    for c in read_csv(out / "cells-by-set.csv"):
+        key = (c["metric"], c["layout"], c["strategy"], int(c["robots"]))
+        by.setdefault(c["reading"], {})[key] = [float(c["deviation_pct_1"]), float(c["deviation_pct_2"])]
+
+    def n_out(key: tuple[str, str, str, int], devs: list[float]) -> int:
+        return sum(abs(d) > (5 if key[3] == 1 else 15) for d in devs)
+
+    base, seven = by["defaults"], by["C2 destinations"]
+    inside = {k for k, d in base.items() if not n_out(k, d)}
+    rows = read_csv(out / "cells-out.csv")
+    assert [(r["metric"], r["layout"], r["strategy"], int(r["robots"])) for r in rows] == \
+        [k for k, d in base.items() if n_out(k, d)]
+    listed = {k: i + 1 for i, u in enumerate(paper_mod.UNREACHED) for k in u.keys}
+    for r in rows:
+        key = (r["metric"], r["layout"], r["strategy"], int(r["robots"]))
+        assert r["band_pct"] == ("5" if key[3] == 1 else "15") and int(r["sets_out"]) == n_out(key, base[key])
+        reached = n_out(key, seven[key]) == 0
+        assert (r["reached_by"] == "C2 destinations 7") == reached
+        if reached:
+            assert int(r["pushes_out"]) == sum(1 for k in inside if n_out(k, seven[k]))
+        assert r["listed"] == str(listed.get((key[0], key[2], key[1], key[3]), ""))
+    md = (out / "sets.md").read_text(encoding="utf-8")
+    assert "## Cells outside their band with the defaults, and the readings that bring them in" in md
+    assert md.count("\n| T") + md.count("\n| none") >= len(rows)

@@ -8,7 +8,10 @@ defaults, or with ``--param`` set, and prints two tables: the reproduction's tar
 cells of Table 3 within 15%, the one-robot cells within 5%, the T_total cells within 15%, the mean
 absolute deviation, the unfinished runs), then every finding of the paper with its verdict on each
 set (each decided by a test at 95%, :mod:`shelfrelay.report.findings`) and, for the "about 30%"
-finding, the measured decrease. The docs show its output (tools/docs.py regenerates it), so their
+finding, the measured decrease. With ``--cells`` it prints instead every cell of Table 3 outside its
+band (15%, 5% for one robot) on some set, with its deviation on each set and the entry of the
+reproduce report's list of cells no reading reaches that names it (:func:`cells_table`). The docs
+show its output (tools/docs.py regenerates it), so their
 figures are what the current build gives.
 """
 
@@ -22,13 +25,14 @@ from typing import Any
 
 from shelfrelay.exceptions import ShelfrelayError
 
-__all__ = ["SetFit", "fit_sets", "main", "tables"]
+__all__ = ["SetFit", "cells_table", "fit_sets", "main", "tables"]
 
 
 class SetFit:
     """One seed set's fit: its label, the targets (:class:`~shelfrelay.report.paper.Targets`) and
-    the findings (:class:`~shelfrelay.report.findings.Finding`), and the cooperative decrease of
-    T_total against individual in Configuration 1 with 4 robots (the paper's "30%")."""
+    the findings (:class:`~shelfrelay.report.findings.Finding`), the cells of Table 3 it gives
+    (:class:`~shelfrelay.report.paper.Cell`), and the cooperative decrease of T_total against
+    individual in Configuration 1 with 4 robots (the paper's "30%")."""
 
     def __init__(self, label: str, rows: Sequence[dict[str, Any]], six: Sequence[dict[str, Any]]) -> None:
         from shelfrelay.report.findings import check_findings
@@ -36,6 +40,7 @@ class SetFit:
 
         self.label = label
         cells = [c for c in compare(rows, ["T_total", "TR", "TRtotal"]) if c.paper is not None]
+        self.cells = cells
         self.targets = targets(rows, cells)
         self.findings = check_findings(rows, six)
 
@@ -96,6 +101,29 @@ def tables(fits: Sequence[SetFit], findings: bool = True) -> str:
     return "\n".join(lines)
 
 
+def cells_table(fits: Sequence[SetFit]) -> str:
+    """The Markdown table of the cells outside their band (15%, 5% for one robot) on at least one
+    set: the cell, the paper's value, the band, the deviation on each set (bold where out), on how
+    many sets it is out, and the entry of :data:`~shelfrelay.report.paper.UNREACHED` that lists it
+    (its number and kind; "not listed" if none)."""
+    from shelfrelay.report.paper import UNREACHED
+
+    lines = ["| cell | paper | band | " + " | ".join(f.label for f in fits) + " | out | listed as |",
+             "|---|---:|---:|" + "---:|" * len(fits) + "---:|---|"]
+    for cells in zip(*(f.cells for f in fits), strict=True):
+        c = cells[0]
+        out = [not x.in_band for x in cells]
+        if not any(out):
+            continue
+        devs = ["-" if x.deviation is None else (f"**{x.deviation:+.1f}%**" if o else f"{x.deviation:+.1f}%")
+                for x, o in zip(cells, out, strict=True)]
+        n = next((i for i, u in enumerate(UNREACHED) if c.key in u.keys), None)
+        listed = "not listed" if n is None else f"{n + 1}: {UNREACHED[n].kind.lower()}"
+        lines.append(f"| {c.metric} C{c.layout[-1]} {c.strategy} {c.robots} | {c.paper:g} | {c.band:g}% | "
+                     + " | ".join(devs) + f" | {sum(out)} of {len(fits)} | {listed} |")
+    return "\n".join(lines)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """The command line (see ``--help``)."""
     ap = argparse.ArgumentParser(
@@ -109,6 +137,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                     help="a model parameter for every run (repeatable)")
     ap.add_argument("--targets-only", action="store_true", help="print the targets table only, not the findings")
+    ap.add_argument("--cells", action="store_true", help="print instead every cell outside its band (15%%, 5%% "
+                    "for one robot) on some set, with its deviation per set and its entry in the list of cells no "
+                    "reading reaches")
     ap.add_argument("--jobs", type=int, default=None, help="parallel workers (default: all cores)")
     args = ap.parse_args(argv)
     try:
@@ -122,7 +153,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ShelfrelayError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    print(tables(fits, findings=not args.targets_only))
+    print(cells_table(fits) if args.cells else tables(fits, findings=not args.targets_only))
     return 0
 
 

@@ -49,7 +49,7 @@ from shelfrelay.experiments.runner import (
     default_jobs,
     run_grid,
 )
-from shelfrelay.experiments.seedsets import seed_sets, set_label, sets_to_rich, write_sets
+from shelfrelay.experiments.seedsets import cells_out, cells_out_to_rich, seed_sets, set_label, sets_to_rich, write_sets
 
 if TYPE_CHECKING:
     from shelfrelay.report.paper import Cell, Targets
@@ -450,7 +450,9 @@ def register(subparsers: Any) -> None:
     p.add_argument("--sets", type=whole_number, default=1, metavar="N",
                    help="run N seed sets: the seeds of --seeds, then the next ones of as many seeds "
                         "(--seeds 1-10 --sets 5: 1-10, 11-20, 21-30, 31-40, 41-50); prints the counts per set "
-                        "and writes DIR/sets.md, DIR/sets.csv, DIR/cells-by-set.csv and each set's files "
+                        "and writes DIR/sets.md, DIR/sets.csv, DIR/cells-by-set.csv, DIR/cells-out.csv (per cell "
+                        "outside its band with the defaults: the readings that bring it inside on every set) "
+                        "and each set's files "
                         "into DIR/seeds-A-B/ (default 1)")
     add_jobs(p)
     add_out(p, "out/readings")
@@ -522,10 +524,16 @@ def _cmd_sets(args: argparse.Namespace, only: list[str] | None, sets: list[list[
     parts = _command(args.seeds, only) + ["--sets", str(args.sets)]
     md, csv_path = write_sets(results, sets, out, command=shlex.join(parts))
     console.print(sets_to_rich(results, sets))
+    console.print(cells_out_to_rich(cells_out(results), len(sets)))
     console.print(f"defaults: {results[0][0].changes}", highlight=False)
     console.print("≤15% per set = cells of Table 3 (T_total, TR, TRtotal; 60) within 15% of the paper on each "
                   "seed set, in order; 1R≤5% = one-robot cells (12) within 5% on each set; MAD % = the range of "
                   "the mean absolute deviation over the sets; unf = unfinished runs of all sets", highlight=False)
+    console.print("cells outside their band: out = sets on which the defaults put the cell outside 15% (5% for "
+                  "one robot); reached by = the alternatives under which it is inside on every set, each with the "
+                  "number of cells (inside on every set with the defaults) it puts out; listed = its entry in the "
+                  "reproduce report's list of cells no reading reaches (sets.md and cells-out.csv: which cells)",
+                  highlight=False)
     console.print(f"table: {md}\ncsv: {csv_path}", highlight=False)
     console.print(f"wall time: {time.perf_counter() - t0:.1f} s", highlight=False)
     return 0

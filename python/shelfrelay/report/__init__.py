@@ -14,12 +14,12 @@ from typing import Any
 from shelfrelay.report.findings import Finding, check_findings
 from shelfrelay.report.paper import (
     CONTRADICTIONS,
-    UNREACHED,
     Cell,
     Targets,
     compare,
     paper_values,
     targets,
+    unreached_lines,
 )
 from shelfrelay.report.plots import (
     PAPER_FIGURES,
@@ -196,7 +196,7 @@ def write_report(
         targets=goals.lines() if goals is not None else (),
         comparison=comparison_sections(cells),
         contradictions=CONTRADICTIONS if paper else (),
-        unreached=UNREACHED if paper else (),
+        unreached=unreached_lines(cells) if paper else (),
     )
     report = out / "report.html"
     report.write_text(page, encoding="utf-8")

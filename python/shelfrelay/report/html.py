@@ -8,7 +8,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from shelfrelay.report.findings import HOLDS, INCONCLUSIVE, NOT_HOLD, Finding
-from shelfrelay.report.paper import Contradiction, Unreached
+from shelfrelay.report.paper import Contradiction
 from shelfrelay.report.table import UNREACHED_HEADING, Section, to_html
 
 __all__ = ["render"]
@@ -50,7 +50,7 @@ def render(
     targets: Sequence[str] = (),
     comparison: Sequence[Section] = (),
     contradictions: Sequence[Contradiction] = (),
-    unreached: Sequence[Unreached] = (),
+    unreached: Sequence[str] = (),
 ) -> str:
     """The report page as HTML text.
 
@@ -68,7 +68,8 @@ def render(
         targets: the targets against the paper, one line each (none: no such section).
         comparison: the side-by-side tables against the paper's Table 3.
         contradictions: where the paper contradicts itself.
-        unreached: the cells of Table 3 no reading of the text reaches, with the evidence.
+        unreached: the lines on the cells of Table 3 no reading of the text reaches, with the
+            evidence and those outside their band on this run (:func:`~shelfrelay.report.paper.unreached_lines`).
     """
     e = html.escape
     out = [
@@ -123,7 +124,7 @@ def render(
         out += ["<h2>Where the paper contradicts itself</h2>", "<ul>",
                 *(f"<li>{e(c.line())}</li>" for c in contradictions), "</ul>"]
     if unreached:
-        out += [f"<h2>{e(UNREACHED_HEADING)}</h2>", "<ul>", *(f"<li>{e(u.line())}</li>" for u in unreached), "</ul>"]
+        out += [f"<h2>{e(UNREACHED_HEADING)}</h2>", "<ul>", *(f"<li>{e(u)}</li>" for u in unreached), "</ul>"]
     out += ["<h2>Table</h2>", to_html(sections), "<h2>Figures</h2>"]
     for path, caption in figures:
         data = base64.b64encode(Path(path).read_bytes()).decode("ascii")

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from shelfrelay.experiments.grid import display_name, short_strategy
-from shelfrelay.report.paper import CONTRADICTIONS, UNREACHED, Cell, Targets
+from shelfrelay.report.paper import CONTRADICTIONS, Cell, Targets, unreached_lines
 
 __all__ = [
     "METRICS",
@@ -261,19 +261,21 @@ FIGURE_OF = {"T_total": "Figure 8", "TR": "Figure 9", "TRtotal": "Figure 10", "E
 
 
 #: The heading of the cells no reading of the text reaches (table.md and report.html).
-UNREACHED_HEADING = "Inconsistencies of the paper: cells of Table 3 no reading of the text reaches"
+UNREACHED_HEADING = ("Cells of Table 3 no reading of the text reaches: inconsistencies of the paper, and cells the "
+                     "model misses")
 
 
 def paper_markdown(cells: Sequence[Cell], goals: Targets) -> str:
     """The Markdown sections of the reproduce report that face the paper: the targets, the
-    side-by-side tables and where the paper contradicts itself."""
+    side-by-side tables, where the paper contradicts itself and the cells no reading reaches (with
+    those outside their band on this run)."""
     lines = ["## Targets against the paper's Table 3", "", *(f"- {t}" for t in goals.lines()), ""]
     for s in comparison_sections(cells):
         lines += [f"## {s.heading}", "", *_md_table(s), "", s.note, ""]
     lines += ["## Where the paper contradicts itself", ""]
     lines += [f"- {c.line()}" for c in CONTRADICTIONS]
     lines += ["", f"## {UNREACHED_HEADING}", ""]
-    lines += [f"- {u.line()}" for u in UNREACHED]
+    lines += [f"- {u}" for u in unreached_lines(cells)]
     lines.append("")
     return "\n".join(lines)
 
