@@ -259,6 +259,8 @@ fn main() {
         let mut hits = 0u64;
         let t0 = Instant::now();
         let c0 = thread_cpu_s();
+        // What each run leaves for the next on this layout (`World::into_carry`): the same runs.
+        let mut carry = None;
         for (strategies, seed) in &case.runs {
             let n = strategies.len() as u64;
             let mut params = Params::default();
@@ -278,7 +280,7 @@ fn main() {
                 trace: false,
                 orders: Default::default(),
             };
-            let mut w = World::new(&cfg).unwrap();
+            let mut w = World::with_carry(&cfg, carry.take()).unwrap();
             w.set_plan_timing(true);
             if traced {
                 let head = serde_json::Map::new();
@@ -300,6 +302,7 @@ fn main() {
             hits += w.path_cache_hits();
             finished += r.finished as usize;
             delivered += r.delivered as u64;
+            carry = Some(w.into_carry());
         }
         let wall = t0.elapsed().as_secs_f64();
         let cpu = thread_cpu_s() - c0;

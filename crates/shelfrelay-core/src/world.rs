@@ -11,6 +11,7 @@
 //! ([`crate::strategy`]) see only the map and the orders list.
 
 mod admission;
+mod carry;
 mod livelock;
 mod motion;
 mod one_way;
@@ -35,8 +36,9 @@ use crate::metrics::{Metrics, OrderStats, RobotStats, Series};
 use crate::orders::{Arrivals, OrderSpec};
 use crate::state::initial_orders;
 pub use crate::state::{Cargo, CargoId, Place, RobotId, State};
-use crate::strategy::{self, DropTarget, Strategy};
+use crate::strategy::{DropTarget, Strategy};
 use crate::trace::{Event, EventSink, Recorder};
+pub use carry::Carry;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use robot::Op;
@@ -113,12 +115,7 @@ impl World {
     /// Errors: [`Error::Parameter`] for no robots, more robots than parking places, or a bad
     /// parameter; [`Error::UnknownName`] for an unknown strategy.
     pub fn new(config: &RunConfig) -> Result<World> {
-        let strategies = config
-            .strategies
-            .iter()
-            .map(|s| strategy::by_name(s))
-            .collect::<Result<Vec<_>>>()?;
-        World::with_strategies(config, strategies)
+        World::with_carry(config, None)
     }
 
     /// As [`World::new`], with the robots' strategies given as objects (robot `i` runs
@@ -131,6 +128,15 @@ impl World {
     pub fn with_strategies(
         config: &RunConfig,
         strategies: Vec<Box<dyn Strategy>>,
+    ) -> Result<World> {
+        World::build(config, strategies, None)
+    }
+
+    /// [`World::with_strategies`], with what an earlier run left (`world/carry.rs`).
+    fn build(
+        config: &RunConfig,
+        strategies: Vec<Box<dyn Strategy>>,
+        carry: Option<Carry>,
     ) -> Result<World> {
         config.params.check()?;
         let n = config.strategies.len();
@@ -159,7 +165,7 @@ impl World {
                 ),
             ));
         }
-        let env = Env::new(config.layout.clone(), config.params);
+        let (env, pockets, planner) = carry::parts(config, carry);
         config.orders.check(&env)?;
         let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
         let (arrivals, cargo) = if config.orders.is_lifelong() {
@@ -187,13 +193,7 @@ impl World {
             let node = env.graph.node(layout, p, Port::E);
             robots.push(Robot::new(RobotId(i as u32), node, label, depot));
         }
-        let planner = Planner::new(env.graph.node_slots());
         let zones = zones::Zones::new(&env);
-        let pockets = if env.params.zone_control {
-            pockets::Pockets::new(&env)
-        } else {
-            pockets::Pockets::default()
-        };
         let livelock = livelock::Watch::new(&env);
         let mut w = World {
             env,

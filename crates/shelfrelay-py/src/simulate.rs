@@ -9,6 +9,24 @@ use crate::layout::Layout;
 use pyo3::prelude::*;
 use shelfrelay_core as core;
 
+thread_local! {
+    /// What the last run on this thread left for the next ([`core::world::Carry`]: its graph,
+    /// pockets and planner, reused when the next run has the same layout and parameters, so a
+    /// grid of short runs on one layout builds them once; the same runs either way). At most one
+    /// run's worth per thread, replaced by each run.
+    static CARRY: std::cell::RefCell<Option<core::world::Carry>> = const { std::cell::RefCell::new(None) };
+}
+
+/// A world for `cfg`, with what the last run on this thread left ([`CARRY`]).
+fn world_of(cfg: &core::world::RunConfig) -> core::error::Result<core::world::World> {
+    core::world::World::with_carry(cfg, CARRY.with(|c| c.borrow_mut().take()))
+}
+
+/// Leaves `w`'s reusable parts for the next run on this thread.
+fn keep_carry(w: core::world::World) {
+    CARRY.with(|c| *c.borrow_mut() = Some(w.into_carry()));
+}
+
 /// One run to its end as `core::simulate`, `core::simulate_traced` or `core::simulate_to_file`
 /// would make it (the same steps), stopped early by `stop`; `series_every` > 0 records the time
 /// series. Returns the result JSON and the in-memory trace JSON, if one was asked for.
@@ -20,7 +38,7 @@ fn run_one(
 ) -> Result<(String, Option<String>), Halt> {
     let mut cfg = cfg.clone();
     cfg.trace = false;
-    let mut w = core::world::World::new(&cfg)?;
+    let mut w = world_of(&cfg)?;
     if series_every > 0 {
         w.record_series(series_every);
     }
@@ -33,6 +51,7 @@ fn run_one(
         Some(t) => core::finish_trace(&mut w, t, &r)?,
         None => None,
     };
+    keep_carry(w);
     Ok((serde_json::to_string(&r).expect("result serializes"), text))
 }
 
@@ -134,14 +153,13 @@ pub(crate) fn simulate_many_timed(
         jobs.into_iter()
             .map(|(s, seed, params)| {
                 let cfg = config(&layout, s, seed, params)?;
-                let mut w = core::world::World::new(&cfg)?;
+                let mut w = world_of(&cfg)?;
                 w.set_plan_timing(true);
                 w.run();
                 let r = core::result_of(&w, &cfg);
-                Ok((
-                    serde_json::to_string(&r).expect("result serializes"),
-                    w.plan_time_ns(),
-                ))
+                let ns = w.plan_time_ns();
+                keep_carry(w);
+                Ok((serde_json::to_string(&r).expect("result serializes"), ns))
             })
             .collect()
     })

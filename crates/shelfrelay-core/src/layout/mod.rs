@@ -105,7 +105,7 @@ impl Cell {
 
 /// A checked warehouse `W[XW, YW]`: every shelf and destination is reachable, the tracks form one
 /// network, and there is at least one parking place.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Layout {
     /// A short name (the preset's name or the file's stem).
     pub name: String,

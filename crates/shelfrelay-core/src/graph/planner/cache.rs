@@ -201,3 +201,21 @@ impl Planner {
         })
     }
 }
+
+impl Planner {
+    /// Readies this planner for another run over the same graph (`world/carry.rs`): the counters
+    /// and timing start again from zero and nothing of the last run's searches is asked about
+    /// (the last nearest search, the lately-walled counter); what it learnt of the graph stays (the
+    /// path cache, the distance fields, the buffers). Every answer is then the one a new planner
+    /// gives, and so are the counters: a cached path counts as the search that found it.
+    pub fn next_run(&mut self) {
+        self.last_nearest = None;
+        self.walled_lately = 4;
+        self.cache_on = true;
+        self.cache_hits = 0;
+        self.searches = 0;
+        self.settled = 0;
+        self.timing = false;
+        self.time_ns = 0;
+    }
+}
