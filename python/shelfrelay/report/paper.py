@@ -371,7 +371,10 @@ UNREACHED = [
         "Every reading that brings 4 robots inside on every set puts TR and TRtotal with 4 robots out: "
         "zone_control = off (beyond the paper, needed by the crowds; T_total 1-8% above, TR 18-23% "
         "below), occupied_cost = plans (T_total 5-15% above, TR 11-19% below), boxed_replan = wait "
-        "(9-14% above, TR 12-17% below); our faster runs make fewer moves per robot, the paper's more "
+        "(9-14% above, TR 12-17% below); our faster runs make fewer moves per robot, the paper's more. "
+        "3 robots, out by 0.02 points on one set, come inside under zone_control = off, occupied_cost = "
+        "plans or withdraw_away = destination (the text's \"drives away from its destination\", which "
+        "puts T_total of Configuration 1 cooperative 4 robots out and jams a run the default finishes) "
         "(shelfrelay readings --seeds 1-10 --sets 5)",
     ),
     Unreached(
