@@ -302,6 +302,10 @@ impl World {
                     self.note_task(i, "RETURN_TO_ORIGIN", Some(p), avoid.is_some());
                     return;
                 }
+                // Not stranded by the blocked cell: it plans again without it (`stranded.rs`).
+                if self.replan_past_blocked(i, avoid) {
+                    return;
+                }
                 // Stranded: no free parking place is reachable at all.
                 if self.robots[i].task != Task::Stranded {
                     self.robots[i].task = Task::Stranded;
