@@ -40,6 +40,10 @@ pub struct Env {
     /// (a shelf is on the left of at most one alley and on the right of at most one).
     left_of: Vec<u32>,
     right_of: Vec<u32>,
+    /// [`Env::pick_nodes`] of every shelf, by cell index: those of cell `i` are
+    /// `picks[picks_at[i]..picks_at[i + 1]]` (none for a cell that is no shelf).
+    picks_at: Vec<u32>,
+    picks: Vec<Node>,
 }
 
 impl Env {
@@ -52,6 +56,15 @@ impl Env {
                 pick_from[n.0 as usize] = layout.index(s) as u32 + 1;
             }
         }
+        let (mut picks_at, mut picks) = (Vec::with_capacity(layout.len() + 1), Vec::new());
+        for i in 0..layout.len() {
+            picks_at.push(picks.len() as u32);
+            let p = layout.pos(i);
+            if matches!(layout.cell(p), Cell::Shelf { .. }) {
+                picks.extend(graph.handling_nodes(&layout, p, 1, params.turntable_handling_any));
+            }
+        }
+        picks_at.push(picks.len() as u32);
         let mut alleys: Vec<Alley> = Vec::new();
         for x in 0..layout.width() {
             let mut a = Alley {
@@ -107,7 +120,16 @@ impl Env {
             is_parking,
             left_of,
             right_of,
+            picks_at,
+            picks,
         }
+    }
+
+    /// [`Env::pick_nodes`] of the shelf at `p`, kept from the start (no allocation); empty where
+    /// `p` is no shelf.
+    pub fn pick_nodes_of(&self, p: Pos) -> &[Node] {
+        let i = self.layout.index(p);
+        &self.picks[self.picks_at[i] as usize..self.picks_at[i + 1] as usize]
     }
 
     /// The nodes from which a robot picks the cargo of the shelf at `p` (the alley on its right).
@@ -148,6 +170,31 @@ impl Env {
         match self.right_of[pi] {
             u32::MAX => None,
             a => Some(a as usize),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::layout::named;
+
+    /// The kept pick nodes are `pick_nodes` of every shelf, under both handling readings, and
+    /// none elsewhere.
+    #[test]
+    fn kept_pick_nodes_are_those_computed() {
+        for name in ["paper-1", "paper-2", "large-20x20"] {
+            for reading in ["any", "facing"] {
+                let mut params = Params::default();
+                params.set("turntable_handling", reading).unwrap();
+                let env = Env::new(named::get(name).unwrap(), params);
+                for i in 0..env.layout.len() {
+                    let p = env.layout.pos(i);
+                    let shelf = matches!(env.layout.cell(p), Cell::Shelf { .. });
+                    let want = if shelf { env.pick_nodes(p) } else { vec![] };
+                    assert_eq!(env.pick_nodes_of(p), &want[..], "{name} {reading} {p}");
+                }
+            }
         }
     }
 }

@@ -26,7 +26,7 @@ pub use cells::GoalCells;
 
 use super::{Graph, Node};
 use crate::layout::Pos;
-use astar::{AState, CellField, GoalFields, MonotoneQueue, Net, Target};
+use astar::{AState, CellField, GoalFields, MonotoneQueue, Net, Targets};
 use cache::PathCache;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
@@ -64,7 +64,7 @@ pub struct Planner {
     net: Net,
     /// The walk back's buffer of dense ids.
     back: Vec<u32>,
-    targets: Vec<Target>,
+    targets: Targets,
     /// Per column, for [`Planner::nearest_in_columns`]: distance to the nearest goal column, and
     /// to the nearest other than itself.
     col_near: Vec<u64>,
@@ -115,7 +115,7 @@ impl Planner {
             marks: vec![0; slots],
             net: Net::default(),
             back: Vec::new(),
-            targets: Vec::new(),
+            targets: Targets::default(),
             col_near: Vec::new(),
             col_other: Vec::new(),
             last_nearest: None,

@@ -31,15 +31,12 @@ impl Strategy for Individual {
         let (env, state) = (ctx.env, ctx.state);
         let blocked = super::avoids(env, state, ctx.robot, ctx.avoid);
         let (goal, _) = if state.free_on_shelves() * 2 <= NEAREST_ASTAR_MAX_GOALS {
-            let goals: Vec<Node> = state
-                .free_cargo()
-                .iter()
-                .filter_map(|&c| match state.cargo(c).place {
-                    Place::Shelf(p) => Some(p),
-                    _ => None,
-                })
-                .flat_map(|p| env.pick_nodes(p))
-                .collect();
+            let mut goals: Vec<Node> = Vec::with_capacity(2 * state.free_on_shelves());
+            for &c in state.free_cargo() {
+                if let Place::Shelf(p) = state.cargo(c).place {
+                    goals.extend_from_slice(env.pick_nodes_of(p));
+                }
+            }
             ctx.planner.nearest(&env.graph, ctx.at, &goals, blocked)?
         } else {
             // Many: A* whose heuristic is the distance to the pick cells of the cargo on shelves (a

@@ -34,11 +34,44 @@ pub(super) struct AState {
     pub(super) estimate: u32,
 }
 
-/// A goal of an A* search (its dense id), with its place on the grid for the heuristic.
-#[derive(Debug, Clone, Copy)]
-pub(super) struct Target {
-    node: u32,
-    geo: Geo,
+/// The goals of an A* search: marked by dense id (`mark[d] == gen`, so the goal test is one
+/// read), and their places on the grid for the heuristic, each place once (goals on one place
+/// and axis, such as a turntable's N and S nodes, give the same term of the minimum).
+#[derive(Debug, Clone, Default)]
+pub(super) struct Targets {
+    geo: Vec<Geo>,
+    mark: Vec<u32>,
+    gen: u32,
+}
+
+impl Targets {
+    /// Makes `goals` (nodes of `net`; those that are no node are left out) the targets.
+    fn set(&mut self, net: &Net, goals: &[Node]) {
+        self.gen = self.gen.wrapping_add(1);
+        if self.gen == 0 || self.mark.len() != net.len() {
+            self.mark = vec![0; net.len()];
+            self.gen = 1;
+        }
+        self.geo.clear();
+        for &g in goals {
+            let d = net.id(g);
+            if d == u32::MAX {
+                continue; // not a node: never reached
+            }
+            self.mark[d as usize] = self.gen;
+            self.geo.push(net.geo[d as usize]);
+        }
+        if self.geo.len() > 1 {
+            self.geo.sort_unstable_by_key(|g| (g.x, g.y, g.vertical));
+            self.geo.dedup();
+        }
+    }
+
+    /// Whether dense node `d` is a target.
+    #[inline]
+    fn has(&self, d: u32) -> bool {
+        self.mark[d as usize] == self.gen
+    }
 }
 
 /// An arc of [`Net`]: the node at its other end (dense id) and its cost, whose top bit says that
@@ -213,15 +246,12 @@ impl Net {
 impl Planner {
     /// The heuristic of dense node `n` towards `targets`.
     #[inline]
-    fn estimate_of(geo: &[Geo], targets: &[Target], gf: u64, gt: u64, n: u32) -> u64 {
+    fn estimate_of(geo: &[Geo], targets: &[Geo], gf: u64, gt: u64, n: u32) -> u64 {
         let v = geo[n as usize];
         let mut best = u64::MAX;
         for t in targets {
-            let (dx, dy) = (
-                (v.x - t.geo.x).unsigned_abs(),
-                (v.y - t.geo.y).unsigned_abs(),
-            );
-            let turns = if v.vertical != t.geo.vertical {
+            let (dx, dy) = ((v.x - t.x).unsigned_abs(), (v.y - t.y).unsigned_abs());
+            let turns = if v.vertical != t.vertical {
                 1
             } else if (v.vertical && dx != 0) || (!v.vertical && dy != 0) {
                 2
@@ -261,20 +291,10 @@ impl Planner {
         let (gf, gt) = self.begin_geo_search(graph);
         let net = std::mem::take(&mut self.net);
         let mut targets = std::mem::take(&mut self.targets);
-        targets.clear();
-        for &g in goals {
-            let d = net.id(g);
-            if d == u32::MAX {
-                continue; // not a node: never reached
-            }
-            targets.push(Target {
-                node: d,
-                geo: net.geo[d as usize],
-            });
-        }
+        targets.set(&net, goals);
         let found = {
-            let estimate = |n: u32| Planner::estimate_of(&net.geo, &targets, gf, gt, n);
-            let is_goal = |n: u32| targets.iter().any(|t| t.node == n);
+            let estimate = |n: u32| Planner::estimate_of(&net.geo, &targets.geo, gf, gt, n);
+            let is_goal = |n: u32| targets.has(n);
             self.astar_core(graph, &net, start, estimate, is_goal, blocked)
         };
         self.net = net;
