@@ -118,7 +118,8 @@ pub struct Params {
     /// Beyond the paper: zone control of one-lane stretches (`true`, "on"): a robot enters a run
     /// of plain track cells only when no robot in it came in by the other end, and a pocket (a
     /// part of the network cut off by one junction or two side by side) only while the working
-    /// robots in it are fewer than its places to work at.
+    /// robots in it are fewer than its places to work at. Release control
+    /// (`world/admission.rs`) and handing the order over (`world/handover.rs`) act only with it.
     pub zone_control: bool,
     /// What `TR`, `TRtotal` and `%EU` count (see [`TrCount`]).
     pub tr_count: TrCount,
@@ -209,7 +210,7 @@ pub const PARAMS: &[(&str, &str)] = &[
     ("coop_pick", "first | nearest: which cargo of its left table a cooperative robot takes"),
     ("replan_avoid", "occupied | blocked: a replan after a blocked wait keeps out of every occupied track, or only the blocked one"),
     ("boxed_replan", "path | wait: with replan_avoid=occupied, a robot boxed in with no path around every occupied track plans around the blocked cell alone and waits on that path, or waits where it is (beyond the paper)"),
-    ("zone_control", "on | off: a robot enters a one-lane stretch of plain track only when no robot in it came in by the other end, and a dead-end pocket only while the working robots in it are fewer than its places to work at (beyond the paper)"),
+    ("zone_control", "on | off: a robot enters a one-lane stretch of plain track only when no robot in it came in by the other end, and a dead-end pocket only while the working robots in it are fewer than its places to work at; with it, release control and handing an order over to the idle robot in the way (beyond the paper)"),
     ("coop_hold", "alley | task: a cooperative robot keeps its alley while there is work for it, or chooses again after every drop"),
     ("tr_count", "busy | ops | move | move_handling: what TR, TRtotal and %EU count (busy steps, operations, MOVEs, MOVEs + 2 per pick or drop)"),
     ("turntable_handling", "facing | any: on a turntable a robot handles cargo only facing along y (turn first), or from any side"),

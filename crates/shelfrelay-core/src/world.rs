@@ -12,6 +12,7 @@
 
 mod admission;
 mod carry;
+mod handover;
 mod livelock;
 mod motion;
 mod one_way;
@@ -55,8 +56,7 @@ pub enum Outcome {
     StepBudget,
     /// No progress for `jam_steps` steps: the robots are jammed ("did not finish").
     Jam,
-    /// No cargo delivered for the livelock window while robots kept on ("did not finish"; see
-    /// `world/livelock.rs`).
+    /// No cargo delivered for the livelock window, robots still on ("did not finish"; livelock.rs).
     Livelock,
     /// A run with arriving orders reached its `horizon` (its normal end).
     Horizon,

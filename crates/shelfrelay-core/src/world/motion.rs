@@ -35,8 +35,9 @@ impl World {
                     let r = &mut self.robots[i];
                     if r.waited {
                         r.waited = false;
-                        // A robot with nothing to do boxed in by this one: step aside first.
-                        if self.step_aside(i, cell) {
+                        // A robot with nothing to do boxed in by this one: step aside first,
+                        // or hand the order over to it.
+                        if self.step_aside(i, cell) || self.hand_over(i, cell) {
                             return self.robots[i].moves.is_empty();
                         }
                         let r = &mut self.robots[i];

@@ -121,6 +121,13 @@ pub struct Robot {
     /// It gave way into a siding off the asker's way (`siding.rs`): it stays there, even on a
     /// dead end, until the asker has got on.
     pub(super) sided: bool,
+    /// It gave this order back to the orders list for a robot with nothing to do that stood in
+    /// its way (`handover.rs`), when the robots had made this many picks and drops in all: it
+    /// does not choose that cargo again until one more pick or drop is made.
+    pub(super) gave_away: Option<(CargoId, u64)>,
+    /// The robot with nothing to do that last held it up on its way to pick, and the order it
+    /// was going to pick then (`handover.rs`).
+    pub(super) held_up: Option<(RobotId, CargoId)>,
     /// A pick or a drop finished since it last parked: parking again then counts as progress.
     pub(super) worked: bool,
     /// With `withdrawal = deadlock`: another robot of a deadlock it is in withdrew, and so does it
@@ -170,6 +177,8 @@ impl Robot {
             give_way: None,
             yield_to: None,
             sided: false,
+            gave_away: None,
+            held_up: None,
             worked: false,
             withdraw_now: false,
             last: Activity::Idle,

@@ -41,11 +41,11 @@ const CUT_OFF_BUDGET: usize = 256;
 impl World {
     /// Whether robot `i`'s strategy sees work it could take now (a cheap check, no path search).
     pub(super) fn has_work(&mut self, i: usize) -> bool {
-        if !self.released(i) {
-            return false;
-        }
-        let ctx = robot_ctx!(self, i, self.robots[i].node, None);
-        self.strategies[i].has_work(&ctx)
+        self.released(i)
+            && self.without_given(i, |w| {
+                let ctx = robot_ctx!(w, i, w.robots[i].node, None);
+                w.strategies[i].has_work(&ctx)
+            })
     }
 
     /// Plans the robot's next task into its moves queue: with cargo `GOTO_DROP` or `DROP_RIGHT`;
@@ -135,7 +135,7 @@ impl World {
         let rid = RobotId(i as u32);
         let at = self.robots[i].node;
         let searches_before = self.planner.searches;
-        let choice = self.choose_released(i, at, avoid);
+        let choice = self.without_given(i, |w| w.choose_released(i, at, avoid));
         if let Some(choice) = choice {
             let shelf = match self.state.cargo(choice.cargo).place {
                 Place::Shelf(p) => p,
