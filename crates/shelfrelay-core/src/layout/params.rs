@@ -12,7 +12,7 @@
 //! corridor_every = 0  # optional: a cross-corridor after every k places (0: top and bottom only)
 //! flow = "two-way"    # optional: "one-way" gives every alley and corridor a direction
 //! destination_side = "right"  # optional: "bottom" puts the destinations in a row under the
-//!                     # bottom corridor, one under each table column (at most `tables`)
+//!                     # bottom corridor, under every other table column (at most `tables` / 2)
 //! ```
 
 use super::{map, Layout};
@@ -47,15 +47,18 @@ pub struct LayoutFile {
 /// alternate from the bottom up, the last one left: the destinations' alley's last block then
 /// has a way out besides the parking corner. Every alley and corridor runs from one side of the
 /// ring to the other, so every cell is reachable and can get back. Turntables, parking places and
-/// the alleys' last block (below the last cross-corridor, or all of them without one) stay
-/// two-way: a one-way alley ending on the parking corridor would trap every robot in it behind a
-/// parked robot.
+/// (without `bottom_docks`) the alleys' last block (below the last cross-corridor, or all of
+/// them without one) stay two-way: a one-way alley ending on the parking corridor would trap
+/// every robot in it behind a parked robot.
 ///
 /// With `bottom_docks` (`destination_side = "bottom"`, beyond the paper: outbound docks along a
 /// long side of a wide warehouse) there is no destination column: a row under the bottom
-/// corridor holds the destinations, one under each of `destinations` table columns (centred, as
-/// the column's are), each dropped into from a one-cell two-way stub under the alley on its left,
-/// reached from the bottom corridor's turntable above it.
+/// corridor holds the destinations, under `destinations` of the table columns right of an alley
+/// running down (every other one; centred, as the column's are), each dropped into from a
+/// one-cell stub down under that alley. A lane running left under the dock row joins the stubs'
+/// feet to stubs up under the alleys between, so a robot that has dropped drives on, left and
+/// up, and no dock is a dead end; with one-way flow the alleys' last block runs as the alley
+/// above it (docs/model.md, "Docks along the bottom").
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Params {
     pub tables: u32,
@@ -83,10 +86,11 @@ impl Params {
     }
 
     /// The most destinations the family can hold: a column's cells (`YW`) beside the right-most
-    /// alley, or one per table column under the bottom corridor.
+    /// alley, or one under every other table column (those right of an alley running down)
+    /// under the bottom corridor.
     pub fn max_destinations(&self) -> u32 {
         if self.bottom_docks {
-            self.tables
+            self.tables / 2
         } else {
             self.yw()
         }
@@ -138,6 +142,11 @@ impl Params {
             .rev()
             .find(|&y| corridor[y as usize])
             .unwrap_or(0);
+        // With bottom docks: the alleys from the first dock's stub up to the last dock's stub
+        // down (`docks_span`); their last block runs as the alley above it.
+        let first_dock = (self.tables / 2).saturating_sub(self.destinations) / 2;
+        let docks_span = 4 * first_dock..=4 * (first_dock + self.destinations) - 2;
+        let in_span = |x: u32| self.bottom_docks && docks_span.contains(&x);
         let mut out = String::new();
         for y in 0..yw {
             for x in 0..xw {
@@ -151,7 +160,7 @@ impl Params {
                         corridor_track[y as usize]
                     }
                 } else if alley {
-                    if y > last_cross {
+                    if y > last_cross && !in_span(x) {
                         '|'
                     } else {
                         alley_track(x)
@@ -168,18 +177,31 @@ impl Params {
             out.push('\n');
         }
         if self.bottom_docks {
-            // Table column t (x = 2t + 1) docks when t is among the centred `destinations`; its
-            // stub is the alley cell left of it.
-            let first = (self.tables - self.destinations) / 2;
-            let docks =
-                |x: u32| x % 2 == 1 && (first..first + self.destinations).contains(&(x / 2));
+            // A stub runs as the alley above it (down under every other alley, from alley 1).
+            // The docks are the table columns right of a stub down (x = 2t + 1, t odd), the
+            // centred `destinations` of them, each served from that stub. A lane running left
+            // joins the stubs' feet from the stub up left of the first dock to the last dock's
+            // stub down: a robot drives down its alley and stub, drops on the way, and leaves
+            // left along the lane and up the next stub and alley (no dead end; docs/model.md).
+            let down = |x: u32| x == xw - 1 || (x / 2) % 2 == 1;
+            let (left, right) = (*docks_span.start(), *docks_span.end());
+            let docks = |x: u32| x % 4 == 3 && x > left && x < right + 2;
             for x in 0..xw {
-                out.push(if docks(x) {
-                    'D'
-                } else if docks(x + 1) {
-                    '|'
-                } else {
-                    '.'
+                out.push(
+                    match (docks(x), x % 2 == 0 && (left..=right).contains(&x)) {
+                        (true, _) => 'D',
+                        (_, true) if down(x) => 'v',
+                        (_, true) => '^',
+                        _ => '.',
+                    },
+                );
+            }
+            out.push('\n');
+            for x in 0..xw {
+                out.push(match (left..=right).contains(&x) {
+                    false => '.',
+                    true if x % 2 == 0 => '+',
+                    true => '<',
                 });
             }
             out.push('\n');
@@ -324,11 +346,17 @@ pub fn family(file: &LayoutFile) -> Result<Params> {
             return Err(Error::param(
                 "destination_side",
                 format!(
-                    "{other:?} is not a side; allowed: \"right\" (the default: a column beside the right-most alley) or \"bottom\" (a row under the bottom corridor, at most `tables` destinations)"
+                    "{other:?} is not a side; allowed: \"right\" (the default: a column beside the right-most alley) or \"bottom\" (a row under the bottom corridor, at most `tables` / 2 destinations)"
                 ),
             ))
         }
     };
+    if bottom_docks && tables < 2 {
+        return Err(Error::param(
+            "destination_side",
+            "\"bottom\" needs at least 2 tables (a dock sits under every other table column, right of an alley running down)",
+        ));
+    }
     let mut p = Params {
         tables,
         places,
@@ -354,7 +382,11 @@ pub fn family(file: &LayoutFile) -> Result<Params> {
         1,
         p.xw() as i64,
     )?;
-    let cells = (p.xw() as usize + 1) * (p.yw() as usize + 1);
+    // The destination column, or the dock row and its lane under the bottom corridor.
+    let cells = match p.bottom_docks {
+        false => (p.xw() as usize + 1) * (p.yw() as usize + 1),
+        true => p.xw() as usize * (p.yw() as usize + 2),
+    };
     if cells > map::MAX_CELLS {
         return Err(Error::param(
             "tables",
@@ -506,13 +538,27 @@ mod tests {
             &format!("{base}destinations = 2\ndestination_side = \"bottom\"\n"),
         )
         .unwrap();
-        // No destination column; a row of two docks under table columns 1 and 2 (centred), each
-        // beside a stub under the alley on its left; the parking corridor above them.
+        // No destination column; a row of docks under the table columns right of an alley
+        // running down (here table column 1 only: at most tables / 2 = 2 docks, centred), each
+        // served from a stub down under that alley, the lane running left under them to the stub
+        // up on its left; the parking corridor above them.
         assert_eq!(
             l.to_map(),
-            "+-+-+-+-+\n|S|S|S|S|\n|S|S|S|S|\n|S|S|S|S|\nPPPPPPPPP\n..|D|D...\n"
+            "+-+-+-+-+\n|S|S|S|S|\n|S|S|S|S|\n|S|S|S|S|\nPPPPPPPPP\n^.vD^.vD.\n+<+<+<+..\n"
         );
         assert_eq!(l.destinations().len(), 2);
+        // One-way: over the docks the alleys' last block runs as the alley above it, into the
+        // stub below it; elsewhere it stays two-way.
+        let one = parse_toml(
+            "x",
+            "<s>",
+            "tables = 4\nplaces = 2\ncorridor_every = 1\ndestinations = 1\nparking = 9\nflow = \"one-way\"\ndestination_side = \"bottom\"\n",
+        )
+        .unwrap();
+        assert_eq!(
+            one.to_map(),
+            "+>+>+>+>+\n^SvS^SvSv\n+<+<+<+<+\n^SvS|S|S|\nPPPPPPPPP\n^.vD.....\n+<+......\n"
+        );
         // "right" is the default, the paper's layouts unchanged.
         let right = parse_toml(
             "x",
@@ -522,12 +568,12 @@ mod tests {
         .unwrap();
         let plain = parse_toml("x", "<s>", &format!("{base}destinations = 2\n")).unwrap();
         assert_eq!(right.to_map(), plain.to_map());
-        // Every table column a dock, one-way too: the checker accepts every size.
-        for tables in 1..=5 {
+        // As many docks as the family holds, one-way too: the checker accepts every size.
+        for tables in 2..=7 {
             for every in 0..=2 {
-                let text = format!("tables = {tables}\nplaces = 4\ncorridor_every = {every}\ndestinations = {tables}\nparking = {}\nflow = \"one-way\"\ndestination_side = \"bottom\"\n", 2 * tables + 1);
+                let text = format!("tables = {tables}\nplaces = 4\ncorridor_every = {every}\ndestinations = {}\nparking = {}\nflow = \"one-way\"\ndestination_side = \"bottom\"\n", tables / 2, 2 * tables + 1);
                 let l = parse_toml("x", "<s>", &text).unwrap_or_else(|e| panic!("{text}: {e}"));
-                assert_eq!(l.destinations().len(), tables as usize, "{text}");
+                assert_eq!(l.destinations().len(), (tables / 2) as usize, "{text}");
             }
         }
         let e = parse_toml(
@@ -538,9 +584,17 @@ mod tests {
         .unwrap_err()
         .to_string();
         assert!(
-            e.contains("destinations: 5 is out of range; allowed: 1 to 4"),
+            e.contains("destinations: 5 is out of range; allowed: 1 to 2"),
             "{e}"
         );
+        let e = parse_toml(
+            "x",
+            "f.toml",
+            "tables = 1\nplaces = 3\ndestinations = 1\ndestination_side = \"bottom\"\n",
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("needs at least 2 tables"), "{e}");
         let e = parse_toml(
             "x",
             "f.toml",
