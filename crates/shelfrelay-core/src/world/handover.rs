@@ -58,7 +58,27 @@ impl World {
         self.robots[i].moves.clear();
         self.robots[i].task = Task::Idle;
         self.plan(i, Some(cell));
+        // Left on its parking place with nothing to do: parked, as the trace says it (the plan
+        // notes PARKED only for a robot that was not idle).
+        let r = &self.robots[i];
+        if r.task == Task::Idle && r.moves.is_empty() && r.is_parked(&self.env) {
+            let here = self.env.graph.cell_of(r.node);
+            self.note_task(i, "PARKED", Some(here), false);
+        }
         true
+    }
+
+    /// Robot `i` stays where it is (`here`) with nothing to do, as a robot that gave way and stays
+    /// off until the robot it gave way to has got on: `Idle`, and on a parking place parked, as
+    /// the trace says it (the viewer counts a robot parked after a PARKED task, the series one on
+    /// a parking place with nothing to do).
+    pub(super) fn idle_in_place(&mut self, i: usize, here: Pos) {
+        if self.robots[i].task != Task::Idle {
+            self.robots[i].task = Task::Idle;
+            if self.robots[i].is_parked(&self.env) {
+                self.note_task(i, "PARKED", Some(here), false);
+            }
+        }
     }
 
     /// Picks and drops started by all robots so far: what the orders list shows of the work done.

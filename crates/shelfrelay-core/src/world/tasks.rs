@@ -194,9 +194,7 @@ impl World {
                 && !other.is_parked(&self.env)
                 && (self.robots[i].sided || !super::zones::is_dead_end(&self.env, here))
             {
-                if self.robots[i].task != Task::Idle {
-                    self.robots[i].task = Task::Idle;
-                }
+                self.idle_in_place(i, here);
                 return;
             }
             self.robots[i].yield_to = None;
