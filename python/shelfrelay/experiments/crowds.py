@@ -172,7 +172,7 @@ def register(subparsers: Any) -> None:
             "--seeds for a part."
         ),
     )
-    p.add_argument("--seeds", default="1-5", help="seeds of every case (default 1-5)")
+    p.add_argument("--seeds", default="1-5", help="seeds of every case: a range A-B, a list 1,5,9, or a count N for seeds 1-N (default 1-5)")
     p.add_argument("--only", metavar="TEXT", help="run only the cases whose label contains TEXT "
                    "(e.g. large-20x20, one-way, lifelong)")
     add_jobs(p)
