@@ -70,8 +70,16 @@ impl World {
         // The look at the other's way is not counted where the rule does not act (the planner's
         // `plans` and `plan_nodes` stay those of the rule of before there).
         self.robots[i].sided = false;
+        self.counted_if_acted(|w| w.siding(i, from))
+    }
+
+    /// Runs `rule` (a crowd rule that looks ahead with the planner before it decides) and keeps
+    /// the planner's `searches` and `settled` counts of that look only if the rule acted (returned
+    /// `true`), so that where it does not act, `plans` and `plan_nodes` stay those of the rule of
+    /// before. Returns what `rule` returned.
+    pub(super) fn counted_if_acted(&mut self, rule: impl FnOnce(&mut World) -> bool) -> bool {
         let counted = (self.planner.searches, self.planner.settled);
-        let acted = self.siding(i, from);
+        let acted = rule(self);
         if !acted {
             (self.planner.searches, self.planner.settled) = counted;
         }

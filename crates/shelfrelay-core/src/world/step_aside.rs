@@ -23,12 +23,7 @@ impl World {
     /// through the other robot) as a `WITHDRAWAL_MOVE`. Returns whether it did. Its searches are
     /// not counted where it does not act.
     pub(super) fn step_aside(&mut self, i: usize, cell: Pos) -> bool {
-        let counted = (self.planner.searches, self.planner.settled);
-        let acted = self.step_aside_now(i, cell);
-        if !acted {
-            (self.planner.searches, self.planner.settled) = counted;
-        }
-        acted
+        self.counted_if_acted(|w| w.step_aside_now(i, cell))
     }
 
     /// [`World::step_aside`] itself.
